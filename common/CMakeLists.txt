@@ -1,0 +1,3 @@
+add_library(sparseface_common result.cpp)
+target_include_directories(sparseface_common PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(sparseface_common PRIVATE sparseface_warnings)
