@@ -18,6 +18,7 @@ option(SPARSEFACE_WERROR "Treat warnings as errors (on in CI)" OFF)
 option(SPARSEFACE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SPARSEFACE_PYTHON "Build the Python bindings (pybind11)" ON)
 option(SPARSEFACE_BENCH "Build the benchmarks (Google Benchmark)" ON)
+set(SPARSEFACE_SKIP_COMPONENTS "" CACHE STRING "Components to leave out of the build (a ;-list, for partial builds)")
 
 include(cmake/warnings.cmake)
 include(cmake/sanitizers.cmake)
@@ -41,6 +42,9 @@ get_filename_component(SPARSEFACE_DEFAULT_FACEMODEL "${CMAKE_SOURCE_DIR}/../shar
 
 foreach(component common geometry io synth capture nn pipeline ipc config apps python bench tests)
   if(EXISTS "${CMAKE_SOURCE_DIR}/${component}/CMakeLists.txt")
+    if(component IN_LIST SPARSEFACE_SKIP_COMPONENTS)
+      continue()
+    endif()
     if(component STREQUAL "python" AND NOT SPARSEFACE_PYTHON)
       continue()
     endif()
