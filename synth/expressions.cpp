@@ -42,13 +42,15 @@ std::vector<RecipeEntry> recipe(NamedExpression e) {
       return {{"eyeBlink_*", 0.45f}, {"mouthPress_*", 0.3f}, {"mouthRollLower", 0.2f}, {"browDown_*", 0.15f}};
     case NamedExpression::kHungry:  // lips pushed out and parted (UMBDB "hungry")
       return {{"mouthFunnel", 0.5f}, {"mouthPucker", 0.4f}, {"jawOpen", 0.25f}, {"cheekPuff_*", 0.2f}};
+    case NamedExpression::kEyesClosed:  // CASIA's closed eyes
+      return {{"eyeBlink_*", 1.0f}};
     case NamedExpression::kCount: break;
   }
   return {};
 }
 
 constexpr std::string_view kNames[] = {"neutral", "happy",   "surprise", "anger", "sadness",
-                                       "disgust", "fear",    "smile",    "bored", "hungry"};
+                                       "disgust", "fear",    "smile",    "bored", "hungry", "eyes_closed"};
 static_assert(std::size(kNames) == static_cast<std::size_t>(NamedExpression::kCount));
 
 }  // namespace

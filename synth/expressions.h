@@ -41,6 +41,7 @@ enum class NamedExpression : std::uint8_t {
   kSmile,
   kBored,
   kHungry,
+  kEyesClosed,
   kCount
 };
 

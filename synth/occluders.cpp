@@ -229,9 +229,10 @@ TriangleMesh build_occluder(const FaceModel& model, const FaceShape& face, Occlu
       break;
     }
     case OccluderKind::kHatBrim: {
-      // A brim tilted down in front of the forehead.
-      const Eigen::Matrix3f tilt = rotation_xyz_deg(18, 0, jitter.roll_deg);
-      mesh = make_ellipsoid(Eigen::Vector3f(0, brow.y() + 30, nose.z() - 35) + shift, Eigen::Vector3f(105, 110, 3),
+      // A brim tilted down in front of the forehead: from a frontal sensor
+      // it hides the upper forehead, more so when the head pitches down.
+      const Eigen::Matrix3f tilt = rotation_xyz_deg(22, 0, jitter.roll_deg);
+      mesh = make_ellipsoid(Eigen::Vector3f(0, brow.y() + 12, nose.z() - 35) + shift, Eigen::Vector3f(105, 110, 3),
                             tilt * rotation_xyz_deg(90, 0, 0));
       break;
     }
@@ -243,7 +244,7 @@ TriangleMesh build_occluder(const FaceModel& model, const FaceShape& face, Occlu
     }
     case OccluderKind::kBookEdge: {
       // The corner of a book raised in front of the lower left of the face.
-      const Eigen::Vector3f c(mouth.x() + 85, chin.y() - 85, nose.z() + 15);
+      const Eigen::Vector3f c(mouth.x() + 70, chin.y() - 60, nose.z() + 15);
       mesh = make_box(c + shift, Eigen::Vector3f(80, 115, 11), rotation_xyz_deg(0, 0, 25 + jitter.roll_deg));
       break;
     }

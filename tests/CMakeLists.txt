@@ -20,3 +20,12 @@ foreach(component geometry io synth apps)
     sparseface_test(${component}_tests SOURCES ${sources} LIBS sparseface_${component})
   endif()
 endforeach()
+# The io tests read back PNG and damage files with libpng and zlib themselves.
+if(TARGET io_tests)
+  target_link_libraries(io_tests PRIVATE PNG::PNG ZLIB::ZLIB)
+endif()
+# The apps tests run the sparseface executable as a separate process.
+if(TARGET apps_tests)
+  add_dependencies(apps_tests sparseface)
+  target_compile_definitions(apps_tests PRIVATE SPARSEFACE_EXE="$<TARGET_FILE:sparseface>")
+endif()
