@@ -3,6 +3,10 @@ add_library(sparseface_geometry
   rigid_transform.cpp
   point_cloud.cpp
   sparse_frame.cpp
+  kdtree.cpp
+  map_geometry.cpp
+  map_fill.cpp
+  coordinate_map.cpp
 )
 target_include_directories(sparseface_geometry PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(sparseface_geometry SYSTEM PUBLIC ${NANOFLANN_INCLUDE_DIR})

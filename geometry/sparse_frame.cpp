@@ -2,6 +2,7 @@
 
 #include <zlib.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -9,6 +10,9 @@ namespace sparseface {
 namespace {
 
 std::uint32_t frame_crc(const SparseFrame& f, std::uint32_t count) {
+  // Never hash past the arrays: seal() runs on whatever count a producer set,
+  // and check() rejects an overfull count before it compares checksums.
+  count = std::min(count, static_cast<std::uint32_t>(kSparseFrameCapacity));
   // Header fields one by one (not the struct bytes: padding is not ours to hash).
   uLong crc = crc32(0L, Z_NULL, 0);
   const auto add = [&crc](const void* p, std::size_t n) {
