@@ -1,0 +1,7 @@
+find_package(benchmark REQUIRED)
+
+# Synthesis and map-making costs (issue: foundation). One core: the
+# benchmarks are single-threaded; run them with taskset -c 0 for stable figures.
+add_executable(synth_bench synth_bench.cpp)
+target_link_libraries(synth_bench PRIVATE sparseface_synth sparseface_warnings benchmark::benchmark)
+target_compile_definitions(synth_bench PRIVATE SPARSEFACE_DEFAULT_FACEMODEL="${SPARSEFACE_DEFAULT_FACEMODEL}")
