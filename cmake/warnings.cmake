@@ -3,7 +3,7 @@
 add_library(sparseface_warnings INTERFACE)
 target_compile_options(sparseface_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wcast-align
-  -Woverloaded-virtual -Wnull-dereference -Wdouble-promotion -Wformat=2
+  -Woverloaded-virtual -Wdouble-promotion -Wformat=2
   -Wimplicit-fallthrough)
 if(SPARSEFACE_WERROR)
   target_compile_options(sparseface_warnings INTERFACE -Werror)

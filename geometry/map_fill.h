@@ -19,23 +19,33 @@
 // samples at sample_spacing_mm, which is (pixel_mm / sample_spacing_mm)^2
 // (the kernel sums to 1, so weight is a local number of samples per pixel).
 // Past the last row of samples the weight falls off like a Gaussian edge, so
-// the fill stops within about one spacing of the face's outline, and it can
-// never reach past the kernel's radius (3 sigma, 1.6 spacings). A lone stray
-// point fills a disk of 1.1 sigma (2.2 mm) around itself. Inside the face one
-// missing sample leaves about 0.44 of the full weight at its centre and is
-// filled (at the default 0.3); a hole of two or more missing samples side by
-// side falls below it and stays a hole instead of being bridged with
-// invented surface. (A 0.75 mm jitter of the samples spreads the support
-// inside the face to 0.55..1.5; see the tests for these margins.)
+// the fill stops within about 1.3 spacings (5 mm) of the face's outline
+// (1 spacing on an exact lattice), and it can never reach past the kernel's
+// radius (3 sigma, 2.4 spacings). A lone stray point fills a disk of
+// 1.0 sigma (3 mm) around itself. Inside the face one missing sample leaves
+// about 0.70 of the full weight at its centre and a 2 x 2 block of them 0.36,
+// so both are filled (at the default 0.15); a hole three samples across
+// (0.10 at the centre of a 3 x 3 block) falls below it and keeps an unfilled
+// core instead of being bridged with invented surface. (A 0.75 mm jitter of
+// the samples spreads the support inside the face to 0.75..1.25, at those
+// holes to >= 0.67, >= 0.28 and <= 0.14; see the tests for these margins.)
 //
-// Why this method. The samples lie about one per 3.75 mm cell, close to a
-// lattice. A Gaussian with sigma about half that spacing (2 mm, 2.56 px at
-// 0.78 mm per pixel) averages 3 to 4 samples at every pixel and its weight
-// ripples by about 3% across an exact lattice, so the fill is smooth; it is a
-// fixed sequence of float operations, so the same frame gives the same map
-// bit for bit; and it is linear in time (a 256 x 256 depth map of a
-// 950-point frame takes 0.4 ms, a coordinate map 0.8 ms, on one core at
-// -O2). The alternatives are worse for this data: a Delaunay triangulation
+// Why this method. The samples lie about one per 3.75 mm cell. A Gaussian
+// with sigma 0.8 of that spacing (3 mm, 3.84 px at 0.78 mm per pixel)
+// averages about 8 samples (4 pi sigma^2 / spacing^2) at every pixel, so the
+// fill is smooth (on an exact lattice the weight would be flat but for the
+// rounding of the samples to pixels); it is a fixed sequence of float
+// operations, so the same frame gives the same map bit for bit; and it is
+// linear in time (a 256 x 256 depth map of a 950-point frame takes 0.6 ms, a
+// coordinate map 1.2 ms, on one core at -O2). The defaults were chosen on
+// real protocol frames, not on a lattice: those keep one point at random per
+// cell, so neighbours lie 0 to 7.5 mm apart, and over 20 of them (frame 0 of
+// the protocol sequences of identities 100000..100019) sigma 3 mm with
+// min_support 0.15 covers 97.0% of the dense scan's own filled mask of the
+// face's interior, with pixels valid outside that mask 0.066% of the
+// interior count, where 2 mm / 0.3 covered 88.9% (0),
+// 2.5 / 0.15 95.8% (0.006%), 3 / 0.2 95.5% (0.004%) and 3 / 0.1 98.5%
+// (0.49%). The alternatives are worse for this data: a Delaunay triangulation
 // with linear interpolation costs more (O(n log n) triangulation plus
 // rasterising every triangle) and bridges holes and concave outlines with
 // long thin triangles unless those are detected and cut, and
@@ -45,15 +55,17 @@
 // Accuracy: every filled point is a convex combination of measured points,
 // so on a plane the filled (x, y, z) lie on the plane exactly (up to float
 // rounding), and on a curved surface the average lies inside the curve by
-// about (spread of the averaged samples)^2 / (2 radius), 0.15 mm for an
-// 80 mm sphere. But a filled pixel's (x, y) is the weighted centroid of its
-// samples, not the pixel centre: inside the face it is off by up to about
-// 1 mm (sample jitter plus the pixel quantisation of the weights), at the
-// outline by up to 3 mm (all samples on one side). So a value read as "z at
-// the pixel centre", as a depth map is, carries an error of slope times that
-// offset: 0.25 mm on a plane sloping by 0.25, 1 mm where a sphere slopes by
-// 1.1. A first-order (local plane) normalized convolution would remove it at
-// about twice the cost.
+// about (spread of the averaged samples)^2 / (2 radius), 0.12 mm for an
+// 80 mm sphere facing the camera and 0.23 mm where it slopes by 1.1. But a
+// filled pixel's (x, y) is the weighted centroid of its samples, not the
+// pixel centre: more than a kernel radius inside the face it is off by up to
+// about 0.75 mm (sample jitter plus the pixel quantisation of the weights),
+// one spacing inside the outline by up to 1.4 mm, and on the filled rim past
+// the outline by up to 5.5 mm (all samples on one side). So a value read as
+// "z at the pixel centre", as a depth map is, carries an error of slope times
+// that offset: 0.3 mm on a plane sloping by 0.25, 1 mm where a sphere slopes
+// by 1.1. A first-order (local plane) normalized convolution would remove it
+// at about twice the cost.
 #pragma once
 
 #include <cstdint>
@@ -64,10 +76,10 @@ namespace sparseface {
 
 struct FillOptions {
   bool fill = true;                 // false: only the measured pixels are valid
-  float sigma_mm = 2.0f;            // Gaussian sigma, about half the sample spacing
+  float sigma_mm = 3.0f;            // Gaussian sigma, about 0.8 of the sample spacing (see above)
   float sample_spacing_mm = 3.75f;  // the sensor's sample spacing on the face
   // Fraction of a full neighbourhood's weight a pixel needs to be filled.
-  float min_support = 0.3f;
+  float min_support = 0.15f;
 };
 
 // Working buffers of the fill. Keep one next to a reused map so that the fill

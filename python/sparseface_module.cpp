@@ -25,7 +25,7 @@ struct MapParams {
   int size = 256;
   float extent_mm = 200.0f;
   bool fill = true;
-  float sigma_mm = 2.0f;
+  float sigma_mm = FillOptions{}.sigma_mm;
   MapGeometry geometry(const Eigen::Vector3f& center) const {
     MapGeometry g;
     g.width = g.height = size;

@@ -191,11 +191,19 @@ TEST(CoordinateMap, SparsePlaneFillLiesOnThePlaneAndCoversTheDisk) {
   EXPECT_LT(s.max_surface_error, 1e-3f);
   // The filled (x, y) is the weighted centroid of the samples, off the pixel
   // centre by the jitter (+-0.75 mm) and the pixel quantisation of the weights
-  // (+-0.39 mm) averaged over 3-4 samples: about 1 mm at worst (1.25 mm over
-  // ten seeds), 1.5 mm allowed. Read at the pixel centre, as a depth map is,
-  // the error is the slope (0.25) times that offset: 0.375 mm allowed.
+  // (+-0.39 mm) averaged over about 8 samples. Where the kernel (radius
+  // 3 sigma, 2.4 spacings) lies inside the disk, 3 spacings in, that is
+  // 0.73 mm at worst over ten seeds, 1 mm allowed. Nearer the outline the
+  // centroid leans inward, to the side that holds the samples: 1.2 mm here
+  // one spacing inside it (1.4 mm over ten seeds), 1.5 mm allowed. Read at
+  // the pixel centre, as a depth map is, the error is the slope (0.25) times
+  // that offset.
   EXPECT_LT(s.max_interior_offset, 1.5f);
   EXPECT_LT(s.max_center_depth_error, 0.25f * 1.5f);
+  const FillStats deep = fill_stats(map, g, plane_z, 0.0f, 0.0f, radius, radius - 3.0f * kSpacing);
+  print_stats("plane, 3 spacings inside", deep);
+  EXPECT_LT(deep.max_interior_offset, 1.0f);
+  EXPECT_LT(deep.max_center_depth_error, 0.25f * 1.0f);
 }
 
 // Distance of the filled points within `within` mm of the axis to the sphere.
@@ -225,74 +233,154 @@ TEST(CoordinateMap, SparseSphereFillIsCloseToTheSphere) {
   EXPECT_EQ(s.valid_far_outside, 0);
 
   // An average of points on a sphere lies inside it by about
-  // spread^2 / (2 R): (2 sigma^2 + jitter) / 160 mm ~ 0.1 mm; 0.3 mm allowed
-  // (0.16 mm at worst over ten seeds and jitter up to 1.2 mm).
+  // spread^2 / (2 R): (2 sigma^2 + jitter^2) / 160 mm ~ 0.12 mm facing the
+  // camera, more where it slopes and the samples spread wider along the
+  // surface than across the map (by 1 / cos, 1.5 at 60 mm): 0.22 mm here,
+  // 0.23 mm at worst over ten seeds (0.25 mm with a 1.2 mm jitter); 0.3 mm
+  // allowed.
   const float radial = max_radial_error(map, g, 60.0f);
   std::printf("[ measured ] sphere r<60: max | |p - c| - R | of filled points %.4f mm\n",
               static_cast<double>(radial));
   EXPECT_LT(radial, 0.3f);
 
-  // Read at the pixel centre: slope times the centroid offset (as on the
-  // plane, < 1.5 mm), so < 1.13 * 1.5 mm within 60 mm of the axis and
-  // < 0.6 * 1.5 mm within 40 mm.
-  EXPECT_LT(s.max_interior_offset, 1.5f);
-  EXPECT_LT(s.max_center_depth_error, 1.13f * 1.5f);
+  // Read at the pixel centre: slope times the centroid offset (< 1 mm this
+  // far, 4 spacings, inside the outline, as on the plane; 0.83 mm at worst
+  // over ten seeds) plus that shortfall inside the curve (< 0.3 mm), so
+  // < 1.13 * 1 + 0.3 mm within 60 mm of the axis (0.96 mm at worst over ten
+  // seeds) and < 0.6 * 1 + 0.3 mm within 40 mm (0.5 mm).
+  EXPECT_LT(s.max_interior_offset, 1.0f);
+  EXPECT_LT(s.max_center_depth_error, 1.13f * 1.0f + 0.3f);
   const FillStats inner = fill_stats(map, g, sphere_z, 0.0f, 0.0f, radius, 40.0f);
   print_stats("sphere r<40", inner);
-  EXPECT_LT(inner.max_center_depth_error, 0.6f * 1.5f);
+  EXPECT_LT(inner.max_center_depth_error, 0.6f * 1.0f + 0.3f);
 }
 
+// Holes cut out of the lattice by node: the node (i, j) sits at
+// (i, j) * kSpacing and its sample within the jitter (< half a spacing) of it.
+// These lie inside a disk of radius 60 mm around the origin, more than a
+// kernel radius (9.4 mm) apart, each given by its lowest node and its width in
+// samples; `centre` is the middle of the missing block.
+struct LatticeHole {
+  int i0, j0, width;
+  bool cuts(float x, float y) const {
+    const int i = static_cast<int>(std::lround(x / kSpacing)), j = static_cast<int>(std::lround(y / kSpacing));
+    return i >= i0 && i < i0 + width && j >= j0 && j < j0 + width;
+  }
+  Eigen::Vector2f centre() const {
+    const float half = 0.5f * static_cast<float>(width - 1);
+    return {(static_cast<float>(i0) + half) * kSpacing, (static_cast<float>(j0) + half) * kSpacing};
+  }
+};
+constexpr LatticeHole kDropout{4, 4, 1};     // one sample, at (15, 15)
+constexpr LatticeHole kPairHole{-6, 3, 2};   // 2 x 2 samples, centred at (-20.6, 13.1)
+constexpr LatticeHole kTripleHole{7, -5, 3};  // 3 x 3 samples, centred at (30, -15)
+
+bool outside_lattice_holes(float x, float y) {
+  return !kDropout.cuts(x, y) && !kPairHole.cuts(x, y) && !kTripleHole.cuts(x, y);
+}
+
+// The support (weight / full weight) at the default threshold, measured on
+// jittered lattices: its range inside the face, at the centre of holes of 1,
+// 2 and 3 missing samples across, and past the outline. Over 40 seeds: inside
+// 0.75..1.25 (0.87..1.14 on the exact lattice, whose ripple comes from
+// rounding the samples to pixels), at one missing sample >= 0.67 (0.70
+// exact), 2 x 2 >= 0.28 (0.36), 3 x 3 <= 0.14 (0.10), beyond 1.5 spacings
+// outside <= 0.093 (0.044).
 TEST(CoordinateMap, SupportMarginsOfTheDefaultThreshold) {
   const MapGeometry g = test_geometry();
   const FillOptions options;
   const float full = (g.pixel_mm / options.sample_spacing_mm) * (g.pixel_mm / options.sample_spacing_mm);
-  const auto keep = [](float x, float y) { return std::hypot(x - 15.0f, y - 15.0f) > 1.5f; };
-  float interior_min = 1e9f, interior_max = 0.0f, dropout = 1e9f, outside_max = 0.0f;
+  float interior_min = 1e9f, interior_max = 0.0f, outside_max = 0.0f;
+  float dropout = 1e9f, pair_hole = 1e9f, triple_hole = 0.0f;
   for (std::uint32_t seed = 20; seed < 25; ++seed) {
     CoordinateMap map;
     FillScratch scratch;
-    make_coordinate_map(sample_disk(plane_z, 0.0f, 0.0f, 60.0f, seed, keep), g, options, map, scratch);
+    make_coordinate_map(sample_disk(plane_z, 0.0f, 0.0f, 60.0f, seed), g, options, map, scratch);
     for (int row = 0; row < map.height; ++row) {
       for (int col = 0; col < map.width; ++col) {
         const Eigen::Vector2f c = pixel_center({row, col}, g);
         const float support = scratch.weight[map.index(row, col)] / full;
         const float r = std::hypot(c.x(), c.y());
-        if (r < 55.0f && std::hypot(c.x() - 15.0f, c.y() - 15.0f) > kSpacing) {
+        if (r < 55.0f) {
           interior_min = std::min(interior_min, support);
           interior_max = std::max(interior_max, support);
         }
-        if (r > 60.0f + kSpacing) outside_max = std::max(outside_max, support);
+        if (r > 60.0f + 1.5f * kSpacing) outside_max = std::max(outside_max, support);
       }
     }
-    const Pixel hole = *project_to_pixel({15.0f, 15.0f, 0.0f}, g);
-    dropout = std::min(dropout, scratch.weight[map.index(hole.row, hole.col)] / full);
+
+    make_coordinate_map(sample_disk(plane_z, 0.0f, 0.0f, 60.0f, seed, outside_lattice_holes), g, options, map,
+                        scratch);
+    const auto support_at = [&](const LatticeHole& hole) {
+      const Pixel p = *project_to_pixel({hole.centre().x(), hole.centre().y(), 0.0f}, g);
+      return scratch.weight[map.index(p.row, p.col)] / full;
+    };
+    dropout = std::min(dropout, support_at(kDropout));
+    pair_hole = std::min(pair_hole, support_at(kPairHole));
+    triple_hole = std::max(triple_hole, support_at(kTripleHole));
   }
-  std::printf("[ measured ] support: interior %.3f..%.3f, at a single dropout >= %.3f, "
-              "beyond 1 spacing outside <= %.3f (threshold %.2f)\n",
+  std::printf("[ measured ] support: interior %.3f..%.3f, at the centre of a hole of 1 sample >= %.3f, "
+              "2 x 2 >= %.3f, 3 x 3 <= %.3f, beyond 1.5 spacings outside <= %.3f (threshold %.2f)\n",
               static_cast<double>(interior_min), static_cast<double>(interior_max), static_cast<double>(dropout),
-              static_cast<double>(outside_max), static_cast<double>(options.min_support));
-  EXPECT_GT(interior_min, 1.5f * options.min_support);
+              static_cast<double>(pair_hole), static_cast<double>(triple_hole), static_cast<double>(outside_max),
+              static_cast<double>(options.min_support));
+  // The face's interior is far above the threshold, so the sparser patches of
+  // a real frame (one point at random per cell) still fill.
+  EXPECT_GT(interior_min, 4.0f * options.min_support);
+  // Holes up to two samples across are bridged, three across are not.
   EXPECT_GT(dropout, options.min_support);
+  EXPECT_GT(pair_hole, options.min_support);
+  EXPECT_LT(triple_hole, options.min_support);
+  // The fill stops within 1.5 spacings of the outline.
   EXPECT_LT(outside_max, options.min_support);
 }
 
-TEST(CoordinateMap, SingleDropoutIsFilledButABigHoleIsNot) {
+TEST(CoordinateMap, SmallHolesAreFilledOnTheSurfaceButBigHolesAreNot) {
   const MapGeometry g = test_geometry();
-  // One sample missing at (15, 15) (a lattice node); nothing within 10 mm of (-30, -20).
+  // The lattice holes above, and nothing within 10 mm of (-30, -20).
   const auto keep = [](float x, float y) {
-    return std::hypot(x - 15.0f, y - 15.0f) > 1.5f && std::hypot(x + 30.0f, y + 20.0f) > 10.0f;
+    return outside_lattice_holes(x, y) && std::hypot(x + 30.0f, y + 20.0f) > 10.0f;
   };
   const std::vector<Eigen::Vector3f> points = sample_disk(plane_z, 0.0f, 0.0f, 70.0f, 13, keep);
   const CoordinateMap map = make_coordinate_map(points, g);
-  const auto valid_at = [&](float x, float y) {
-    const Pixel p = *project_to_pixel({x, y, 0.0f}, g);
+  const auto pixel_at = [&](const Eigen::Vector2f& xy) { return *project_to_pixel({xy.x(), xy.y(), 0.0f}, g); };
+  const auto valid_at = [&](const Eigen::Vector2f& xy) {
+    const Pixel p = pixel_at(xy);
     return map.mask[map.index(p.row, p.col)] != 0;
   };
-  EXPECT_TRUE(valid_at(15.0f, 15.0f));
-  // The hole's middle stays a hole; its rim (2 mm inside the edge) may fill.
-  for (const float dx : {-4.0f, 0.0f, 4.0f}) {
-    for (const float dy : {-4.0f, 0.0f, 4.0f}) EXPECT_FALSE(valid_at(-30.0f + dx, -20.0f + dy)) << dx << " " << dy;
+
+  // One and two missing samples across are filled, with points on the plane
+  // (a convex combination of its points) near the pixel centre (< 1 mm, as
+  // inside the face), so a depth read there is off by the slope (0.25) times
+  // that at most.
+  for (const LatticeHole& hole : {kDropout, kPairHole}) {
+    ASSERT_TRUE(valid_at(hole.centre())) << hole.width;
+    const Pixel p = pixel_at(hole.centre());
+    const std::size_t i = map.index(p.row, p.col);
+    ASSERT_EQ(map.measured[i], 0);
+    const Eigen::Vector2f c = pixel_center(p, g);
+    const float x = map.x[i] + g.center.x(), y = map.y[i] + g.center.y(), z = map.z[i] + g.center.z();
+    EXPECT_LT(std::abs(z - plane_z(x, y)), 1e-3f) << hole.width;
+    EXPECT_LT(std::hypot(x - c.x(), y - c.y()), 1.0f) << hole.width;
+    EXPECT_LT(std::abs(z - plane_z(c.x(), c.y())), 0.25f * 1.0f) << hole.width;
   }
+  // Three missing samples across (15 mm between the samples around it) keep
+  // an unfilled core: its centre, and over 40 seeds at least 1 mm around it
+  // (1.8 mm on the exact lattice).
+  EXPECT_FALSE(valid_at(kTripleHole.centre()));
+  // A 20 mm hole fills about 5 mm in from its rim, as the fill passes the
+  // outline; no pixel within 4 mm of its centre fills (4.8 mm over 40 seeds,
+  // 6.4 mm on the exact lattice).
+  int core = 0;
+  for (int row = 0; row < map.height; ++row) {
+    for (int col = 0; col < map.width; ++col) {
+      const Eigen::Vector2f c = pixel_center({row, col}, g);
+      if (std::hypot(c.x() + 30.0f, c.y() + 20.0f) >= 4.0f) continue;
+      ++core;
+      EXPECT_EQ(map.mask[map.index(row, col)], 0) << row << " " << col;
+    }
+  }
+  EXPECT_GT(core, 60);  // pi (4 / 0.78)^2 = 82 pixels
 }
 
 TEST(CoordinateMap, NearestPointWinsACollision) {
@@ -327,17 +415,23 @@ TEST(CoordinateMap, PointsOutsideTheMapAndNonFinitePointsAreDropped) {
   EXPECT_EQ(std::count(map.measured.begin(), map.measured.end(), 1), 1);
   const Pixel p = *project_to_pixel(points.back(), g);
   EXPECT_EQ(map.z[map.index(p.row, p.col)], 0.0f);
-  // A lone point carries 0.56 of a full neighbourhood's weight at its own
-  // pixel, so it fills a small disk (weight >= 0.3 within 1.1 sigma, 2.2 mm)
-  // and nothing farther than 0.6 spacings away.
+  // A lone point carries 0.25 of a full neighbourhood's weight at its own
+  // pixel (1 / (2 pi sigma^2) per pixel against one sample per spacing^2), so
+  // it fills the small disk where that Gaussian stays >= 0.15, within
+  // sigma sqrt(2 ln(0.25 / 0.15)) = 1.0 sigma (3 mm, 0.8 spacings): exactly
+  // the 45 pixels whose centres lie within 3 mm of its pixel's, none beyond.
+  const float sigma_mm = FillOptions{}.sigma_mm;
+  int wrong = 0;
   for (int row = 0; row < map.height; ++row) {
     for (int col = 0; col < map.width; ++col) {
+      const float d = std::hypot(static_cast<float>(row - p.row), static_cast<float>(col - p.col)) * g.pixel_mm;
+      if ((map.mask[map.index(row, col)] != 0) != (d <= sigma_mm)) ++wrong;
       if (map.mask[map.index(row, col)] == 0) continue;
-      EXPECT_LE(std::hypot(static_cast<float>(row - p.row), static_cast<float>(col - p.col)) * g.pixel_mm, 0.6f * kSpacing) << row << " " << col;
       EXPECT_EQ(map.z[map.index(row, col)], 0.0f);  // the average of one point is that point
     }
   }
-  EXPECT_GT(std::count(map.mask.begin(), map.mask.end(), 1), 1);
+  EXPECT_EQ(wrong, 0);
+  EXPECT_EQ(std::count(map.mask.begin(), map.mask.end(), 1), 45);
 
   const CoordinateMap empty = make_coordinate_map({}, g);
   EXPECT_EQ(std::count(empty.mask.begin(), empty.mask.end(), 1), 0);
