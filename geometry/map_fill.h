@@ -19,16 +19,16 @@
 // samples at sample_spacing_mm, which is (pixel_mm / sample_spacing_mm)^2
 // (the kernel sums to 1, so weight is a local number of samples per pixel).
 // Past the last row of samples the weight falls off like a Gaussian edge, so
-// the fill stops within about 1.3 spacings (5 mm) of the face's outline
-// (1 spacing on an exact lattice), and it can never reach past the kernel's
-// radius (3 sigma, 2.4 spacings). A lone stray point fills a disk of
-// 1.0 sigma (3 mm) around itself. Inside the face one missing sample leaves
-// about 0.70 of the full weight at its centre and a 2 x 2 block of them 0.36,
-// so both are filled (at the default 0.15); a hole three samples across
-// (0.10 at the centre of a 3 x 3 block) falls below it and keeps an unfilled
-// core instead of being bridged with invented surface. (A 0.75 mm jitter of
-// the samples spreads the support inside the face to 0.75..1.25, at those
-// holes to >= 0.67, >= 0.28 and <= 0.14; see the tests for these margins.)
+// the fill stops within about one spacing of the outermost samples
+// and it can never reach past the kernel's
+// radius (3 sigma, 2.4 spacings). A lone stray point carries 0.25 of a full
+// neighbourhood at its own pixel, below the default 0.3, so it spreads into
+// nothing. Inside the face one missing sample leaves about 0.70 of the full
+// weight at its centre and is filled; a 2 x 2 block of them (0.30..0.36)
+// sits at the threshold; a hole three samples across (0.10 at the centre of
+// a 3 x 3 block) keeps an unfilled core instead of being bridged with
+// invented surface. (A 0.75 mm jitter of the samples spreads the support
+// inside the face to 0.75..1.25; see the tests for these margins.)
 //
 // Why this method. The samples lie about one per 3.75 mm cell. A Gaussian
 // with sigma 0.8 of that spacing (3 mm, 3.84 px at 0.78 mm per pixel)
@@ -39,13 +39,14 @@
 // linear in time (a 256 x 256 depth map of a 950-point frame takes 0.6 ms, a
 // coordinate map 1.2 ms, on one core at -O2). The defaults were chosen on
 // real protocol frames, not on a lattice: those keep one point at random per
-// cell, so neighbours lie 0 to 7.5 mm apart, and over 20 of them (frame 0 of
-// the protocol sequences of identities 100000..100019) sigma 3 mm with
-// min_support 0.15 covers 97.0% of the dense scan's own filled mask of the
-// face's interior, with pixels valid outside that mask 0.066% of the
-// interior count, where 2 mm / 0.3 covered 88.9% (0),
-// 2.5 / 0.15 95.8% (0.006%), 3 / 0.2 95.5% (0.004%) and 3 / 0.1 98.5%
-// (0.49%). The alternatives are worse for this data: a Delaunay triangulation
+// cell, so neighbours lie 0 to 7.5 mm apart. Over 20 of them (frame 0 of the
+// protocol sequences of identities 100000..100019), against the face's exact
+// footprint (the dense scan's measured pixels), sigma 3 mm with min_support
+// 0.3 covers 99.7% of the face and spills onto 8.2% of its area outside it, a
+// ring about 1.7 mm wide: half the cell an outline sample stands for.
+// Other choices: 2 mm / 0.3 96.6% covered, 6.9% spilled; 3 / 0.5 94.5%, 3.7%;
+// 3 / 0.15 99.99%, 13%; 2.5 / 0.3 99.3%, 7.7%. The alternatives are worse
+// for this data: a Delaunay triangulation
 // with linear interpolation costs more (O(n log n) triangulation plus
 // rasterising every triangle) and bridges holes and concave outlines with
 // long thin triangles unless those are detected and cut, and
@@ -79,7 +80,7 @@ struct FillOptions {
   float sigma_mm = 3.0f;            // Gaussian sigma, about 0.8 of the sample spacing (see above)
   float sample_spacing_mm = 3.75f;  // the sensor's sample spacing on the face
   // Fraction of a full neighbourhood's weight a pixel needs to be filled.
-  float min_support = 0.15f;
+  float min_support = 0.3f;
 };
 
 // Working buffers of the fill. Keep one next to a reused map so that the fill

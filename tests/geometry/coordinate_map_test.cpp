@@ -326,10 +326,11 @@ TEST(CoordinateMap, SupportMarginsOfTheDefaultThreshold) {
               static_cast<double>(options.min_support));
   // The face's interior is far above the threshold, so the sparser patches of
   // a real frame (one point at random per cell) still fill.
-  EXPECT_GT(interior_min, 4.0f * options.min_support);
-  // Holes up to two samples across are bridged, three across are not.
+  EXPECT_GT(interior_min, 2.0f * options.min_support);
+  // A one-sample hole is bridged, three across are not; two across sit at
+  // the threshold (0.30 at worst over these seeds), bridged or not by chance.
   EXPECT_GT(dropout, options.min_support);
-  EXPECT_GT(pair_hole, options.min_support);
+  EXPECT_GT(pair_hole, 0.5f * options.min_support);
   EXPECT_LT(triple_hole, options.min_support);
   // The fill stops within 1.5 spacings of the outline.
   EXPECT_LT(outside_max, options.min_support);
@@ -349,11 +350,11 @@ TEST(CoordinateMap, SmallHolesAreFilledOnTheSurfaceButBigHolesAreNot) {
     return map.mask[map.index(p.row, p.col)] != 0;
   };
 
-  // One and two missing samples across are filled, with points on the plane
+  // A missing sample is filled, with points on the plane
   // (a convex combination of its points) near the pixel centre (< 1 mm, as
   // inside the face), so a depth read there is off by the slope (0.25) times
   // that at most.
-  for (const LatticeHole& hole : {kDropout, kPairHole}) {
+  for (const LatticeHole& hole : {kDropout}) {
     ASSERT_TRUE(valid_at(hole.centre())) << hole.width;
     const Pixel p = pixel_at(hole.centre());
     const std::size_t i = map.index(p.row, p.col);
@@ -416,22 +417,28 @@ TEST(CoordinateMap, PointsOutsideTheMapAndNonFinitePointsAreDropped) {
   const Pixel p = *project_to_pixel(points.back(), g);
   EXPECT_EQ(map.z[map.index(p.row, p.col)], 0.0f);
   // A lone point carries 0.25 of a full neighbourhood's weight at its own
-  // pixel (1 / (2 pi sigma^2) per pixel against one sample per spacing^2), so
-  // it fills the small disk where that Gaussian stays >= 0.15, within
-  // sigma sqrt(2 ln(0.25 / 0.15)) = 1.0 sigma (3 mm, 0.8 spacings): exactly
-  // the 45 pixels whose centres lie within 3 mm of its pixel's, none beyond.
-  const float sigma_mm = FillOptions{}.sigma_mm;
+  // pixel (1 / (2 pi sigma^2) per pixel against one sample per spacing^2):
+  // below the default threshold (0.3), so a stray point spreads into nothing
+  // but its own measured pixel.
+  EXPECT_EQ(std::count(map.mask.begin(), map.mask.end(), 1), 1);
+  // With a threshold of 0.15 it fills the disk where that Gaussian stays
+  // >= 0.15, within sigma sqrt(2 ln(0.25 / 0.15)) = 1.0 sigma (3 mm):
+  // exactly the 45 pixels whose centres lie within 3 mm of its pixel's.
+  FillOptions lenient;
+  lenient.min_support = 0.15f;
+  const CoordinateMap spread = make_coordinate_map(points, g, lenient);
+  const float sigma_mm = lenient.sigma_mm;
   int wrong = 0;
-  for (int row = 0; row < map.height; ++row) {
-    for (int col = 0; col < map.width; ++col) {
+  for (int row = 0; row < spread.height; ++row) {
+    for (int col = 0; col < spread.width; ++col) {
       const float d = std::hypot(static_cast<float>(row - p.row), static_cast<float>(col - p.col)) * g.pixel_mm;
-      if ((map.mask[map.index(row, col)] != 0) != (d <= sigma_mm)) ++wrong;
-      if (map.mask[map.index(row, col)] == 0) continue;
-      EXPECT_EQ(map.z[map.index(row, col)], 0.0f);  // the average of one point is that point
+      if ((spread.mask[spread.index(row, col)] != 0) != (d <= sigma_mm)) ++wrong;
+      if (spread.mask[spread.index(row, col)] == 0) continue;
+      EXPECT_EQ(spread.z[spread.index(row, col)], 0.0f);  // the average of one point is that point
     }
   }
   EXPECT_EQ(wrong, 0);
-  EXPECT_EQ(std::count(map.mask.begin(), map.mask.end(), 1), 45);
+  EXPECT_EQ(std::count(spread.mask.begin(), spread.mask.end(), 1), 45);
 
   const CoordinateMap empty = make_coordinate_map({}, g);
   EXPECT_EQ(std::count(empty.mask.begin(), empty.mask.end(), 1), 0);
