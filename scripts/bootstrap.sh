@@ -21,7 +21,9 @@ packages=(
   build-essential cmake ninja-build pkg-config git
   # geometry, I/O, options
   libeigen3-dev libnanoflann-dev nlohmann-json3-dev libcli11-dev
-  libpng-dev zlib1g-dev libsodium-dev
+  libpng-dev zlib1g-dev libsodium-dev libtomlplusplus-dev
+  # capture: OpenCV StereoSGBM/StereoBM as the comparison for the speckle decoder
+  libopencv-calib3d-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # Python bindings (Debian's interpreter, /usr/bin/python3)

@@ -82,6 +82,7 @@ DenseScan render_dense_scan(const RenderMesh& mesh, const PinholeCamera& camera)
       scan.pixel_i.push_back(i);
       scan.pixel_j.push_back(j);
       scan.surface.push_back(mesh.surface[static_cast<std::size_t>(owner[px])]);
+      scan.triangle.push_back(static_cast<std::uint32_t>(owner[px]));
     }
   }
   return scan;

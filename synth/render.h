@@ -33,6 +33,7 @@ struct DenseScan {
   std::vector<std::int32_t> pixel_i;  // column from the principal point
   std::vector<std::int32_t> pixel_j;  // row from the principal point
   std::vector<Surface> surface;
+  std::vector<std::uint32_t> triangle;  // the mesh triangle each point lies on
 
   std::size_t size() const { return points.size(); }
 };

@@ -14,7 +14,7 @@ function(sparseface_test name)
 endfunction()
 
 # One test binary per component: tests/<component>/*_test.cpp.
-foreach(component geometry io synth apps)
+foreach(component geometry io synth capture apps)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${component}/*_test.cpp)
   if(sources AND TARGET sparseface_${component})
     sparseface_test(${component}_tests SOURCES ${sources} LIBS sparseface_${component})

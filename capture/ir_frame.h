@@ -1,0 +1,44 @@
+// IrFrame: one raw mono image from the IR camera of the depth module, the
+// type the capture stage hands to the speckle decoder. It follows the design
+// card's rule for types that cross a boundary: fixed capacity, trivially
+// copyable, versioned, a sequence number and a steady-clock timestamp.
+// Instead of a checksum over 600 kB of pixels on the hot path it carries a
+// validity flag set by the source; files of frames (recordings) are
+// checksummed per frame by io/.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <type_traits>
+
+namespace sparseface {
+
+inline constexpr std::uint32_t kIrFrameVersion = 1;
+inline constexpr std::uint32_t kIrFrameMaxWidth = 1280;
+inline constexpr std::uint32_t kIrFrameMaxHeight = 800;
+
+enum class IrFrameCheck : std::uint8_t { kOk = 0, kBadVersion, kBadSize, kBadBitDepth, kNotValid, kPixelOverflow };
+const char* to_string(IrFrameCheck check);
+
+struct IrFrame {
+  std::uint32_t version = kIrFrameVersion;
+  std::uint32_t width = 0;             // pixels, <= kIrFrameMaxWidth
+  std::uint32_t height = 0;            // pixels, <= kIrFrameMaxHeight
+  std::uint32_t bits_per_pixel = 10;   // 8 or 10: pixel values are < 2^bits
+  std::uint64_t sequence_number = 0;
+  std::int64_t capture_time_ns = 0;    // steady clock
+  std::uint32_t sensor_id = 0;
+  std::uint32_t valid = 0;             // 1 once the source filled the frame completely
+  // Row-major, width * height used, row stride = width.
+  std::uint16_t pixels[kIrFrameMaxWidth * kIrFrameMaxHeight];
+
+  std::uint16_t at(std::uint32_t x, std::uint32_t y) const { return pixels[y * width + x]; }
+};
+static_assert(std::is_trivially_copyable_v<IrFrame>);
+static_assert(std::is_standard_layout_v<IrFrame>);
+
+// Checks the header (and, when `scan_pixels`, that no pixel exceeds the bit
+// depth); never trusts the input.
+IrFrameCheck check(const IrFrame& frame, bool scan_pixels = false);
+
+}  // namespace sparseface
