@@ -32,6 +32,7 @@ find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
 find_path(NANOFLANN_INCLUDE_DIR nanoflann.hpp REQUIRED)
+include(cmake/opencv_stereo.cmake)
 
 enable_testing()
 find_package(GTest REQUIRED)

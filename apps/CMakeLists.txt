@@ -5,11 +5,14 @@ add_library(sparseface_apps
   previews.cpp
   cmd_gen.cpp
   cmd_demo.cpp
+  cmd_eval.cpp
+  eval_sensor.cpp
+  opencv_stereo.cpp
 )
 target_include_directories(sparseface_apps PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sparseface_apps
-  PUBLIC sparseface_synth sparseface_io CLI11::CLI11
-  PRIVATE sparseface_warnings nlohmann_json::nlohmann_json Threads::Threads)
+  PUBLIC sparseface_synth sparseface_io sparseface_capture CLI11::CLI11
+  PRIVATE sparseface_warnings nlohmann_json::nlohmann_json Threads::Threads sparseface_opencv_stereo)
 
 add_executable(sparseface main.cpp)
 target_compile_definitions(sparseface PRIVATE SPARSEFACE_VERSION="${PROJECT_VERSION}")

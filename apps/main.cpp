@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "apps/cmd_demo.h"
+#include "apps/cmd_eval.h"
 #include "apps/cmd_gen.h"
 #include "apps/options.h"
 
@@ -14,6 +15,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   int exit_code = kExitOk;
   add_demo_command(app, exit_code);
+  add_eval_command(app, exit_code);
   add_gen_command(app, exit_code);
   try {
     app.parse(argc, argv);

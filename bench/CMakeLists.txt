@@ -5,3 +5,7 @@ find_package(benchmark REQUIRED)
 add_executable(synth_bench synth_bench.cpp)
 target_link_libraries(synth_bench PRIVATE sparseface_synth sparseface_warnings benchmark::benchmark)
 target_compile_definitions(synth_bench PRIVATE SPARSEFACE_DEFAULT_FACEMODEL="${SPARSEFACE_DEFAULT_FACEMODEL}")
+
+# Speckle decoding (capture/decode) of a simulated frame.
+add_executable(capture_bench capture_bench.cpp)
+target_link_libraries(capture_bench PRIVATE sparseface_capture sparseface_warnings benchmark::benchmark)

@@ -1,6 +1,5 @@
 # Capture: sensor sources, the simulated structured-light module (sim/) and
 # the speckle decoder (decode/).
-find_package(OpenCV 4 QUIET COMPONENTS core imgproc calib3d)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 
 file(GLOB capture_sources CONFIGURE_DEPENDS

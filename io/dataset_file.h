@@ -1,6 +1,7 @@
-// Dataset files: SequenceRecord or PairRecord values (synth/records.h) in a
-// versioned, checksummed, little-endian binary format, written and read one
-// record at a time. The layout is in io/FORMAT.md.
+// Dataset files: SequenceRecord or PairRecord values (synth/records.h), or
+// raw IR frames (capture/ir_frame.h, "recordings"), in a versioned,
+// checksummed, little-endian binary format, written and read one record at a
+// time. The layout is in io/FORMAT.md.
 //
 // Writing goes to "<path>.partial", renamed to <path> only by close(), so an
 // interrupted job never leaves a file that looks complete. The same records
@@ -11,10 +12,13 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <optional>
 #include <span>
 #include <vector>
 
+// Only the header-only struct: capture links io, not the other way round.
+#include "capture/ir_frame.h"
 #include "common/result.h"
 #include "synth/records.h"
 
@@ -24,6 +28,7 @@ namespace sparseface {
 enum class DatasetKind : std::uint32_t {
   kSequences = 1,
   kPairs = 2,
+  kIrFrames = 3,  // a recording: raw IR frames in capture order
 };
 const char* to_string(DatasetKind kind);
 
@@ -44,6 +49,10 @@ class DatasetWriter {
   // the writer stays usable.
   Status append(const SequenceRecord& record);
   Status append(const PairRecord& record);
+  // An IR frame must pass what check(frame, true) checks (capture/ir_frame.h):
+  // current version, 1..capacity width and height, 8 or 10 bits, valid == 1,
+  // every used pixel below 2^bits. Pixels past width * height are not written.
+  Status append(const IrFrame& frame);
 
   // Writes the trailer, flushes and renames "<path>.partial" to <path>.
   Status close();
@@ -87,6 +96,10 @@ class DatasetReader {
   // kInvalidArgument and leaves the reader where it was.
   Result<bool> next(SequenceRecord& out);
   Result<bool> next(PairRecord& out);
+  // Fills every field of `out`: version and valid = 1 as the writer required
+  // them, the pixels past width * height zero, so a frame reads back exactly
+  // (every byte of the struct) as a zero-initialised frame that was written.
+  Result<bool> next(IrFrame& out);
 
  private:
   DatasetReader(std::filesystem::path path, std::ifstream file, std::uint64_t file_size,
@@ -117,5 +130,8 @@ Result<std::vector<SequenceRecord>> read_all_sequences(const std::filesystem::pa
 Result<std::vector<PairRecord>> read_all_pairs(const std::filesystem::path& path);
 Status write_sequences(const std::filesystem::path& path, std::span<const SequenceRecord> records);
 Status write_pairs(const std::filesystem::path& path, std::span<const PairRecord> records);
+// IrFrame is about 2 MB, so whole recordings are held one allocation per frame.
+Result<std::vector<std::unique_ptr<IrFrame>>> read_all_ir_frames(const std::filesystem::path& path);
+Status write_ir_frames(const std::filesystem::path& path, std::span<const std::unique_ptr<IrFrame>> frames);
 
 }  // namespace sparseface

@@ -83,7 +83,8 @@ Result<DatasetReader> DatasetReader::open(const std::filesystem::path& path) {
                                           ", computed " + hex(crc) + ")"};
   }
   if (kind != static_cast<std::uint32_t>(DatasetKind::kSequences) &&
-      kind != static_cast<std::uint32_t>(DatasetKind::kPairs)) {
+      kind != static_cast<std::uint32_t>(DatasetKind::kPairs) &&
+      kind != static_cast<std::uint32_t>(DatasetKind::kIrFrames)) {
     return Error{ErrorCode::kCorrupt, name + ": byte 12: unknown dataset kind " + std::to_string(kind)};
   }
   return DatasetReader(path, std::move(file), size, static_cast<DatasetKind>(kind));
@@ -101,6 +102,14 @@ Result<bool> DatasetReader::next(PairRecord& out) {
   Result<bool> more = next_payload(DatasetKind::kPairs);
   if (!more || !*more) return more;
   if (Status s = io_detail::decode_pair(payload_, out); !s) return fail(s.error().code, s.error().message);
+  ++records_;
+  return true;
+}
+
+Result<bool> DatasetReader::next(IrFrame& out) {
+  Result<bool> more = next_payload(DatasetKind::kIrFrames);
+  if (!more || !*more) return more;
+  if (Status s = io_detail::decode_ir_frame(payload_, out); !s) return fail(s.error().code, s.error().message);
   ++records_;
   return true;
 }

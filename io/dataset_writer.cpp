@@ -35,7 +35,7 @@ DatasetWriter::DatasetWriter(std::filesystem::path path, std::filesystem::path p
     : path_(std::move(path)), partial_path_(std::move(partial_path)), kind_(kind), file_(std::move(file)) {}
 
 Result<DatasetWriter> DatasetWriter::create(const std::filesystem::path& path, DatasetKind kind) {
-  if (kind != DatasetKind::kSequences && kind != DatasetKind::kPairs) {
+  if (kind != DatasetKind::kSequences && kind != DatasetKind::kPairs && kind != DatasetKind::kIrFrames) {
     return Error{ErrorCode::kInvalidArgument,
                  path.string() + ": unknown dataset kind " + std::to_string(static_cast<std::uint32_t>(kind))};
   }
@@ -68,6 +68,13 @@ Status DatasetWriter::append(const PairRecord& record) {
   if (Status s = check_can_append(DatasetKind::kPairs); !s) return s;
   payload_.clear();
   if (Status s = io_detail::encode_pair(record, payload_); !s) return refuse(s.error());
+  return write_record();
+}
+
+Status DatasetWriter::append(const IrFrame& frame) {
+  if (Status s = check_can_append(DatasetKind::kIrFrames); !s) return s;
+  payload_.clear();
+  if (Status s = io_detail::encode_ir_frame(frame, payload_); !s) return refuse(s.error());
   return write_record();
 }
 

@@ -1,6 +1,8 @@
 #include "io/record_codec.h"
 
 #include <cmath>
+#include <cstring>
+#include <iterator>
 #include <string>
 
 #include "io/byte_codec.h"
@@ -134,6 +136,31 @@ Status expect_end(const ByteReader& in) {
   return ok_status();
 }
 
+
+// IR frames (FORMAT.md, "IR frame record"): a 32-byte header, then the
+// width * height used pixels row by row, 1 byte each at 8 bits, u16 LE at 10.
+constexpr std::size_t kIrHeaderBytes = 8 + 8 + 4 + 4 + 4 + 4;
+
+std::size_t ir_bytes_per_pixel(std::uint32_t bits) { return bits == 8 ? 1 : 2; }
+
+// What check(frame, true) in capture/ir_frame.cpp checks about the header,
+// as text, or nullptr when the header is fine. Reimplemented here because io
+// does not link capture; RecordingCodec.WriterAgreesWithCheck
+// (tests/capture/recording_replay_test.cpp) pins the two to the same rules.
+const char* ir_header_problem(std::uint32_t width, std::uint32_t height, std::uint32_t bits) {
+  if (width == 0 || height == 0 || width > kIrFrameMaxWidth || height > kIrFrameMaxHeight) {
+    return "width or height out of range";
+  }
+  if (bits != 8 && bits != 10) return "bits per pixel must be 8 or 10";
+  return nullptr;
+}
+
+std::string ir_size_text(std::uint32_t width, std::uint32_t height, std::uint32_t bits) {
+  return std::to_string(width) + " x " + std::to_string(height) + " at " + std::to_string(bits) +
+         " bits (capacity " + std::to_string(kIrFrameMaxWidth) + " x " + std::to_string(kIrFrameMaxHeight) +
+         ", 8 or 10 bits)";
+}
+
 }  // namespace
 
 Status encode_sequence(const SequenceRecord& record, std::vector<std::uint8_t>& out) {
@@ -222,6 +249,103 @@ Status decode_pair(std::span<const std::uint8_t> payload, PairRecord& out) {
   if (!finite(out.centroid)) return corrupt(in, "centroid has a non-finite value");
   if (!finite(out.truth)) return corrupt(in, "ground-truth transform has a non-finite value");
   return expect_end(in);
+}
+
+Status encode_ir_frame(const IrFrame& frame, std::vector<std::uint8_t>& out) {
+  if (frame.version != kIrFrameVersion) {
+    return invalid("IR frame version " + std::to_string(frame.version) + ", this build writes version " +
+                   std::to_string(kIrFrameVersion));
+  }
+  if (const char* problem = ir_header_problem(frame.width, frame.height, frame.bits_per_pixel)) {
+    return invalid(std::string("IR frame ") + problem + ": " +
+                   ir_size_text(frame.width, frame.height, frame.bits_per_pixel));
+  }
+  if (frame.valid != 1) return invalid("IR frame not marked valid by its source (valid = " +
+                                       std::to_string(frame.valid) + ")");
+  const std::size_t n = std::size_t{frame.width} * frame.height;
+  const std::uint32_t limit = 1u << frame.bits_per_pixel;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (frame.pixels[i] >= limit) {
+      return invalid("IR frame pixel (" + std::to_string(i % frame.width) + ", " +
+                     std::to_string(i / frame.width) + ") is " + std::to_string(frame.pixels[i]) +
+                     ", over the " + std::to_string(frame.bits_per_pixel) + "-bit depth");
+    }
+  }
+
+  const std::size_t start = out.size();
+  out.reserve(start + kIrHeaderBytes + n * ir_bytes_per_pixel(frame.bits_per_pixel));
+  ByteWriter w(out);
+  w.u64(frame.sequence_number);
+  w.i64(frame.capture_time_ns);
+  w.u32(frame.sensor_id);
+  w.u32(frame.width);
+  w.u32(frame.height);
+  w.u32(frame.bits_per_pixel);
+  // The pixels go in one resize rather than a push_back each: a VGA frame is
+  // 300,000 of them.
+  const std::size_t at = out.size();
+  if (frame.bits_per_pixel == 8) {
+    out.resize(at + n);
+    for (std::size_t i = 0; i < n; ++i) out[at + i] = static_cast<std::uint8_t>(frame.pixels[i]);
+  } else {
+    out.resize(at + 2 * n);
+    for (std::size_t i = 0; i < n; ++i) {
+      out[at + 2 * i] = static_cast<std::uint8_t>(frame.pixels[i]);
+      out[at + 2 * i + 1] = static_cast<std::uint8_t>(frame.pixels[i] >> 8);
+    }
+  }
+  return ok_status();
+}
+
+Status decode_ir_frame(std::span<const std::uint8_t> payload, IrFrame& out) {
+  ByteReader in(payload);
+  const std::uint64_t sequence_number = in.u64();
+  const std::int64_t capture_time_ns = in.i64();
+  const std::uint32_t sensor_id = in.u32();
+  const std::uint32_t width = in.u32();
+  const std::uint32_t height = in.u32();
+  const std::uint32_t bits = in.u32();
+  if (!in.ok()) return corrupt(in, "IR frame header ends early");
+  if (const char* problem = ir_header_problem(width, height, bits)) {
+    return corrupt(in, std::string("IR frame ") + problem + ": " + ir_size_text(width, height, bits));
+  }
+  const std::size_t n = std::size_t{width} * height;
+  const std::size_t pixel_bytes = n * ir_bytes_per_pixel(bits);
+  if (in.remaining() != pixel_bytes) {
+    return corrupt(in, "IR frame of " + std::to_string(width) + " x " + std::to_string(height) + " at " +
+                           std::to_string(bits) + " bits needs " + std::to_string(pixel_bytes) +
+                           " pixel bytes, payload has " + std::to_string(in.remaining()));
+  }
+
+  const std::span<const std::uint8_t> pixels = payload.subspan(in.offset());
+  const std::uint32_t limit = 1u << bits;
+  if (bits == 8) {
+    for (std::size_t i = 0; i < n; ++i) out.pixels[i] = pixels[i];
+  } else {
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto value = static_cast<std::uint16_t>(pixels[2 * i] | (pixels[2 * i + 1] << 8));
+      if (value >= limit) {
+        return Error{ErrorCode::kCorrupt,
+                     "payload byte " + std::to_string(in.offset() + 2 * i) + ": IR frame pixel (" +
+                         std::to_string(i % width) + ", " + std::to_string(i / width) + ") is " +
+                         std::to_string(value) + ", over the " + std::to_string(bits) + "-bit depth"};
+      }
+      out.pixels[i] = value;
+    }
+  }
+  // The unused capacity is zero, not left over from the previous frame, so
+  // the whole struct is the same bytes on every read.
+  // memset rather than std::fill: the same at -O2, far faster in debug builds.
+  std::memset(out.pixels + n, 0, (std::size(out.pixels) - n) * sizeof(out.pixels[0]));
+  out.version = kIrFrameVersion;
+  out.width = width;
+  out.height = height;
+  out.bits_per_pixel = bits;
+  out.sequence_number = sequence_number;
+  out.capture_time_ns = capture_time_ns;
+  out.sensor_id = sensor_id;
+  out.valid = 1;
+  return ok_status();
 }
 
 }  // namespace sparseface::io_detail

@@ -72,6 +72,7 @@ enum class Purpose : std::uint32_t {
   kExpression = 1,
   kPoses = 2,
   kVariation = 3,
+  kSensorNoise = 4,
   kFrameBase = 16,
 };
 

@@ -176,12 +176,12 @@ TEST_F(DatasetDamage, NewerVersionIsRejectedEvenWithAValidChecksum) {
 
 TEST_F(DatasetDamage, UnknownKindIsCorrupt) {
   std::vector<std::uint8_t> bytes = read_bytes(sequences_);
-  put_u32(bytes, 12, 3);
+  put_u32(bytes, 12, 4);  // 1 to 3 are sequences, pairs, IR frames
   put_u32(bytes, 16, crc_of(bytes, 0, 16));
   const Status s = read_damaged(bytes);
   ASSERT_FALSE(s);
   EXPECT_EQ(s.error().code, ErrorCode::kCorrupt);
-  EXPECT_NE(s.error().message.find("kind 3"), std::string::npos) << s.error().message;
+  EXPECT_NE(s.error().message.find("kind 4"), std::string::npos) << s.error().message;
 }
 
 TEST_F(DatasetDamage, BytesAfterTheTrailerAreCorrupt) {

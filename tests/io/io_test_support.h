@@ -9,9 +9,12 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <memory>
+#include <random>
 #include <string>
 #include <vector>
 
+#include "capture/ir_frame.h"
 #include "synth/records.h"
 
 namespace sparseface::test {
@@ -53,6 +56,27 @@ inline SparseFrame make_frame(std::uint32_t seed, std::uint32_t count) {
     frame.confidence[i] = static_cast<std::uint8_t>((i * 37 + seed) % 256);
   }
   seal(frame);
+  return frame;
+}
+
+// A valid IR frame of random pixels below 2^bits, every field from `seed`.
+// On the heap (the struct is about 2 MB) and value-initialised, so the
+// unused capacity is zero, as the reader leaves it.
+inline std::unique_ptr<IrFrame> make_ir_frame(std::uint32_t seed, std::uint32_t width, std::uint32_t height,
+                                              std::uint32_t bits) {
+  auto frame = std::make_unique<IrFrame>();
+  frame->width = width;
+  frame->height = height;
+  frame->bits_per_pixel = bits;
+  frame->sequence_number = 0xFEDC000000000000ull + seed;
+  frame->capture_time_ns = -7'000'000'000LL + static_cast<std::int64_t>(seed) * 16'666'667LL;
+  frame->sensor_id = 0xA0000000u + seed;
+  frame->valid = 1;
+  std::mt19937_64 rng(seed);
+  std::uniform_int_distribution<std::uint32_t> value(0, (1u << bits) - 1);
+  for (std::size_t i = 0; i < std::size_t{width} * height; ++i) {
+    frame->pixels[i] = static_cast<std::uint16_t>(value(rng));
+  }
   return frame;
 }
 

@@ -1,0 +1,10 @@
+// `sparseface eval`: the protocols' measurements.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace sparseface::apps {
+
+void add_eval_command(CLI::App& app, int& exit_code);
+
+}  // namespace sparseface::apps

@@ -1,0 +1,51 @@
+// PROTOCOLS.md "Sensor: speckle decoding": the decoder and OpenCV's block
+// matchers on simulated IR frames of test identities at several distances.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "apps/options.h"
+#include "capture/sensor_config.h"
+
+namespace sparseface::apps {
+
+struct SensorEvalOptions {
+  SensorConfig config;
+  std::vector<double> distances_mm{250.0, 300.0, 400.0, 500.0};
+  std::uint32_t frames = 100;                 // per distance
+  std::uint64_t first_identity = 4'000'000;   // the protocol's sensor test seeds
+  std::uint32_t calibration_frames = 8;
+  bool compare_opencv = true;
+  std::string png_dir;                        // empty: no images
+  bool quiet = false;
+};
+
+struct MethodFigures {
+  std::string method;
+  double median_abs_error_mm = 0, p95_abs_error_mm = 0;
+  double decoded_share = 0;   // decoded points / visible dots
+  double outlier_share = 0;   // decoded points more than 5 mm off / decoded points
+  double median_ms = 0, p99_ms = 0;
+  std::uint64_t decoded = 0, outliers = 0;
+};
+
+struct DistanceFigures {
+  double distance_mm = 0;
+  double visible_dots_mean = 0;
+  std::vector<MethodFigures> methods;
+};
+
+struct SensorEvalReport {
+  std::vector<DistanceFigures> distances;
+  std::uint32_t frames = 0;
+  std::uint64_t first_identity = 0;
+  std::size_t pattern_dots = 0;
+};
+
+Result<SensorEvalReport> evaluate_sensor(const FaceModel& model, const SensorEvalOptions& options);
+std::string format_table(const SensorEvalReport& report);
+std::string format_json(const SensorEvalReport& report, const SensorConfig& config);
+
+}  // namespace sparseface::apps

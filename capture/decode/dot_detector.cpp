@@ -1,0 +1,398 @@
+#include "capture/decode/dot_detector.h"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstring>
+
+namespace sparseface {
+namespace {
+
+constexpr std::uint32_t kCell = 4;    // background cells (minima)
+constexpr std::uint32_t kBlock = 16;  // background blocks (thresholds, fine background)
+constexpr std::uint32_t kCellsPerBlock = kBlock / kCell;
+// Mean of the minimum of 16 standard normal samples: the bias of a cell minimum.
+constexpr float kMinOf16Bias = 1.766f;
+constexpr float kClipSigma = 2.5f;
+constexpr std::uint32_t kChunk = 64;  // early-rejection granularity of the local-maximum test, px
+// Slack of the width gate: 2.5 sigmas of a 3-pixel profile difference (~2.2 pixel sigmas).
+constexpr float kRatioSlackSigma = 5.5f;
+
+// exp(a) for |a| <= 1.2: Taylor to a^8 (relative error < 3e-7 at 1.2;
+// the weights need far less), branch-free, no libm call.
+inline float exp_small(float a) {
+  float r = 1.0f / 40320.0f;
+  r = r * a + 1.0f / 5040.0f;
+  r = r * a + 1.0f / 720.0f;
+  r = r * a + 1.0f / 120.0f;
+  r = r * a + 1.0f / 24.0f;
+  r = r * a + 1.0f / 6.0f;
+  r = r * a + 0.5f;
+  r = r * a + 1.0f;
+  return r * a + 1.0f;
+}
+
+// Integral of a unit Gaussian of width sigma centred at t over pixel [d - 0.5, d + 0.5].
+double pixel_integral(double d, double t, double sigma) {
+  const double s = 1.0 / (sigma * std::sqrt(2.0));
+  return 0.5 * (std::erf((d + 0.5 - t) * s) - std::erf((d - 0.5 - t) * s));
+}
+
+}  // namespace
+
+DotDetector::DotDetector(const SensorConfig& config, const DotDetectorOptions& options)
+    : config_(config), options_(options) {
+  // The centroid: a start t0 from the log-parabola of the 3-pixel profiles,
+  // then one step of the Gaussian-weighted centroid over 5 pixels with the
+  // spot's own width (the weighted centroid's fixed point is the matched
+  // filter, the maximum-likelihood centre for background-limited noise);
+  // for two Gaussians of equal width the step moves halfway, so it is
+  // over-relaxed by relax = 2. What remains (pixel integration, the 5-pixel
+  // window) is a smooth bias, removed by a table built here from the
+  // noise-free forward model of exactly this procedure (1D: the profiles of
+  // a separable spot are exact 1D profiles).
+  const double sigma = config.photometry.spot_sigma_px > 0.05 ? config.photometry.spot_sigma_px : 0.9;
+  const double sigma_w = std::sqrt(sigma * sigma + 1.0 / 12.0);
+  relax_ = 2.0f;
+  inv_sw2_ = static_cast<float>(1.0 / (sigma_w * sigma_w));
+  k1_ = static_cast<float>(std::exp(-1.0 / (2.0 * sigma_w * sigma_w)));
+  k2_ = static_cast<float>(std::exp(-4.0 / (2.0 * sigma_w * sigma_w)));
+  const auto procedure = [&](double t) {
+    const double a = pixel_integral(-1.0, t, sigma), b = pixel_integral(0.0, t, sigma),
+                 c = pixel_integral(1.0, t, sigma);
+    const double t0 = (c - a) / (a + b + c);
+    double n = 0.0, m = 0.0;
+    for (int k = -2; k <= 2; ++k) {
+      const double wk = std::exp(-(k - t0) * (k - t0) / (2.0 * sigma_w * sigma_w));
+      n += pixel_integral(k, t, sigma) * wk;
+      m += pixel_integral(k, t, sigma) * wk * k;
+    }
+    return static_cast<double>(relax_) * (m / n - t0) + t0;
+  };
+  // Width gate from the options' sigma range: the ratio of the centre
+  // profile pixel to its two neighbours for a centred spot of that width.
+  const auto centre_ratio = [](double s) {
+    return pixel_integral(0.0, 0.0, s) / (pixel_integral(-1.0, 0.0, s) + pixel_integral(1.0, 0.0, s));
+  };
+  min_ratio_ = static_cast<float>(centre_ratio(options_.max_spot_sigma_px));
+  max_ratio_ = static_cast<float>(centre_ratio(options_.min_spot_sigma_px));
+  for (int i = 0; i < kLutSize; ++i) {
+    const double raw = static_cast<double>(kLutRange) * (2.0 * i / (kLutSize - 1) - 1.0);
+    double lo = -1.2, hi = 1.2;
+    for (int it = 0; it < 60; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (procedure(mid) < raw ? lo : hi) = mid;
+    }
+    offset_lut_[static_cast<std::size_t>(i)] = static_cast<float>(0.5 * (lo + hi));
+  }
+
+  const std::size_t max_w = kIrFrameMaxWidth, max_h = kIrFrameMaxHeight;
+  const std::size_t cells = ((max_w + kCell - 1) / kCell) * ((max_h + kCell - 1) / kCell);
+  const std::size_t blocks = ((max_w + kBlock - 1) / kBlock) * ((max_h + kBlock - 1) / kBlock);
+  row_min_.assign(max_w + kCell, 0);
+  cell_min_.assign(cells, 0);
+  threshold_.assign(blocks, 0);
+  clip_.assign(blocks, 0);
+  coarse_bg_.assign(blocks, 0.0f);
+  background_.assign(blocks, 0.0f);
+  sigma_.assign(blocks, 1.0f);
+  thr_px_.assign(max_w, 0);
+  clip_px_.assign(max_w, 0);
+  col_sum_.assign(max_w, 0);
+  col_count_.assign(max_w, 0);
+  mask_.assign((max_w + kChunk - 1) / kChunk * kChunk, 0);
+  above_.assign((max_w + kChunk - 1) / kChunk * kChunk, 0);
+  candidates_.assign(std::max<std::size_t>(options_.max_candidates, 1), 0);
+}
+
+inline float DotDetector::correct_offset(float raw) const {
+  const float pos = (std::clamp(raw, -kLutRange, kLutRange) + kLutRange) * (0.5f * (kLutSize - 1) / kLutRange);
+  const int i = std::min(static_cast<int>(pos), kLutSize - 2);
+  const float f = pos - static_cast<float>(i);
+  return offset_lut_[static_cast<std::size_t>(i)] * (1.0f - f) + offset_lut_[static_cast<std::size_t>(i + 1)] * f;
+}
+
+std::size_t DotDetector::detect(const IrFrame& frame, std::span<DetectedDot> out) {
+  counters_ = {};
+  if (check(frame) != IrFrameCheck::kOk) return 0;
+  return detect_pixels(frame.pixels, frame.width, frame.height, frame.bits_per_pixel, 1.0, 1.0, out);
+}
+
+std::size_t DotDetector::detect_pixels(const std::uint16_t* pixels, std::uint32_t width, std::uint32_t height,
+                                       std::uint32_t bits_per_pixel, double value_scale, double frames_averaged,
+                                       std::span<DetectedDot> out) {
+  counters_ = {};
+  if (pixels == nullptr || width < 5 || height < 5 || width > kIrFrameMaxWidth || height > kIrFrameMaxHeight ||
+      !(value_scale > 0.0) || !(frames_averaged > 0.0)) {
+    return 0;
+  }
+  const PhotometryConfig& ph = config_.photometry;
+  // Noise model in output DN: var(S) = a S + b.
+  const double gain = (ph.electrons_per_dn > 0.0 ? ph.electrons_per_dn : 1.0) * (bits_per_pixel == 8 ? 4.0 : 1.0);
+  const double read_dn = ph.noise ? ph.read_noise_electrons / gain : 0.0;
+  const float noise_a = ph.noise ? static_cast<float>(value_scale / (frames_averaged * gain)) : 0.0f;
+  const float noise_b =
+      static_cast<float>(value_scale * value_scale / frames_averaged * (read_dn * read_dn + 1.0 / 12.0));
+  const float sigma_floor = static_cast<float>(0.5 * value_scale / std::sqrt(frames_averaged));
+  const auto sigma_at = [&](float level) {
+    return std::max(std::sqrt(noise_a * std::max(level, 0.0f) + noise_b), sigma_floor);
+  };
+  const float max_value = 32767.0f;
+  const float k = options_.threshold_sigma;
+
+  const std::uint32_t w = width, h = height;
+  const std::uint32_t ncx = (w + kCell - 1) / kCell, ncy = (h + kCell - 1) / kCell;
+  const std::uint32_t nbx = (w + kBlock - 1) / kBlock, nby = (h + kBlock - 1) / kBlock;
+
+  // Pass 1: 4 x 4 cell minima. Pixels are compared as int16 (SSE2 has signed
+  // 16-bit min, max and compare; a hostile value above 32767 only misplaces
+  // detections).
+  const auto* const px16 = reinterpret_cast<const std::int16_t*>(pixels);
+  std::int16_t* row_min = row_min_.data();
+  for (std::uint32_t cy = 0; cy < ncy; ++cy) {
+    const std::uint32_t y0 = cy * kCell;
+    const std::int16_t* r0 = px16 + static_cast<std::size_t>(y0) * w;
+    const std::int16_t* r1 = px16 + static_cast<std::size_t>(std::min(y0 + 1, h - 1)) * w;
+    const std::int16_t* r2 = px16 + static_cast<std::size_t>(std::min(y0 + 2, h - 1)) * w;
+    const std::int16_t* r3 = px16 + static_cast<std::size_t>(std::min(y0 + 3, h - 1)) * w;
+    for (std::uint32_t x = 0; x < w; ++x) {
+      const std::int16_t a = std::min(r0[x], r1[x]);
+      const std::int16_t b = std::min(r2[x], r3[x]);
+      row_min[x] = std::min(a, b);
+    }
+    for (std::uint32_t x = w; x < ncx * kCell; ++x) row_min[x] = row_min[w - 1];
+    std::int16_t* cells = cell_min_.data() + static_cast<std::size_t>(cy) * ncx;
+    for (std::uint32_t cx = 0; cx < ncx; ++cx) {
+      const std::int16_t* m = row_min + cx * kCell;
+      cells[cx] = std::min(std::min(m[0], m[1]), std::min(m[2], m[3]));
+    }
+  }
+  // Per block: coarse background, threshold and clip level.
+  for (std::uint32_t by = 0; by < nby; ++by) {
+    for (std::uint32_t bx = 0; bx < nbx; ++bx) {
+      std::int32_t sum = 0, n = 0;
+      for (std::uint32_t cy = by * kCellsPerBlock; cy < std::min((by + 1) * kCellsPerBlock, ncy); ++cy) {
+        for (std::uint32_t cx = bx * kCellsPerBlock; cx < std::min((bx + 1) * kCellsPerBlock, ncx); ++cx) {
+          sum += cell_min_[static_cast<std::size_t>(cy) * ncx + cx];
+          ++n;
+        }
+      }
+      const float mean_min = static_cast<float>(sum) / static_cast<float>(n);
+      const float s0 = sigma_at(mean_min);
+      const float coarse = mean_min + kMinOf16Bias * sigma_at(mean_min + kMinOf16Bias * s0);
+      const float s = sigma_at(coarse);
+      const std::size_t b = static_cast<std::size_t>(by) * nbx + bx;
+      coarse_bg_[b] = coarse;
+      sigma_[b] = s;
+      threshold_[b] = static_cast<std::int16_t>(std::clamp(coarse + k * s, 0.0f, max_value));
+      clip_[b] = static_cast<std::int16_t>(std::clamp(coarse + kClipSigma * s, 0.0f, max_value));
+    }
+  }
+
+  // Pass 2: fine background (every other row) and the 3 x 3 local maxima
+  // above the threshold, row by row with per-column thresholds (vectorised),
+  // then a scan of the maxima mask eight bytes at a time.
+  std::int16_t* const thr_px = thr_px_.data();
+  std::int16_t* const clip_px = clip_px_.data();
+  std::uint16_t* const col_sum = col_sum_.data();
+  std::uint16_t* const col_count = col_count_.data();
+  std::uint8_t* const mask = mask_.data();
+  std::uint32_t* const candidates = candidates_.data();
+  const std::size_t max_candidates = candidates_.size();
+  std::size_t n_candidates = 0;
+  constexpr std::uint32_t kMargin = 2;  // the 5 x 5 centroid window
+  const std::uint32_t n_chunks = (w + kChunk - 1) / kChunk;
+  std::fill(mask, mask + static_cast<std::size_t>(n_chunks) * kChunk, std::uint8_t{0});
+  std::fill(above_.begin(), above_.end(), std::uint8_t{0});
+  for (std::uint32_t by = 0; by < nby; ++by) {
+    for (std::uint32_t x = 0; x < w; ++x) {
+      const std::size_t b = static_cast<std::size_t>(by) * nbx + x / kBlock;
+      thr_px[x] = threshold_[b];
+      clip_px[x] = clip_[b];
+    }
+    std::fill(col_sum, col_sum + w, std::uint16_t{0});
+    std::fill(col_count, col_count + w, std::uint16_t{0});
+    for (std::uint32_t y = by * kBlock; y < std::min((by + 1) * kBlock, h); ++y) {
+      const std::int16_t* row = px16 + static_cast<std::size_t>(y) * w;
+      if ((y & 1u) == 0) {
+        // At most 8 rows of values <= clip (<= 8191 by the callers' scaling) per column: fits 16 bits.
+        const std::int16_t* __restrict r = row;
+        const std::int16_t* __restrict c = clip_px;
+        std::uint16_t* __restrict sums = col_sum;
+        std::uint16_t* __restrict counts = col_count;
+        for (std::uint32_t x = 0; x < w; ++x) {
+          const std::int16_t p = r[x];
+          // All-ones where p <= clip: a mask, not a branch, so the loop vectorises.
+          const auto below = static_cast<std::uint16_t>(-static_cast<int>(p <= c[x]));
+          sums[x] = static_cast<std::uint16_t>(sums[x] + (static_cast<std::uint16_t>(p) & below));
+          counts[x] = static_cast<std::uint16_t>(counts[x] + (below & 1u));
+        }
+      }
+      if (y < kMargin || y + kMargin >= h) continue;
+      // Early rejection: which pixels exceed the threshold (one compare per
+      // pixel); only the 64-pixel chunks that have one get the 3 x 3 test.
+      const std::int16_t* __restrict thr = thr_px;
+      std::uint8_t* __restrict above = above_.data();
+      for (std::uint32_t x = 0; x < w; ++x) above[x] = static_cast<std::uint8_t>(row[x] > thr[x]);
+      above[0] = above[1] = above[w - 2] = above[w - 1] = 0;  // the margin
+      const std::int16_t* up = row - w;
+      const std::int16_t* dn = row + w;
+      for (std::uint32_t chunk = 0; chunk < n_chunks; ++chunk) {
+        std::uint64_t any = 0;
+        for (std::uint32_t part = 0; part < kChunk / 8; ++part) {
+          std::uint64_t word;
+          std::memcpy(&word, above + static_cast<std::size_t>(chunk) * kChunk + part * 8, sizeof word);
+          any |= word;
+        }
+        if (any == 0) continue;
+        const std::uint32_t x0 = std::max(chunk * kChunk, kMargin), x1 = std::min((chunk + 1) * kChunk, w - kMargin);
+        std::uint8_t* __restrict peaks = mask;
+        for (std::uint32_t x = x0; x < x1; ++x) {
+          const std::int16_t p = row[x];
+          // Strictly above the neighbours before it in scan order, at least the ones after (plateaus give one peak).
+          const std::int16_t before = std::max(std::max(up[x - 1], up[x]), std::max(up[x + 1], row[x - 1]));
+          const std::int16_t after = std::max(std::max(row[x + 1], dn[x - 1]), std::max(dn[x], dn[x + 1]));
+          peaks[x] = static_cast<std::uint8_t>((p > thr[x]) & (p > before) & (p >= after));
+        }
+        for (std::uint32_t word = chunk * (kChunk / 8); word < (chunk + 1) * (kChunk / 8); ++word) {
+          std::uint64_t bits;
+          std::memcpy(&bits, mask + static_cast<std::size_t>(word) * 8, sizeof bits);
+          while (bits != 0) {
+            const auto byte = static_cast<std::uint32_t>(std::countr_zero(bits)) / 8;
+            bits &= ~(std::uint64_t{0xff} << (byte * 8));
+            if (n_candidates < max_candidates) {
+              candidates[n_candidates++] = (y << 16) | (word * 8 + byte);
+            } else {
+              ++counters_.overflow;
+            }
+          }
+        }
+      }
+    }
+    for (std::uint32_t bx = 0; bx < nbx; ++bx) {
+      const std::size_t b = static_cast<std::size_t>(by) * nbx + bx;
+      const std::uint32_t x0 = bx * kBlock, x1 = std::min(x0 + kBlock, w);
+      std::uint32_t sum = 0, count = 0;
+      for (std::uint32_t x = x0; x < x1; ++x) {
+        sum += col_sum[x];
+        count += col_count[x];
+      }
+      const std::uint32_t rows = (std::min((by + 1) * kBlock, h) - by * kBlock + 1) / 2;
+      // A clipped mean needs enough background pixels; otherwise keep the coarse level.
+      if (count * 4 >= rows * (x1 - x0)) {
+        const float mean = static_cast<float>(sum) / static_cast<float>(count);
+        // The clip at +2.5 sigma lowers a Gaussian's mean by 0.018 sigma.
+        background_[b] = mean + 0.018f * sigma_[b];
+      } else {
+        background_[b] = coarse_bg_[b];
+      }
+      sigma_[b] = sigma_at(background_[b]);
+    }
+  }
+  counters_.candidates = static_cast<std::uint32_t>(n_candidates);
+
+  // Pass 3: sub-pixel centres of the candidates.
+  const float inv_gain_pixel = noise_a;  // shot-noise variance per DN of signal
+  const float max_chi2 = options_.max_shape_chi2;
+  const float shape_tol2 = options_.shape_tolerance * options_.shape_tolerance;
+  std::size_t n_out = 0;
+  for (std::size_t c = 0; c < n_candidates; ++c) {
+    const std::uint32_t x = candidates[c] & 0xffffu, y = candidates[c] >> 16;
+    // Bilinear background between block centres.
+    const float fx = std::clamp((static_cast<float>(x) - (kBlock - 1) * 0.5f) / kBlock, 0.0f,
+                                static_cast<float>(nbx - 1));
+    const float fy = std::clamp((static_cast<float>(y) - (kBlock - 1) * 0.5f) / kBlock, 0.0f,
+                                static_cast<float>(nby - 1));
+    const std::uint32_t bx0 = std::min(static_cast<std::uint32_t>(fx), nbx - 1);
+    const std::uint32_t by0 = std::min(static_cast<std::uint32_t>(fy), nby - 1);
+    const std::uint32_t bx1 = std::min(bx0 + 1, nbx - 1), by1 = std::min(by0 + 1, nby - 1);
+    const float ax = fx - static_cast<float>(bx0), ay = fy - static_cast<float>(by0);
+    const float* bg0 = background_.data() + static_cast<std::size_t>(by0) * nbx;
+    const float* bg1 = background_.data() + static_cast<std::size_t>(by1) * nbx;
+    const float bg =
+        (bg0[bx0] * (1.0f - ax) + bg0[bx1] * ax) * (1.0f - ay) + (bg1[bx0] * (1.0f - ax) + bg1[bx1] * ax) * ay;
+    const float sigma = sigma_[static_cast<std::size_t>(y / kBlock) * nbx + x / kBlock];
+
+    // 5 x 5 window minus the background; q[j][i] is pixel (x + i - 2, y + j - 2).
+    float q[5][5];
+    const std::uint16_t* base = pixels + static_cast<std::size_t>(y - 2) * w + (x - 2);
+    for (int j = 0; j < 5; ++j) {
+      const std::uint16_t* r = base + static_cast<std::size_t>(j) * w;
+      for (int i = 0; i < 5; ++i) q[j][i] = static_cast<float>(r[i]) - bg;
+    }
+    // Three-point profiles of the central 3 x 3.
+    const float sx0 = q[1][1] + q[2][1] + q[3][1], sx1 = q[1][2] + q[2][2] + q[3][2], sx2 = q[1][3] + q[2][3] + q[3][3];
+    const float sy0 = q[1][1] + q[1][2] + q[1][3], sy1 = q[2][1] + q[2][2] + q[2][3], sy2 = q[3][1] + q[3][2] + q[3][3];
+    const float total = sx0 + sx1 + sx2;
+    // Width gate: the centre profile pixel over its two neighbours is 0.75..0.87
+    // for a pixel-integrated Gaussian of sigma 0.9 (a hot pixel: far more, a
+    // blur or a merged pair: less).
+    // The bounds are widened by the noise of the profiles (three pixels each).
+    const float sidex = sx0 + sx2, sidey = sy0 + sy2;
+    const float slack = kRatioSlackSigma * sigma;
+    if (!(total > 0.0f && sx1 > 0.0f && sy1 > 0.0f && sx1 >= min_ratio_ * sidex - slack &&
+          sx1 <= max_ratio_ * sidex + slack && sy1 >= min_ratio_ * sidey - slack && sy1 <= max_ratio_ * sidey + slack)) {
+      ++counters_.rejected_shape;
+      continue;
+    }
+    // Separability: a spot's 3 x 3 is the outer product of its profiles.
+    const float inv_total = 1.0f / total;
+    const float sx[3] = {sx0, sx1, sx2}, sy[3] = {sy0, sy1, sy2};
+    float residual = 0.0f;
+    for (int j = 0; j < 3; ++j) {
+      for (int i = 0; i < 3; ++i) {
+        const float e = q[j + 1][i + 1] - sx[i] * sy[j] * inv_total;
+        residual += e * e;
+      }
+    }
+    const float amplitude = q[2][2];
+    const float pixel_var = sigma * sigma + inv_gain_pixel * total * (1.0f / 9.0f);
+    if (residual > max_chi2 * pixel_var + shape_tol2 * amplitude * amplitude) {
+      ++counters_.rejected_shape;
+      continue;
+    }
+    // Start: the centroid of the 3-pixel profiles; then one matched-filter
+    // step over the 5 x 5 (Gaussian-weighted centroid, over-relaxed: see the
+    // constructor).
+    const float t0x = (sx2 - sx0) * inv_total, t0y = (sy2 - sy0) * inv_total;
+    // Gaussian weights up to a common factor (it cancels in the centroid):
+    // exp(-(i - t)^2 / 2 s^2) ~ exp(-i^2 / 2 s^2) * r^i, r = exp(t / s^2).
+    const float ex = std::clamp(t0x, -1.0f, 1.0f) * inv_sw2_, ey = std::clamp(t0y, -1.0f, 1.0f) * inv_sw2_;
+    const float rx = exp_small(ex), ry = exp_small(ey), irx = exp_small(-ex), iry = exp_small(-ey);
+    const float wx[5] = {k2_ * irx * irx, k1_ * irx, 1.0f, k1_ * rx, k2_ * rx * rx};
+    const float wy[5] = {k2_ * iry * iry, k1_ * iry, 1.0f, k1_ * ry, k2_ * ry * ry};
+    float px[5] = {0, 0, 0, 0, 0}, py[5] = {0, 0, 0, 0, 0};
+    for (int j = 0; j < 5; ++j) {
+      for (int i = 0; i < 5; ++i) {
+        px[i] += q[j][i] * wy[j];
+        py[j] += q[j][i] * wx[i];
+      }
+    }
+    float nx = 0.0f, mx = 0.0f, ny = 0.0f, my = 0.0f;
+    for (int i = 0; i < 5; ++i) {
+      const float off = static_cast<float>(i - 2);
+      nx += px[i] * wx[i];
+      mx += px[i] * wx[i] * off;
+      ny += py[i] * wy[i];
+      my += py[i] * wy[i] * off;
+    }
+    if (!(nx > 0.0f && ny > 0.0f)) {
+      ++counters_.rejected_shape;
+      continue;
+    }
+    const float ox = correct_offset(relax_ * (mx / nx - t0x) + t0x);
+    const float oy = correct_offset(relax_ * (my / ny - t0y) + t0y);
+    if (n_out >= out.size()) {
+      ++counters_.overflow;
+      continue;
+    }
+    DetectedDot& d = out[n_out++];
+    d.u = static_cast<float>(x) + ox;
+    d.v = static_cast<float>(y) + oy;
+    d.amplitude = amplitude;
+    d.noise = sigma;
+  }
+  return n_out;
+}
+
+}  // namespace sparseface

@@ -1,0 +1,452 @@
+#include "capture/decode/speckle_decoder.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace sparseface {
+
+SpeckleDecoder::SpeckleDecoder(ReferencePattern reference, const SpeckleDecoderOptions& options)
+    : reference_(std::move(reference)), options_(options), detector_(reference_.config, options.detector) {
+  const SensorConfig& cfg = reference_.config;
+  const std::uint32_t width = cfg.camera.width, height = cfg.camera.height;
+  const double f = cfg.camera.focal_px, fb = cfg.camera.focal_px * cfg.projector.baseline_mm;
+  usable_ = width >= 3 && height >= 3 && width <= kIrFrameMaxWidth && height <= kIrFrameMaxHeight && f > 0.0 &&
+            fb > 0.0 && cfg.reference_distance_mm > 0.0 && cfg.min_depth_mm > 0.0 &&
+            cfg.max_depth_mm > cfg.min_depth_mm && std::isfinite(cfg.max_depth_mm) && !reference_.dots.empty();
+  if (!usable_) return;
+
+  f_ = static_cast<float>(f);
+  cx_ = static_cast<float>(cfg.camera.cx);
+  cy_ = static_cast<float>(cfg.camera.cy);
+  inv_fb_ = static_cast<float>(1.0 / fb);
+  const double inv_z0 = 1.0 / cfg.reference_distance_mm;
+  min_disparity_ = static_cast<float>(fb * (1.0 / cfg.max_depth_mm - inv_z0));
+  max_disparity_ = static_cast<float>(fb * (1.0 / cfg.min_depth_mm - inv_z0));
+  min_depth_ = static_cast<float>(cfg.min_depth_mm);
+  max_depth_ = static_cast<float>(cfg.max_depth_mm);
+
+  // Reference dots sorted by (nearest row, u).
+  const auto row_of = [height](float v) {
+    const float r = std::floor(v + 0.5f);
+    return static_cast<std::uint32_t>(std::clamp(r, 0.0f, static_cast<float>(height - 1)));
+  };
+  std::vector<std::uint32_t> order;
+  order.reserve(reference_.dots.size());
+  for (std::uint32_t i = 0; i < reference_.dots.size(); ++i) {
+    const Eigen::Vector2f& d = reference_.dots[i];
+    if (std::isfinite(d.x()) && std::isfinite(d.y())) order.push_back(i);
+  }
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+    const Eigen::Vector2f &da = reference_.dots[a], &db = reference_.dots[b];
+    const std::uint32_t ra = row_of(da.y()), rb = row_of(db.y());
+    return ra != rb ? ra < rb : da.x() < db.x();
+  });
+  const std::size_t n_ref = order.size();
+  ref_u_.resize(n_ref);
+  ref_v_.resize(n_ref);
+  ref_inv_z0_.resize(n_ref);
+  row_begin_.assign(height + 1, 0);
+  for (std::size_t k = 0; k < n_ref; ++k) {
+    const Eigen::Vector2f& d = reference_.dots[order[k]];
+    ref_u_[k] = d.x();
+    ref_v_[k] = d.y();
+    ref_inv_z0_[k] = static_cast<float>(inv_z0 - static_cast<double>(d.x()) / fb);
+    ++row_begin_[row_of(d.y()) + 1];
+  }
+  std::partial_sum(row_begin_.begin(), row_begin_.end(), row_begin_.begin());
+
+  // Per row, where the reference dots with u >= each 8-px bucket begin.
+  ref_bucket_.assign(static_cast<std::size_t>(height) * kRefBuckets, 0);
+  for (std::uint32_t r = 0; r < height; ++r) {
+    std::uint32_t j = row_begin_[r];
+    ref_bucket_[static_cast<std::size_t>(r) * kRefBuckets] = j;
+    for (std::uint32_t b = 1; b < kRefBuckets; ++b) {  // bucket 0 starts the row (u < 0 included)
+      const float u0 = static_cast<float>(b) / kRefBucketScale;
+      while (j < row_begin_[r + 1] && ref_u_[j] < u0) ++j;
+      ref_bucket_[static_cast<std::size_t>(r) * kRefBuckets + b] = j;
+    }
+  }
+
+  // Disparity bins: at least 1 px, and the range in kBins - 2 of them.
+  bin_width_ = std::max(1.0f, (max_disparity_ - min_disparity_) / static_cast<float>(kBins - 3));
+  tiles_x_ = (width + kTile - 1) / kTile;
+  tiles_y_ = (height + kTile - 1) / kTile;
+  refine_tiles_ = static_cast<std::uint32_t>(std::clamp(std::ceil(2.0f * options_.refine_radius_px / kTile), 1.0f, 4.0f));
+  const std::size_t tiles = static_cast<std::size_t>(tiles_x_ + 2) * (tiles_y_ + 2);
+
+  // Scratch.
+  dots_.resize(kMaxDots);
+  tile_.resize(kMaxDots);
+  cand_begin_.resize(kMaxDots + 1);
+  cand_ref_.resize(kMaxDots * kMaxCandidates);
+  cand_disp_.resize(kMaxDots * kMaxCandidates);
+  cand_bin_.resize(kMaxDots * kMaxCandidates);
+  cand_hist_.assign(tiles * kBins, 0);
+  chosen_hist_.assign(tiles * kBins, 0);
+  chosen_count_.assign(tiles, 0);
+  tile_count_.assign(tiles + 1, 0);
+  tile_items_.resize(kMaxDots);
+  disp_.resize(kMaxDots);
+  var_.resize(kMaxDots);
+  refined_.resize(kMaxDots);
+  refined_var_.resize(kMaxDots);
+  choice_.resize(kMaxDots);
+  support_.resize(kMaxDots);
+  final_.resize(kMaxDots);
+  agree_.resize(kMaxDots);
+  voters_.resize(kMaxDots);
+  owner_.resize(std::max<std::size_t>(n_ref, 1));
+}
+
+Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStats* stats) {
+  DecodeStats st;
+  out.count = 0;
+  out.frame_flags = 0;
+  const auto reject = [&](ErrorCode code, const char* message) -> Status {
+    ++frames_rejected_;
+    n_dots_ = 0;
+    out.count = 0;
+    seal(out);
+    if (stats != nullptr) *stats = {};
+    return Error{code, message};
+  };
+  if (!usable_) return reject(ErrorCode::kInvalidArgument, "speckle decoder: unusable reference pattern");
+  const IrFrameCheck header = check(frame);
+  if (header != IrFrameCheck::kOk) return reject(ErrorCode::kCorrupt, to_string(header));
+  if (frame.width != reference_.config.camera.width || frame.height != reference_.config.camera.height) {
+    return reject(ErrorCode::kInvalidArgument, "speckle decoder: frame size differs from the calibration");
+  }
+  out.sequence_number = frame.sequence_number;
+  out.capture_time_ns = frame.capture_time_ns;
+  out.sensor_id = frame.sensor_id;
+
+  // 1. Dots.
+  const std::size_t n = detector_.detect(frame, std::span<DetectedDot>(dots_.data(), kMaxDots));
+  n_dots_ = n;
+  st.detected = static_cast<std::uint32_t>(n);
+  const DetectedDot* dots = dots_.data();
+
+  // Tiles of kTile px (with a border of empty tiles, so that every 3 x 3
+  // look-up is inside): the voters of a dot are the dots in its tile and the
+  // eight around it. Each tile keeps a histogram of its dots' candidate
+  // disparities (bins of bin_width_ px); votes are then branch-free sums.
+  const float inv_tile = 1.0f / static_cast<float>(kTile);
+  const std::uint32_t stride = tiles_x_ + 2;
+  for (std::size_t i = 0; i < n; ++i) {
+    // u, v >= 2 (the detector's margin): truncation is floor.
+    const auto tx = static_cast<std::uint32_t>(dots[i].u * inv_tile);
+    const auto ty = static_cast<std::uint32_t>(dots[i].v * inv_tile);
+    tile_[i] = (std::min(ty, tiles_y_ - 1) + 1) * stride + std::min(tx, tiles_x_ - 1) + 1;
+  }
+
+  // 2. Candidates along the row.
+  const float row_tol_min = options_.row_tolerance_px;
+  const float c_noise = options_.centroid_noise_factor, ref_sigma = options_.reference_sigma_px;
+  const auto max_row = static_cast<std::int32_t>(reference_.config.camera.height) - 1;
+  const float inv_bin = 1.0f / bin_width_;
+  std::uint8_t* const cand_hist = cand_hist_.data();
+  std::uint32_t n_cand = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    cand_begin_[i] = n_cand;
+    const float u = dots[i].u, v = dots[i].v;
+    const float u_lo = u - max_disparity_, u_hi = u - min_disparity_;
+    // Row tolerance: the option, or 3.5 sigma of a weak dot's row and the reference's, at most 1 px.
+    const float snr = dots[i].noise > 0.0f ? std::max(dots[i].amplitude / dots[i].noise, 1.0f) : 1e3f;
+    const float row_tol = std::min(std::max(row_tol_min, 3.5f * (c_noise / snr + ref_sigma)), 1.0f);
+    const std::int32_t r0 = std::max(static_cast<std::int32_t>(v - row_tol + 0.5f), 0);
+    const std::int32_t r1 = std::min(static_cast<std::int32_t>(v + row_tol + 0.5f), max_row);
+    const std::uint32_t limit = n_cand + static_cast<std::uint32_t>(kMaxCandidates);
+    std::uint8_t* const hist = cand_hist + static_cast<std::size_t>(tile_[i]) * kBins;
+    const auto coarse = static_cast<std::uint32_t>(std::clamp(u_lo * kRefBucketScale, 0.0f, kRefBucketMax));
+    for (std::int32_t r = r0; r <= r1; ++r) {
+      const std::uint32_t e = row_begin_[static_cast<std::size_t>(r) + 1];
+      std::uint32_t j = ref_bucket_[static_cast<std::size_t>(r) * kRefBuckets + coarse];
+      while (j < e && ref_u_[j] < u_lo) ++j;
+      for (; j < e && ref_u_[j] <= u_hi && n_cand < limit; ++j) {
+        if (std::fabs(ref_v_[j] - v) > row_tol) continue;
+        const float d = u - ref_u_[j];
+        cand_ref_[n_cand] = j;
+        cand_disp_[n_cand] = d;
+        const float fbin = std::clamp((d - min_disparity_) * inv_bin, 0.0f, static_cast<float>(kBins - 3));
+        const auto bin = static_cast<std::uint8_t>(1 + static_cast<std::uint32_t>(fbin));
+        cand_bin_[n_cand] = bin;
+        hist[bin] = static_cast<std::uint8_t>(hist[bin] + 1);
+        ++n_cand;
+      }
+    }
+  }
+  cand_begin_[n] = n_cand;
+
+  // Sum over the 3 x 3 tiles around `tile` of bins [bin - 1, bin + 1].
+  const std::ptrdiff_t rows[3] = {-static_cast<std::ptrdiff_t>(stride) * kBins, 0,
+                                  static_cast<std::ptrdiff_t>(stride) * kBins};
+  const auto votes = [&rows](const std::uint8_t* hist, std::uint32_t tile, std::uint32_t bin) {
+    const std::uint8_t* h = hist + static_cast<std::size_t>(tile) * kBins + bin;
+    std::uint32_t s = 0;
+    for (const std::ptrdiff_t r : rows) {
+      for (const std::ptrdiff_t t : {-static_cast<std::ptrdiff_t>(kBins), std::ptrdiff_t{0},
+                                     static_cast<std::ptrdiff_t>(kBins)}) {
+        const std::uint8_t* q = h + r + t;
+        s += static_cast<std::uint32_t>(q[-1]) + q[0] + q[1];
+      }
+    }
+    return s;
+  };
+
+  // 3. Votes: support of each candidate from the neighbours' candidates
+  // (minus the dot's own candidates in the window).
+  for (std::size_t i = 0; i < n; ++i) {
+    std::int32_t best = -1;
+    std::uint32_t s1 = 0, s2 = 0;
+    const std::uint32_t c0 = cand_begin_[i], c1 = cand_begin_[i + 1];
+    for (std::uint32_t c = c0; c < c1; ++c) {
+      std::uint32_t own = 0;
+      for (std::uint32_t c2 = c0; c2 < c1; ++c2) {
+        own += static_cast<std::uint32_t>(std::abs(static_cast<int>(cand_bin_[c2]) - cand_bin_[c]) <= 1);
+      }
+      const std::uint32_t s = votes(cand_hist, tile_[i], cand_bin_[c]) - own;
+      if (best < 0 || s > s1) {
+        s2 = best < 0 ? 0 : s1;
+        s1 = s;
+        best = static_cast<std::int32_t>(c);
+      } else if (s > s2) {
+        s2 = s;
+      }
+    }
+    const bool accepted = best >= 0 && s1 >= options_.min_support && s1 > s2;
+    choice_[i] = accepted ? best : -1;
+    support_[i] = static_cast<std::uint16_t>(std::min<std::uint32_t>(s1, 0xffffu));
+  }
+  // A reference dot goes to one detection: the better supported.
+  const std::size_t n_ref = ref_u_.size();
+  std::fill(owner_.begin(), owner_.begin() + static_cast<std::ptrdiff_t>(n_ref), -1);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (choice_[i] < 0) continue;
+    const std::uint32_t j = cand_ref_[static_cast<std::size_t>(choice_[i])];
+    const std::int32_t o = owner_[j];
+    if (o < 0) {
+      owner_[j] = static_cast<std::int32_t>(i);
+    } else if (support_[i] > support_[static_cast<std::size_t>(o)]) {
+      choice_[static_cast<std::size_t>(o)] = -1;
+      owner_[j] = static_cast<std::int32_t>(i);
+    } else {
+      choice_[i] = -1;
+    }
+  }
+
+  // 4. Consistency with the neighbours' choices: the same histograms for the
+  // chosen disparities, and a count of the dots that chose, per tile.
+  std::uint8_t* const chosen_hist = chosen_hist_.data();
+  std::uint8_t* const chosen_count = chosen_count_.data();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (choice_[i] < 0) continue;
+    const std::uint32_t t = tile_[i];
+    std::uint8_t& h = chosen_hist[static_cast<std::size_t>(t) * kBins + cand_bin_[static_cast<std::size_t>(choice_[i])]];
+    h = static_cast<std::uint8_t>(h + 1);
+    chosen_count[t] = static_cast<std::uint8_t>(chosen_count[t] + 1);
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    final_[i] = -1;
+    agree_[i] = 0;
+    voters_[i] = 0;
+    const std::uint32_t c0 = cand_begin_[i], c1 = cand_begin_[i + 1];
+    if (c0 == c1) {
+      ++st.out_of_range;
+      continue;
+    }
+    const std::uint32_t t = tile_[i];
+    const bool chose = choice_[i] >= 0;
+    const std::uint32_t own_bin = chose ? cand_bin_[static_cast<std::size_t>(choice_[i])] : 0;
+    std::uint32_t voters = 0;
+    for (const std::ptrdiff_t r : rows) {
+      const std::uint8_t* cc = chosen_count + static_cast<std::ptrdiff_t>(t) + r / kBins;
+      voters += static_cast<std::uint32_t>(cc[-1]) + cc[0] + cc[1];
+    }
+    voters -= chose ? 1u : 0u;
+    std::int32_t best = -1;
+    std::uint32_t a1 = 0, a2 = 0;
+    for (std::uint32_t c = c0; c < c1; ++c) {
+      const std::uint32_t bin = cand_bin_[c];
+      const std::uint32_t own = chose && (own_bin + 1 >= bin) && (own_bin <= bin + 1) ? 1u : 0u;
+      const std::uint32_t a = votes(chosen_hist, t, bin) - own;
+      if (best < 0 || a > a1) {
+        a2 = best < 0 ? 0 : a1;
+        a1 = a;
+        best = static_cast<std::int32_t>(c);
+      } else if (a > a2) {
+        a2 = a;
+      }
+    }
+    const bool enough = a1 >= options_.min_agree || (a1 >= options_.min_support && 2 * a1 >= voters);
+    if (enough && a1 > a2) {
+      final_[i] = best;
+      agree_[i] = static_cast<std::uint16_t>(std::min<std::uint32_t>(a1, 0xffffu));
+      voters_[i] = static_cast<std::uint16_t>(std::min<std::uint32_t>(voters, 0xffffu));
+    } else if (enough) {
+      ++st.ambiguous;
+    } else {
+      ++st.inconsistent;
+    }
+  }
+  // Leave the histograms empty for the next frame (touched bins only).
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t t = tile_[i];
+    for (std::uint32_t c = cand_begin_[i]; c < cand_begin_[i + 1]; ++c) {
+      cand_hist[static_cast<std::size_t>(t) * kBins + cand_bin_[c]] = 0;
+      chosen_hist[static_cast<std::size_t>(t) * kBins + cand_bin_[c]] = 0;
+    }
+    chosen_count[t] = 0;
+  }
+  std::fill(owner_.begin(), owner_.begin() + static_cast<std::ptrdiff_t>(n_ref), -1);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (final_[i] < 0) continue;
+    const std::uint32_t j = cand_ref_[static_cast<std::size_t>(final_[i])];
+    const std::int32_t o = owner_[j];
+    if (o < 0) {
+      owner_[j] = static_cast<std::int32_t>(i);
+    } else if (agree_[i] > agree_[static_cast<std::size_t>(o)]) {
+      final_[static_cast<std::size_t>(o)] = -1;
+      owner_[j] = static_cast<std::int32_t>(i);
+      ++st.ambiguous;
+    } else {
+      final_[i] = -1;
+      ++st.ambiguous;
+    }
+  }
+
+  // 5. Precision and refinement. A dot's disparity variance is its
+  // centroid's (c / SNR)^2 plus the reference's; where the depth that gives is
+  // worse than refine_sigma_z_mm, the disparity is fused (inverse variance)
+  // with a weighted plane fitted to the decoded neighbours in the 5 x 5 tiles
+  // around it that agree within 2 bins (the plane's variance inflated by its
+  // residual chi^2, so that curvature is not mistaken for noise; a dot more
+  // than 3 sigma from its plane keeps its own value). Points whose depth
+  // sigma stays above max_sigma_z_mm are not output (counted inconsistent).
+  const float ref_var = options_.reference_sigma_px * options_.reference_sigma_px;
+  const float inv_fb = inv_fb_;
+  std::uint32_t* const tile_count = tile_count_.data();
+  std::uint32_t* const tile_items = tile_items_.data();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (final_[i] < 0) continue;
+    const auto c = static_cast<std::size_t>(final_[i]);
+    disp_[i] = cand_disp_[c];
+    const float snr = dots[i].noise > 0.0f ? std::max(dots[i].amplitude / dots[i].noise, 1.0f) : 1e3f;
+    var_[i] = (c_noise / snr) * (c_noise / snr) + ref_var;
+    ++tile_count[tile_[i] + 1];
+  }
+  // Counting sort of the decoded dots by tile (tile_count_ is then each tile's start).
+  const std::size_t n_tiles = static_cast<std::size_t>(tiles_x_ + 2) * (tiles_y_ + 2);
+  std::partial_sum(tile_count, tile_count + n_tiles + 1, tile_count);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (final_[i] >= 0) tile_items[tile_count[tile_[i]]++] = static_cast<std::uint32_t>(i);
+  }
+  for (std::size_t t = n_tiles; t > 0; --t) tile_count[t] = tile_count[t - 1];
+  tile_count[0] = 0;
+  const float refine_var_z = options_.refine_sigma_z_mm * options_.refine_sigma_z_mm;
+  const float max_var_z = options_.max_sigma_z_mm * options_.max_sigma_z_mm;
+  const float agree_px = 2.0f * bin_width_;
+  const float inv_taper2 = 1.0f / (options_.refine_radius_px * options_.refine_radius_px);
+  for (std::size_t i = 0; i < n; ++i) {
+    refined_[i] = disp_[i];
+    refined_var_[i] = var_[i];
+    if (final_[i] < 0) continue;
+    const float inv_z = ref_inv_z0_[cand_ref_[static_cast<std::size_t>(final_[i])]] + dots[i].u * inv_fb;
+    // sigma_Z = Z^2 / (f B) sigma_d
+    const float dz_dd = inv_fb / (inv_z * inv_z);
+    if (var_[i] * dz_dd * dz_dd <= refine_var_z) continue;
+    const float u = dots[i].u, v = dots[i].v, d = disp_[i];
+    // Weighted normal equations of d = a + b du + c dv.
+    float s0 = 0, su = 0, sv = 0, suu = 0, suv = 0, svv = 0, sd = 0, sud = 0, svd = 0, sdd = 0;
+    std::uint32_t m = 0;
+    const std::uint32_t t0 = tile_[i];
+    const std::uint32_t tx = t0 % stride, ty0 = t0 / stride;
+    const std::uint32_t reach = refine_tiles_;
+    const std::uint32_t tx_lo = tx >= reach ? tx - reach : 0, tx_hi = std::min(tx + reach, stride - 1);
+    const std::uint32_t ty_lo = ty0 >= reach ? ty0 - reach : 0, ty_hi = std::min(ty0 + reach, tiles_y_ + 1);
+    for (std::uint32_t ty = ty_lo; ty <= ty_hi; ++ty) {
+      // Tiles tx_lo..tx_hi of a row are contiguous in the sorted order.
+      const std::uint32_t q0 = tile_count[ty * stride + tx_lo], q1 = tile_count[ty * stride + tx_hi + 1];
+      for (std::uint32_t q = q0; q < q1; ++q) {
+        const std::uint32_t k = tile_items[q];
+        const float dk = disp_[k];
+        const float du = dots[k].u - u, dv = dots[k].v - v, dd = dk - d;
+        // Inverse variance, tapered with distance (a curved surface bends away from the plane).
+        const float taper = 1.0f / (1.0f + (du * du + dv * dv) * inv_taper2);
+        const float w = (k != i && std::fabs(dd) <= agree_px) ? taper / var_[k] : 0.0f;
+        s0 += w;
+        su += w * du;
+        sv += w * dv;
+        suu += w * du * du;
+        suv += w * du * dv;
+        svv += w * dv * dv;
+        sd += w * dd;
+        sud += w * du * dd;
+        svd += w * dv * dd;
+        sdd += w * dd * dd;
+        m += w > 0.0f ? 1u : 0u;
+      }
+    }
+    if (m < 4) continue;
+    // Inverse of the 3 x 3 normal matrix (symmetric), by cofactors.
+    const float c00 = suu * svv - suv * suv, c01 = suv * sv - su * svv, c02 = su * suv - suu * sv;
+    const float det = s0 * c00 + su * c01 + sv * c02;
+    if (!(det > 1e-12f * s0 * suu * svv)) continue;
+    const float inv_det = 1.0f / det;
+    const float c11 = s0 * svv - sv * sv, c12 = sv * su - s0 * suv, c22 = s0 * suu - su * su;
+    // Plane coefficients (relative to dot i's disparity), its intercept is the prediction.
+    const float a = (c00 * sd + c01 * sud + c02 * svd) * inv_det;
+    const float b = (c01 * sd + c11 * sud + c12 * svd) * inv_det;
+    const float cc = (c02 * sd + c12 * sud + c22 * svd) * inv_det;
+    const float pred_var0 = c00 * inv_det;
+    // Weighted residual chi^2 of the neighbours around the plane.
+    const float chi2 = sdd - a * sd - b * sud - cc * svd;
+    const float dof = static_cast<float>(m - 3);
+    const float pred_var = pred_var0 * std::max(1.0f, chi2 / dof);
+    const float own = var_[i];
+    if (a * a > 9.0f * (own + pred_var)) continue;  // a is the offset of the plane from d
+    const float wsum = 1.0f / own + 1.0f / pred_var;
+    refined_[i] = d + (a / pred_var) / wsum;
+    refined_var_[i] = 1.0f / wsum;
+  }
+
+  // 6. Points.
+  const float full_votes = options_.full_confidence_votes;
+  std::uint32_t count = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (final_[i] < 0) continue;
+    const auto c = static_cast<std::size_t>(final_[i]);
+    const float u_ref = dots[i].u - cand_disp_[c];  // the reference dot's u
+    const float inv_z = (ref_inv_z0_[cand_ref_[c]] + u_ref * inv_fb) + refined_[i] * inv_fb;
+    const float z = 1.0f / inv_z;
+    if (!(z >= min_depth_ * 0.999f && z <= max_depth_ * 1.001f)) {
+      ++st.out_of_range;
+      continue;
+    }
+    const float dz_dd = z * z * inv_fb;
+    const float var_z = refined_var_[i] * dz_dd * dz_dd;
+    if (var_z > max_var_z || count >= kSparseFrameCapacity) {
+      ++st.inconsistent;  // too uncertain (or no room): counted, not decoded
+      continue;
+    }
+    out.xyz[count][0] = (dots[i].u - cx_) / f_ * z;
+    out.xyz[count][1] = (dots[i].v - cy_) / f_ * z;
+    out.xyz[count][2] = z;
+    out.point_flags[count] = 0;
+    const float a = agree_[i];
+    const float vote_factor = std::min(1.0f, a / full_votes);
+    const float share = a / std::max(1.0f, static_cast<float>(voters_[i]));
+    const float precision = std::clamp(1.0f - std::sqrt(var_z / max_var_z), 0.0f, 1.0f);
+    const float conf = 255.0f * vote_factor * share * (0.25f + 0.75f * precision);
+    out.confidence[count] = static_cast<std::uint8_t>(std::clamp(conf + 0.5f, 1.0f, 255.0f));
+    ++count;
+  }
+  std::fill(tile_count, tile_count + n_tiles + 1, 0u);
+  st.decoded = count;
+  out.count = count;
+  seal(out);
+  if (stats != nullptr) *stats = st;
+  return ok_status();
+}
+
+}  // namespace sparseface
