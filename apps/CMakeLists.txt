@@ -6,6 +6,7 @@ add_library(sparseface_apps
   cmd_gen.cpp
   cmd_demo.cpp
   cmd_eval.cpp
+  cmd_record.cpp
   eval_sensor.cpp
   opencv_stereo.cpp
 )

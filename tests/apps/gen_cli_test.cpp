@@ -110,5 +110,21 @@ TEST(DemoCli, WritesWhatItSays) {
   EXPECT_EQ(seq->front().frames.size(), 6u);
 }
 
+TEST(RecordCli, SimulatedRecordingIsDeterministicAndReplays) {
+  const fs::path dir = temp_dir("record");
+  const CommandRun a = run("record --frames 3 -q -o " + (dir / "a.sfd").string());
+  const CommandRun b = run("record --frames 3 -q -o " + (dir / "b.sfd").string());
+  ASSERT_EQ(a.exit_code, 0) << a.output;
+  ASSERT_EQ(b.exit_code, 0) << b.output;
+  EXPECT_EQ(slurp(dir / "a.sfd"), slurp(dir / "b.sfd"));
+  auto frames = read_all_ir_frames(dir / "a.sfd");
+  ASSERT_TRUE(frames.ok()) << frames.error().message;
+  ASSERT_EQ(frames->size(), 3u);
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_EQ((*frames)[k]->sequence_number, k);
+    EXPECT_EQ((*frames)[k]->width, 640u);
+  }
+}
+
 }  // namespace
 }  // namespace sparseface
