@@ -14,24 +14,15 @@
 #include "synth/face_model.h"
 #include "synth/random.h"
 #include "synth/synthesizer.h"
+#include "common/test_model.h"
 
 namespace sparseface {
 namespace {
 
-const FaceModel& model() {
-  static const FaceModel loaded = [] {
-    auto m = load_face_model(resolve_facemodel_dir(std::nullopt));
-    if (!m) {
-      ADD_FAILURE() << m.error().message;
-      return FaceModel{};
-    }
-    return std::move(m).value();
-  }();
-  return loaded;
-}
+using testing::face_model;
 
 RenderMesh face_mesh(std::uint64_t identity_seed, double yaw_deg = 0.0) {
-  const FaceSynthesizer synth(model());
+  const FaceSynthesizer synth(face_model());
   ScanSpec spec;
   spec.identity_seed = identity_seed;
   RenderMesh mesh = synth.prepare(spec).mesh;

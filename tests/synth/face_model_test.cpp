@@ -5,7 +5,7 @@
 #include <fstream>
 
 #include "synth/face_model.h"
-#include "test_model.h"
+#include "common/test_model.h"
 
 namespace sparseface {
 namespace {

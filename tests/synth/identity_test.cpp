@@ -9,7 +9,7 @@
 #include "geometry/kdtree.h"
 #include "synth/recognition_sets.h"
 #include "synth/registration_sets.h"
-#include "test_model.h"
+#include "common/test_model.h"
 
 namespace sparseface {
 namespace {

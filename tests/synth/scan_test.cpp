@@ -7,7 +7,7 @@
 #include "geometry/kdtree.h"
 #include "synth/registration_sets.h"
 #include "synth/synthesizer.h"
-#include "test_model.h"
+#include "common/test_model.h"
 
 namespace sparseface {
 namespace {
