@@ -5,7 +5,12 @@
 #include <cmath>
 #include <cstring>
 
+#include <x86intrin.h>
+#include <cstdio>
 namespace sparseface {
+struct DPhaseT { unsigned long long t[4]={}; unsigned long long n=0, c=0, ab=0, ch=0; ~DPhaseT(){ for(int i=0;i<4;++i) std::fprintf(stderr,"dphase %d: %.1f kcyc\n",i,t[i]/1000.0/(n?n:1)); std::fprintf(stderr,"cands %.1f above %.1f chunks %.1f\n", double(c)/(n?n:1), double(ab)/(n?n:1), double(ch)/(n?n:1)); } };
+static DPhaseT g_dphase;
+#define DPH(i) do { unsigned long long _n=__rdtsc(); g_dphase.t[i]+=_n-_last; _last=_n; } while(0)
 namespace {
 
 constexpr std::uint32_t kCell = 4;    // background cells (minima)
@@ -126,6 +131,7 @@ std::size_t DotDetector::detect_pixels(const std::uint16_t* pixels, std::uint32_
       !(value_scale > 0.0) || !(frames_averaged > 0.0)) {
     return 0;
   }
+  unsigned long long _last=__rdtsc(); ++g_dphase.n;
   const PhotometryConfig& ph = config_.photometry;
   // Noise model in output DN: var(S) = a S + b.
   const double gain = (ph.electrons_per_dn > 0.0 ? ph.electrons_per_dn : 1.0) * (bits_per_pixel == 8 ? 4.0 : 1.0);
@@ -144,51 +150,6 @@ std::size_t DotDetector::detect_pixels(const std::uint16_t* pixels, std::uint32_
   const std::uint32_t ncx = (w + kCell - 1) / kCell, ncy = (h + kCell - 1) / kCell;
   const std::uint32_t nbx = (w + kBlock - 1) / kBlock, nby = (h + kBlock - 1) / kBlock;
 
-  // Pass 1: 4 x 4 cell minima. Pixels are compared as int16 (SSE2 has signed
-  // 16-bit min, max and compare; a hostile value above 32767 only misplaces
-  // detections).
-  const auto* const px16 = reinterpret_cast<const std::int16_t*>(pixels);
-  std::int16_t* row_min = row_min_.data();
-  for (std::uint32_t cy = 0; cy < ncy; ++cy) {
-    const std::uint32_t y0 = cy * kCell;
-    const std::int16_t* r0 = px16 + static_cast<std::size_t>(y0) * w;
-    const std::int16_t* r1 = px16 + static_cast<std::size_t>(std::min(y0 + 1, h - 1)) * w;
-    const std::int16_t* r2 = px16 + static_cast<std::size_t>(std::min(y0 + 2, h - 1)) * w;
-    const std::int16_t* r3 = px16 + static_cast<std::size_t>(std::min(y0 + 3, h - 1)) * w;
-    for (std::uint32_t x = 0; x < w; ++x) {
-      const std::int16_t a = std::min(r0[x], r1[x]);
-      const std::int16_t b = std::min(r2[x], r3[x]);
-      row_min[x] = std::min(a, b);
-    }
-    for (std::uint32_t x = w; x < ncx * kCell; ++x) row_min[x] = row_min[w - 1];
-    std::int16_t* cells = cell_min_.data() + static_cast<std::size_t>(cy) * ncx;
-    for (std::uint32_t cx = 0; cx < ncx; ++cx) {
-      const std::int16_t* m = row_min + cx * kCell;
-      cells[cx] = std::min(std::min(m[0], m[1]), std::min(m[2], m[3]));
-    }
-  }
-  // Per block: coarse background, threshold and clip level.
-  for (std::uint32_t by = 0; by < nby; ++by) {
-    for (std::uint32_t bx = 0; bx < nbx; ++bx) {
-      std::int32_t sum = 0, n = 0;
-      for (std::uint32_t cy = by * kCellsPerBlock; cy < std::min((by + 1) * kCellsPerBlock, ncy); ++cy) {
-        for (std::uint32_t cx = bx * kCellsPerBlock; cx < std::min((bx + 1) * kCellsPerBlock, ncx); ++cx) {
-          sum += cell_min_[static_cast<std::size_t>(cy) * ncx + cx];
-          ++n;
-        }
-      }
-      const float mean_min = static_cast<float>(sum) / static_cast<float>(n);
-      const float s0 = sigma_at(mean_min);
-      const float coarse = mean_min + kMinOf16Bias * sigma_at(mean_min + kMinOf16Bias * s0);
-      const float s = sigma_at(coarse);
-      const std::size_t b = static_cast<std::size_t>(by) * nbx + bx;
-      coarse_bg_[b] = coarse;
-      sigma_[b] = s;
-      threshold_[b] = static_cast<std::int16_t>(std::clamp(coarse + k * s, 0.0f, max_value));
-      clip_[b] = static_cast<std::int16_t>(std::clamp(coarse + kClipSigma * s, 0.0f, max_value));
-    }
-  }
-
   // Pass 2: fine background (every other row) and the 3 x 3 local maxima
   // above the threshold, row by row with per-column thresholds (vectorised),
   // then a scan of the maxima mask eight bytes at a time.
@@ -204,16 +165,68 @@ std::size_t DotDetector::detect_pixels(const std::uint16_t* pixels, std::uint32_
   const std::uint32_t n_chunks = (w + kChunk - 1) / kChunk;
   std::fill(mask, mask + static_cast<std::size_t>(n_chunks) * kChunk, std::uint8_t{0});
   std::fill(above_.begin(), above_.end(), std::uint8_t{0});
+  const auto* const px16 = reinterpret_cast<const std::int16_t*>(pixels);
+  std::int16_t* const row_min = row_min_.data();
   for (std::uint32_t by = 0; by < nby; ++by) {
-    for (std::uint32_t x = 0; x < w; ++x) {
-      const std::size_t b = static_cast<std::size_t>(by) * nbx + x / kBlock;
-      thr_px[x] = threshold_[b];
-      clip_px[x] = clip_[b];
+    // Pass 1 (per block row, just before pass 2 reads the same rows again from L1): 4 x 4 cell minima. Pixels are compared as int16 (SSE2 has signed
+    // 16-bit min, max and compare; a hostile value above 32767 only misplaces
+    // detections).
+    for (std::uint32_t cy = by * kCellsPerBlock; cy < std::min((by + 1) * kCellsPerBlock, ncy); ++cy) {
+      const std::uint32_t y0 = cy * kCell;
+      const std::int16_t* r0 = px16 + static_cast<std::size_t>(y0) * w;
+      const std::int16_t* r1 = px16 + static_cast<std::size_t>(std::min(y0 + 1, h - 1)) * w;
+      const std::int16_t* r2 = px16 + static_cast<std::size_t>(std::min(y0 + 2, h - 1)) * w;
+      const std::int16_t* r3 = px16 + static_cast<std::size_t>(std::min(y0 + 3, h - 1)) * w;
+      for (std::uint32_t x = 0; x < w; ++x) {
+        const std::int16_t a = std::min(r0[x], r1[x]);
+        const std::int16_t b = std::min(r2[x], r3[x]);
+        row_min[x] = std::min(a, b);
+      }
+      for (std::uint32_t x = w; x < ncx * kCell; ++x) row_min[x] = row_min[w - 1];
+      std::int16_t* cells = cell_min_.data() + static_cast<std::size_t>(cy) * ncx;
+      for (std::uint32_t cx = 0; cx < ncx; ++cx) {
+        const std::int16_t* m = row_min + cx * kCell;
+        cells[cx] = std::min(std::min(m[0], m[1]), std::min(m[2], m[3]));
+      }
+    }
+    // Per block: coarse background, threshold and clip level.
+    {
+      for (std::uint32_t bx = 0; bx < nbx; ++bx) {
+        std::int32_t sum = 0, n = 0;
+        for (std::uint32_t cy = by * kCellsPerBlock; cy < std::min((by + 1) * kCellsPerBlock, ncy); ++cy) {
+          for (std::uint32_t cx = bx * kCellsPerBlock; cx < std::min((bx + 1) * kCellsPerBlock, ncx); ++cx) {
+            sum += cell_min_[static_cast<std::size_t>(cy) * ncx + cx];
+            ++n;
+          }
+        }
+        const float mean_min = static_cast<float>(sum) / static_cast<float>(n);
+        const float s0 = sigma_at(mean_min);
+        const float coarse = mean_min + kMinOf16Bias * sigma_at(mean_min + kMinOf16Bias * s0);
+        const float s = sigma_at(coarse);
+        const std::size_t b = static_cast<std::size_t>(by) * nbx + bx;
+        coarse_bg_[b] = coarse;
+        sigma_[b] = s;
+        threshold_[b] = static_cast<std::int16_t>(std::clamp(coarse + k * s, 0.0f, max_value));
+        clip_[b] = static_cast<std::int16_t>(std::clamp(coarse + kClipSigma * s, 0.0f, max_value));
+      }
+    }
+
+    for (std::uint32_t bx = 0; bx < nbx; ++bx) {  // a block at a time (vector stores, no per-pixel index)
+      const std::size_t b = static_cast<std::size_t>(by) * nbx + bx;
+      const std::uint32_t x0 = bx * kBlock, n_px = std::min(kBlock, w - x0);
+      std::fill_n(thr_px + x0, n_px, threshold_[b]);
+      std::fill_n(clip_px + x0, n_px, clip_[b]);
     }
     std::fill(col_sum, col_sum + w, std::uint16_t{0});
     std::fill(col_count, col_count + w, std::uint16_t{0});
     for (std::uint32_t y = by * kBlock; y < std::min((by + 1) * kBlock, h); ++y) {
       const std::int16_t* row = px16 + static_cast<std::size_t>(y) * w;
+      // The frame arrives cold (the simulator ran since): while this block
+      // row is worked on from L1, fetch the next one's pixels.
+      if (y + kBlock < h) {
+        const auto* ahead = reinterpret_cast<const char*>(row + static_cast<std::size_t>(kBlock) * w);
+        for (std::uint32_t off = 0; off < w * 2; off += 64) __builtin_prefetch(ahead + off);
+      }
       if ((y & 1u) == 0) {
         // At most 8 rows of values <= clip (<= 8191 by the callers' scaling) per column: fits 16 bits.
         const std::int16_t* __restrict r = row;
@@ -245,6 +258,7 @@ std::size_t DotDetector::detect_pixels(const std::uint16_t* pixels, std::uint32_
           any |= word;
         }
         if (any == 0) continue;
+        ++g_dphase.ch; for (std::uint32_t q = chunk * kChunk; q < std::min((chunk + 1) * kChunk, w); ++q) g_dphase.ab += above[q];
         const std::uint32_t x0 = std::max(chunk * kChunk, kMargin), x1 = std::min((chunk + 1) * kChunk, w - kMargin);
         std::uint8_t* __restrict peaks = mask;
         for (std::uint32_t x = x0; x < x1; ++x) {
@@ -290,6 +304,7 @@ std::size_t DotDetector::detect_pixels(const std::uint16_t* pixels, std::uint32_
     }
   }
   counters_.candidates = static_cast<std::uint32_t>(n_candidates);
+  DPH(0); g_dphase.c += n_candidates;
 
   // Pass 3: sub-pixel centres of the candidates.
   const float inv_gain_pixel = noise_a;  // shot-noise variance per DN of signal
@@ -392,6 +407,7 @@ std::size_t DotDetector::detect_pixels(const std::uint16_t* pixels, std::uint32_
     d.amplitude = amplitude;
     d.noise = sigma;
   }
+  DPH(1);
   return n_out;
 }
 

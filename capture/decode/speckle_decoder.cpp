@@ -4,7 +4,14 @@
 #include <cmath>
 #include <numeric>
 
+#include <x86intrin.h>
+#include <cstdio>
+#include <cstdlib>
+#include <vector>
 namespace sparseface {
+struct PhaseT { unsigned long long t[8]={}; unsigned long long n=0; ~PhaseT(){ for(int i=0;i<8;++i) std::fprintf(stderr,"phase %d: %.1f kcyc\n",i,t[i]/1000.0/(n?n:1)); } };
+static PhaseT g_phase;
+#define PH(i) do { unsigned long long _n=__rdtsc(); g_phase.t[i]+=_n-_last; _last=_n; } while(0)
 
 SpeckleDecoder::SpeckleDecoder(ReferencePattern reference, const SpeckleDecoderOptions& options)
     : reference_(std::move(reference)), options_(options), detector_(reference_.config, options.detector) {
@@ -121,11 +128,15 @@ Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStat
   out.capture_time_ns = frame.capture_time_ns;
   out.sensor_id = frame.sensor_id;
 
+  static const bool flush = std::getenv("SF_FLUSH") != nullptr;
+  if (flush) { static std::vector<char> junk(32u << 20); for (std::size_t q = 0; q < junk.size(); q += 64) junk[q]++; }
+  unsigned long long _last=__rdtsc(); ++g_phase.n;
   // 1. Dots.
   const std::size_t n = detector_.detect(frame, std::span<DetectedDot>(dots_.data(), kMaxDots));
   n_dots_ = n;
   st.detected = static_cast<std::uint32_t>(n);
   const DetectedDot* dots = dots_.data();
+  PH(0);
 
   // Tiles of kTile px (with a border of empty tiles, so that every 3 x 3
   // look-up is inside): the voters of a dot are the dots in its tile and the
@@ -133,13 +144,34 @@ Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStat
   // disparities (bins of bin_width_ px); votes are then branch-free sums.
   const float inv_tile = 1.0f / static_cast<float>(kTile);
   const std::uint32_t stride = tiles_x_ + 2;
+  const auto max_row_px = static_cast<std::int32_t>(reference_.config.camera.height) - 1;
   for (std::size_t i = 0; i < n; ++i) {
     // u, v >= 2 (the detector's margin): truncation is floor.
     const auto tx = static_cast<std::uint32_t>(dots[i].u * inv_tile);
     const auto ty = static_cast<std::uint32_t>(dots[i].v * inv_tile);
-    tile_[i] = (std::min(ty, tiles_y_ - 1) + 1) * stride + std::min(tx, tiles_x_ - 1) + 1;
+    const std::uint32_t t = (std::min(ty, tiles_y_ - 1) + 1) * stride + std::min(tx, tiles_x_ - 1) + 1;
+    tile_[i] = t;
+    {
+      const auto coarse =
+          static_cast<std::uint32_t>(std::clamp((dots[i].u - max_disparity_) * kRefBucketScale, 0.0f, kRefBucketMax));
+      const std::int32_t r0 = std::max(static_cast<std::int32_t>(dots[i].v - 0.5f), 0);
+      const std::int32_t r1 = std::min(static_cast<std::int32_t>(dots[i].v + 1.5f), max_row_px);
+      for (std::int32_t r = r0; r <= r1; ++r) __builtin_prefetch(ref_bucket_.data() + static_cast<std::size_t>(r) * kRefBuckets + coarse);
+    }
+    // The histograms are far too large to stay cached between frames (and the
+    // simulator ran in between): start the misses of the 3 x 3 tiles that the
+    // votes below will read (one 64-byte line per tile), many in flight at once.
+    for (const std::uint8_t* hist : {cand_hist_.data(), chosen_hist_.data()}) {
+      for (std::ptrdiff_t r = -1; r <= 1; ++r) {
+        const std::uint8_t* p = hist + (static_cast<std::ptrdiff_t>(t) + r * stride) * kBins;
+        __builtin_prefetch(p - kBins, 1);
+        __builtin_prefetch(p, 1);
+        __builtin_prefetch(p + kBins, 1);
+      }
+    }
   }
 
+  PH(1);
   // 2. Candidates along the row.
   const float row_tol_min = options_.row_tolerance_px;
   const float c_noise = options_.centroid_noise_factor, ref_sigma = options_.reference_sigma_px;
@@ -147,7 +179,22 @@ Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStat
   const float inv_bin = 1.0f / bin_width_;
   std::uint8_t* const cand_hist = cand_hist_.data();
   std::uint32_t n_cand = 0;
+  // Also cold: the reference rows. A dot kLookahead ahead gets its first
+  // reference dots prefetched (its bucket entries were prefetched with the tiles).
+  constexpr std::size_t kLookahead = 8;
   for (std::size_t i = 0; i < n; ++i) {
+    if (i + kLookahead < n) {
+      const DetectedDot& a = dots[i + kLookahead];
+      const auto coarse_a =
+          static_cast<std::uint32_t>(std::clamp((a.u - max_disparity_) * kRefBucketScale, 0.0f, kRefBucketMax));
+      const std::int32_t ra0 = std::max(static_cast<std::int32_t>(a.v - 0.5f), 0);
+      const std::int32_t ra1 = std::min(static_cast<std::int32_t>(a.v + 1.5f), max_row);
+      for (std::int32_t r = ra0; r <= ra1; ++r) {
+        const std::uint32_t j = ref_bucket_[static_cast<std::size_t>(r) * kRefBuckets + coarse_a];
+        __builtin_prefetch(ref_u_.data() + j);
+        __builtin_prefetch(ref_v_.data() + j);
+      }
+    }
     cand_begin_[i] = n_cand;
     const float u = dots[i].u, v = dots[i].v;
     const float u_lo = u - max_disparity_, u_hi = u - min_disparity_;
@@ -164,19 +211,23 @@ Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStat
       std::uint32_t j = ref_bucket_[static_cast<std::size_t>(r) * kRefBuckets + coarse];
       while (j < e && ref_u_[j] < u_lo) ++j;
       for (; j < e && ref_u_[j] <= u_hi && n_cand < limit; ++j) {
-        if (std::fabs(ref_v_[j] - v) > row_tol) continue;
+        // Branch-free: the slot is written either way and kept only if the
+        // row matches (which it does about as often as not: no pattern for
+        // the branch predictor between frames).
+        const std::uint32_t keep = std::fabs(ref_v_[j] - v) <= row_tol ? 1u : 0u;
         const float d = u - ref_u_[j];
         cand_ref_[n_cand] = j;
         cand_disp_[n_cand] = d;
         const float fbin = std::clamp((d - min_disparity_) * inv_bin, 0.0f, static_cast<float>(kBins - 3));
         const auto bin = static_cast<std::uint8_t>(1 + static_cast<std::uint32_t>(fbin));
         cand_bin_[n_cand] = bin;
-        hist[bin] = static_cast<std::uint8_t>(hist[bin] + 1);
-        ++n_cand;
+        hist[bin] = static_cast<std::uint8_t>(hist[bin] + keep);
+        n_cand += keep;
       }
     }
   }
   cand_begin_[n] = n_cand;
+  PH(2);
 
   // Sum over the 3 x 3 tiles around `tile` of bins [bin - 1, bin + 1].
   const std::ptrdiff_t rows[3] = {-static_cast<std::ptrdiff_t>(stride) * kBins, 0,
@@ -218,7 +269,7 @@ Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStat
     choice_[i] = accepted ? best : -1;
     support_[i] = static_cast<std::uint16_t>(std::min<std::uint32_t>(s1, 0xffffu));
   }
-  // A reference dot goes to one detection: the better supported.
+  PH(3);
   const std::size_t n_ref = ref_u_.size();
   std::fill(owner_.begin(), owner_.begin() + static_cast<std::ptrdiff_t>(n_ref), -1);
   for (std::size_t i = 0; i < n; ++i) {
@@ -235,6 +286,7 @@ Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStat
     }
   }
 
+  PH(4);
   // 4. Consistency with the neighbours' choices: the same histograms for the
   // chosen disparities, and a count of the dots that chose, per tile.
   std::uint8_t* const chosen_hist = chosen_hist_.data();
@@ -315,6 +367,7 @@ Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStat
     }
   }
 
+  PH(5);
   // 5. Precision and refinement. A dot's disparity variance is its
   // centroid's (c / SNR)^2 plus the reference's; where the depth that gives is
   // worse than refine_sigma_z_mm, the disparity is fused (inverse variance)
@@ -410,6 +463,7 @@ Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStat
     refined_var_[i] = 1.0f / wsum;
   }
 
+  PH(6);
   // 6. Points.
   const float full_votes = options_.full_confidence_votes;
   std::uint32_t count = 0;
@@ -442,6 +496,7 @@ Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStat
     ++count;
   }
   std::fill(tile_count, tile_count + n_tiles + 1, 0u);
+  PH(7);
   st.decoded = count;
   out.count = count;
   seal(out);
