@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "common/scratch_dir.h"
 #include "capture/sensor_config.h"
 
 namespace sparseface {
@@ -18,15 +19,7 @@ namespace {
 const std::filesystem::path kShipped =
     std::filesystem::path(__FILE__).parent_path().parent_path().parent_path() / "config/sensor.toml";
 
-// SPARSEFACE_TEST_TMP/capture/<suite>.<test>, emptied and created.
-std::filesystem::path scratch_dir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const std::filesystem::path dir = std::filesystem::path(SPARSEFACE_TEST_TMP) / "capture" /
-                                    (std::string(info->test_suite_name()) + "." + info->name());
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir;
-}
+std::filesystem::path scratch_dir() { return testing::scratch_dir("capture"); }
 
 Result<SensorConfig> load_text(const std::string& text, const std::string& name = "bad.toml") {
   const auto path = scratch_dir() / name;

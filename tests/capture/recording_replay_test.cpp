@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "common/scratch_dir.h"
 #include "capture/ir_frame.h"
 #include "capture/replay_source.h"
 #include "io/dataset_file.h"
@@ -18,15 +19,7 @@
 namespace sparseface {
 namespace {
 
-// SPARSEFACE_TEST_TMP/capture/<suite>.<test>, emptied and created.
-std::filesystem::path scratch_dir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const std::filesystem::path dir = std::filesystem::path(SPARSEFACE_TEST_TMP) / "capture" /
-                                    (std::string(info->test_suite_name()) + "." + info->name());
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir;
-}
+std::filesystem::path scratch_dir() { return testing::scratch_dir("capture"); }
 
 // Value-initialised on the heap (the struct is about 2 MB), so the unused
 // capacity is zero as the reader leaves it; random pixels below 2^bits.

@@ -14,20 +14,13 @@
 #include <string>
 #include <vector>
 
+#include "common/scratch_dir.h"
 #include "capture/ir_frame.h"
 #include "synth/records.h"
 
 namespace sparseface::test {
 
-// SPARSEFACE_TEST_TMP/io/<suite>.<test>, emptied and created.
-inline std::filesystem::path scratch_dir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const std::filesystem::path dir =
-      std::filesystem::path(SPARSEFACE_TEST_TMP) / "io" / (std::string(info->test_suite_name()) + "." + info->name());
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir;
-}
+inline std::filesystem::path scratch_dir() { return sparseface::testing::scratch_dir("io"); }
 
 inline std::vector<std::uint8_t> read_bytes(const std::filesystem::path& path) {
   std::ifstream file(path, std::ios::binary);
