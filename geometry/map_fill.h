@@ -44,7 +44,7 @@
 // footprint (the dense scan's measured pixels), sigma 3 mm with min_support
 // 0.3 covers 99.7% of the face and spills onto 8.2% of its area outside it, a
 // ring about 1.7 mm wide: half the cell an outline sample stands for.
-// Other choices: 2 mm / 0.3 96.6% covered, 6.9% spilled; 3 / 0.5 94.5%, 3.7%;
+// The same test with other FillOptions: 2 mm / 0.3 96.6% covered, 6.9% spilled; 3 / 0.5 94.5%, 3.7%;
 // 3 / 0.15 99.99%, 13%; 2.5 / 0.3 99.3%, 7.7%. The alternatives are worse
 // for this data: a Delaunay triangulation
 // with linear interpolation costs more (O(n log n) triangulation plus

@@ -258,7 +258,6 @@ std::size_t DotDetector::detect_pixels(const std::uint16_t* pixels, std::uint32_
           any |= word;
         }
         if (any == 0) continue;
-        ++g_dphase.ch; for (std::uint32_t q = chunk * kChunk; q < std::min((chunk + 1) * kChunk, w); ++q) g_dphase.ab += above[q];
         const std::uint32_t x0 = std::max(chunk * kChunk, kMargin), x1 = std::min((chunk + 1) * kChunk, w - kMargin);
         std::uint8_t* __restrict peaks = mask;
         for (std::uint32_t x = x0; x < x1; ++x) {
