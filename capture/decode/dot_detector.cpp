@@ -5,12 +5,7 @@
 #include <cmath>
 #include <cstring>
 
-#include <x86intrin.h>
-#include <cstdio>
 namespace sparseface {
-struct DPhaseT { unsigned long long t[4]={}; unsigned long long n=0, c=0, ab=0, ch=0; ~DPhaseT(){ for(int i=0;i<4;++i) std::fprintf(stderr,"dphase %d: %.1f kcyc\n",i,t[i]/1000.0/(n?n:1)); std::fprintf(stderr,"cands %.1f above %.1f chunks %.1f\n", double(c)/(n?n:1), double(ab)/(n?n:1), double(ch)/(n?n:1)); } };
-static DPhaseT g_dphase;
-#define DPH(i) do { unsigned long long _n=__rdtsc(); g_dphase.t[i]+=_n-_last; _last=_n; } while(0)
 namespace {
 
 constexpr std::uint32_t kCell = 4;    // background cells (minima)
@@ -131,7 +126,6 @@ std::size_t DotDetector::detect_pixels(const std::uint16_t* pixels, std::uint32_
       !(value_scale > 0.0) || !(frames_averaged > 0.0)) {
     return 0;
   }
-  unsigned long long _last=__rdtsc(); ++g_dphase.n;
   const PhotometryConfig& ph = config_.photometry;
   // Noise model in output DN: var(S) = a S + b.
   const double gain = (ph.electrons_per_dn > 0.0 ? ph.electrons_per_dn : 1.0) * (bits_per_pixel == 8 ? 4.0 : 1.0);
@@ -168,9 +162,10 @@ std::size_t DotDetector::detect_pixels(const std::uint16_t* pixels, std::uint32_
   const auto* const px16 = reinterpret_cast<const std::int16_t*>(pixels);
   std::int16_t* const row_min = row_min_.data();
   for (std::uint32_t by = 0; by < nby; ++by) {
-    // Pass 1 (per block row, just before pass 2 reads the same rows again from L1): 4 x 4 cell minima. Pixels are compared as int16 (SSE2 has signed
-    // 16-bit min, max and compare; a hostile value above 32767 only misplaces
-    // detections).
+    // Pass 1, one block row at a time so that pass 2 reads the same 16 rows
+    // again from L1 (the frame arrives cold): 4 x 4 cell minima. Pixels are
+    // compared as int16 (SSE2 has signed 16-bit min, max and compare; a
+    // hostile value above 32767 only misplaces detections).
     for (std::uint32_t cy = by * kCellsPerBlock; cy < std::min((by + 1) * kCellsPerBlock, ncy); ++cy) {
       const std::uint32_t y0 = cy * kCell;
       const std::int16_t* r0 = px16 + static_cast<std::size_t>(y0) * w;
@@ -190,25 +185,23 @@ std::size_t DotDetector::detect_pixels(const std::uint16_t* pixels, std::uint32_
       }
     }
     // Per block: coarse background, threshold and clip level.
-    {
-      for (std::uint32_t bx = 0; bx < nbx; ++bx) {
-        std::int32_t sum = 0, n = 0;
-        for (std::uint32_t cy = by * kCellsPerBlock; cy < std::min((by + 1) * kCellsPerBlock, ncy); ++cy) {
-          for (std::uint32_t cx = bx * kCellsPerBlock; cx < std::min((bx + 1) * kCellsPerBlock, ncx); ++cx) {
-            sum += cell_min_[static_cast<std::size_t>(cy) * ncx + cx];
-            ++n;
-          }
+    for (std::uint32_t bx = 0; bx < nbx; ++bx) {
+      std::int32_t sum = 0, n = 0;
+      for (std::uint32_t cy = by * kCellsPerBlock; cy < std::min((by + 1) * kCellsPerBlock, ncy); ++cy) {
+        for (std::uint32_t cx = bx * kCellsPerBlock; cx < std::min((bx + 1) * kCellsPerBlock, ncx); ++cx) {
+          sum += cell_min_[static_cast<std::size_t>(cy) * ncx + cx];
+          ++n;
         }
-        const float mean_min = static_cast<float>(sum) / static_cast<float>(n);
-        const float s0 = sigma_at(mean_min);
-        const float coarse = mean_min + kMinOf16Bias * sigma_at(mean_min + kMinOf16Bias * s0);
-        const float s = sigma_at(coarse);
-        const std::size_t b = static_cast<std::size_t>(by) * nbx + bx;
-        coarse_bg_[b] = coarse;
-        sigma_[b] = s;
-        threshold_[b] = static_cast<std::int16_t>(std::clamp(coarse + k * s, 0.0f, max_value));
-        clip_[b] = static_cast<std::int16_t>(std::clamp(coarse + kClipSigma * s, 0.0f, max_value));
       }
+      const float mean_min = static_cast<float>(sum) / static_cast<float>(n);
+      const float s0 = sigma_at(mean_min);
+      const float coarse = mean_min + kMinOf16Bias * sigma_at(mean_min + kMinOf16Bias * s0);
+      const float s = sigma_at(coarse);
+      const std::size_t b = static_cast<std::size_t>(by) * nbx + bx;
+      coarse_bg_[b] = coarse;
+      sigma_[b] = s;
+      threshold_[b] = static_cast<std::int16_t>(std::clamp(coarse + k * s, 0.0f, max_value));
+      clip_[b] = static_cast<std::int16_t>(std::clamp(coarse + kClipSigma * s, 0.0f, max_value));
     }
 
     for (std::uint32_t bx = 0; bx < nbx; ++bx) {  // a block at a time (vector stores, no per-pixel index)
@@ -303,7 +296,6 @@ std::size_t DotDetector::detect_pixels(const std::uint16_t* pixels, std::uint32_
     }
   }
   counters_.candidates = static_cast<std::uint32_t>(n_candidates);
-  DPH(0); g_dphase.c += n_candidates;
 
   // Pass 3: sub-pixel centres of the candidates.
   const float inv_gain_pixel = noise_a;  // shot-noise variance per DN of signal
@@ -406,7 +398,6 @@ std::size_t DotDetector::detect_pixels(const std::uint16_t* pixels, std::uint32_
     d.amplitude = amplitude;
     d.noise = sigma;
   }
-  DPH(1);
   return n_out;
 }
 

@@ -1,8 +1,9 @@
 // Dot detection for the speckle decoder: finds the projector's dots in one IR
 // frame and measures each one's sub-pixel centre.
 //
-// Method (two passes over the pixels, nothing allocated per frame; pixels
-// are handled as int16 so that SSE2 has min, max and compares for them):
+// Method (one pass over the pixels, 16-row block rows at a time: steps 1 and
+// 2 per block row, so the second reads the rows from L1; nothing allocated per
+// frame; pixels are handled as int16 so that SSE2 has min, max and compares):
 //  1. Background, coarse: the minimum of every 4 x 4 cell; per 16 x 16 block
 //     the mean of its 16 cell minima plus the expected bias of a minimum of
 //     16 noisy samples (1.77 sigma). Noise sigma comes from the sensor's

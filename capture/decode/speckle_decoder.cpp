@@ -4,14 +4,7 @@
 #include <cmath>
 #include <numeric>
 
-#include <x86intrin.h>
-#include <cstdio>
-#include <cstdlib>
-#include <vector>
 namespace sparseface {
-struct PhaseT { unsigned long long t[8]={}; unsigned long long n=0; ~PhaseT(){ for(int i=0;i<8;++i) std::fprintf(stderr,"phase %d: %.1f kcyc\n",i,t[i]/1000.0/(n?n:1)); } };
-static PhaseT g_phase;
-#define PH(i) do { unsigned long long _n=__rdtsc(); g_phase.t[i]+=_n-_last; _last=_n; } while(0)
 
 SpeckleDecoder::SpeckleDecoder(ReferencePattern reference, const SpeckleDecoderOptions& options)
     : reference_(std::move(reference)), options_(options), detector_(reference_.config, options.detector) {
@@ -128,15 +121,11 @@ Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStat
   out.capture_time_ns = frame.capture_time_ns;
   out.sensor_id = frame.sensor_id;
 
-  static const bool flush = std::getenv("SF_FLUSH") != nullptr;
-  if (flush) { static std::vector<char> junk(32u << 20); for (std::size_t q = 0; q < junk.size(); q += 64) junk[q]++; }
-  unsigned long long _last=__rdtsc(); ++g_phase.n;
   // 1. Dots.
   const std::size_t n = detector_.detect(frame, std::span<DetectedDot>(dots_.data(), kMaxDots));
   n_dots_ = n;
   st.detected = static_cast<std::uint32_t>(n);
   const DetectedDot* dots = dots_.data();
-  PH(0);
 
   // Tiles of kTile px (with a border of empty tiles, so that every 3 x 3
   // look-up is inside): the voters of a dot are the dots in its tile and the
@@ -151,12 +140,14 @@ Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStat
     const auto ty = static_cast<std::uint32_t>(dots[i].v * inv_tile);
     const std::uint32_t t = (std::min(ty, tiles_y_ - 1) + 1) * stride + std::min(tx, tiles_x_ - 1) + 1;
     tile_[i] = t;
-    {
+    {  // the reference rows' bucket entries that step 2 starts from (cold as well)
       const auto coarse =
           static_cast<std::uint32_t>(std::clamp((dots[i].u - max_disparity_) * kRefBucketScale, 0.0f, kRefBucketMax));
       const std::int32_t r0 = std::max(static_cast<std::int32_t>(dots[i].v - 0.5f), 0);
       const std::int32_t r1 = std::min(static_cast<std::int32_t>(dots[i].v + 1.5f), max_row_px);
-      for (std::int32_t r = r0; r <= r1; ++r) __builtin_prefetch(ref_bucket_.data() + static_cast<std::size_t>(r) * kRefBuckets + coarse);
+      for (std::int32_t r = r0; r <= r1; ++r) {
+        __builtin_prefetch(ref_bucket_.data() + static_cast<std::size_t>(r) * kRefBuckets + coarse);
+      }
     }
     // The histograms are far too large to stay cached between frames (and the
     // simulator ran in between): start the misses of the 3 x 3 tiles that the
@@ -171,7 +162,6 @@ Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStat
     }
   }
 
-  PH(1);
   // 2. Candidates along the row.
   const float row_tol_min = options_.row_tolerance_px;
   const float c_noise = options_.centroid_noise_factor, ref_sigma = options_.reference_sigma_px;
@@ -222,12 +212,12 @@ Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStat
         const auto bin = static_cast<std::uint8_t>(1 + static_cast<std::uint32_t>(fbin));
         cand_bin_[n_cand] = bin;
         hist[bin] = static_cast<std::uint8_t>(hist[bin] + keep);
+        __builtin_prefetch(ref_inv_z0_.data() + j);  // read at steps 5 and 6 for the chosen one
         n_cand += keep;
       }
     }
   }
   cand_begin_[n] = n_cand;
-  PH(2);
 
   // Sum over the 3 x 3 tiles around `tile` of bins [bin - 1, bin + 1].
   const std::ptrdiff_t rows[3] = {-static_cast<std::ptrdiff_t>(stride) * kBins, 0,
@@ -269,7 +259,7 @@ Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStat
     choice_[i] = accepted ? best : -1;
     support_[i] = static_cast<std::uint16_t>(std::min<std::uint32_t>(s1, 0xffffu));
   }
-  PH(3);
+  // A reference dot goes to one detection: the better supported.
   const std::size_t n_ref = ref_u_.size();
   std::fill(owner_.begin(), owner_.begin() + static_cast<std::ptrdiff_t>(n_ref), -1);
   for (std::size_t i = 0; i < n; ++i) {
@@ -286,7 +276,6 @@ Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStat
     }
   }
 
-  PH(4);
   // 4. Consistency with the neighbours' choices: the same histograms for the
   // chosen disparities, and a count of the dots that chose, per tile.
   std::uint8_t* const chosen_hist = chosen_hist_.data();
@@ -367,7 +356,6 @@ Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStat
     }
   }
 
-  PH(5);
   // 5. Precision and refinement. A dot's disparity variance is its
   // centroid's (c / SNR)^2 plus the reference's; where the depth that gives is
   // worse than refine_sigma_z_mm, the disparity is fused (inverse variance)
@@ -463,7 +451,6 @@ Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStat
     refined_var_[i] = 1.0f / wsum;
   }
 
-  PH(6);
   // 6. Points.
   const float full_votes = options_.full_confidence_votes;
   std::uint32_t count = 0;
@@ -496,7 +483,6 @@ Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStat
     ++count;
   }
   std::fill(tile_count, tile_count + n_tiles + 1, 0u);
-  PH(7);
   st.decoded = count;
   out.count = count;
   seal(out);
