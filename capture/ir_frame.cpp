@@ -16,10 +16,10 @@ const char* to_string(IrFrameCheck check) {
 
 IrFrameCheck check(const IrFrame& frame, bool scan_pixels) {
   if (frame.version != kIrFrameVersion) return IrFrameCheck::kBadVersion;
-  if (frame.width == 0 || frame.height == 0 || frame.width > kIrFrameMaxWidth || frame.height > kIrFrameMaxHeight) {
-    return IrFrameCheck::kBadSize;
+  if (const IrFrameCheck header = check_ir_header(frame.width, frame.height, frame.bits_per_pixel);
+      header != IrFrameCheck::kOk) {
+    return header;
   }
-  if (frame.bits_per_pixel != 8 && frame.bits_per_pixel != 10) return IrFrameCheck::kBadBitDepth;
   if (frame.valid != 1) return IrFrameCheck::kNotValid;
   if (scan_pixels) {
     const std::uint16_t limit = static_cast<std::uint16_t>((1u << frame.bits_per_pixel) - 1);

@@ -37,6 +37,29 @@ struct IrFrame {
 static_assert(std::is_trivially_copyable_v<IrFrame>);
 static_assert(std::is_standard_layout_v<IrFrame>);
 
+// The rule for a frame's size and bit depth, in one place for the capture
+// stage and the recording codec (io/, which does not link capture/).
+inline IrFrameCheck check_ir_header(std::uint32_t width, std::uint32_t height, std::uint32_t bits) {
+  if (width == 0 || height == 0 || width > kIrFrameMaxWidth || height > kIrFrameMaxHeight) {
+    return IrFrameCheck::kBadSize;
+  }
+  if (bits != 8 && bits != 10) return IrFrameCheck::kBadBitDepth;
+  return IrFrameCheck::kOk;
+}
+
+// Writes a fresh header (current version, size, bit depth; counters 0) and
+// marks the frame not valid until its source has filled the pixels.
+inline void set_ir_frame_header(IrFrame& frame, std::uint32_t width, std::uint32_t height, std::uint32_t bits) {
+  frame.version = kIrFrameVersion;
+  frame.width = width;
+  frame.height = height;
+  frame.bits_per_pixel = bits;
+  frame.sequence_number = 0;
+  frame.capture_time_ns = 0;
+  frame.sensor_id = 0;
+  frame.valid = 0;
+}
+
 // Checks the header (and, when `scan_pixels`, that no pixel exceeds the bit
 // depth); never trusts the input.
 IrFrameCheck check(const IrFrame& frame, bool scan_pixels = false);

@@ -148,11 +148,11 @@ std::size_t ir_bytes_per_pixel(std::uint32_t bits) { return bits == 8 ? 1 : 2; }
 // does not link capture; RecordingCodec.WriterAgreesWithCheck
 // (tests/capture/recording_replay_test.cpp) pins the two to the same rules.
 const char* ir_header_problem(std::uint32_t width, std::uint32_t height, std::uint32_t bits) {
-  if (width == 0 || height == 0 || width > kIrFrameMaxWidth || height > kIrFrameMaxHeight) {
-    return "width or height out of range";
+  switch (check_ir_header(width, height, bits)) {
+    case IrFrameCheck::kBadSize: return "width or height out of range";
+    case IrFrameCheck::kBadBitDepth: return "bits per pixel must be 8 or 10";
+    default: return nullptr;
   }
-  if (bits != 8 && bits != 10) return "bits per pixel must be 8 or 10";
-  return nullptr;
 }
 
 std::string ir_size_text(std::uint32_t width, std::uint32_t height, std::uint32_t bits) {
@@ -337,10 +337,7 @@ Status decode_ir_frame(std::span<const std::uint8_t> payload, IrFrame& out) {
   // the whole struct is the same bytes on every read.
   // memset rather than std::fill: the same at -O2, far faster in debug builds.
   std::memset(out.pixels + n, 0, (std::size(out.pixels) - n) * sizeof(out.pixels[0]));
-  out.version = kIrFrameVersion;
-  out.width = width;
-  out.height = height;
-  out.bits_per_pixel = bits;
+  set_ir_frame_header(out, width, height, bits);
   out.sequence_number = sequence_number;
   out.capture_time_ns = capture_time_ns;
   out.sensor_id = sensor_id;

@@ -13,6 +13,14 @@ namespace sparseface {
 namespace {
 
 constexpr double kReferenceDistance = 300.0;  // mm: peak_electrons_300mm is the signal there
+
+// A point-like spot on a Lambertian surface: 1/d^2 from the projector,
+// 1/d^2 back to the camera, and the cosine of the incidence; `gain` is the
+// signal of a frontal spot at 300 mm from both.
+double dot_signal(double gain, double cos_incidence, double projector_distance, double camera_distance) {
+  const double rp = kReferenceDistance / projector_distance, rc = kReferenceDistance / camera_distance;
+  return gain * cos_incidence * rp * rp * rc * rc;
+}
 constexpr double kOcclusionTolerance = 0.5;   // mm: the camera's first hit may be this much nearer than P
 constexpr int kSpotRadius = 3;                // 7 x 7 pixel footprint
 
@@ -108,8 +116,7 @@ Status StructuredLightSimulator::render(const RenderMesh& scene, ProtocolRng& rn
     if (blocker && blocker->distance < camera_distance - kOcclusionTolerance) continue;
 
     dot.visible = true;
-    const double rp = kReferenceDistance / hit->distance, rc = kReferenceDistance / camera_distance;
-    dot.signal_electrons = static_cast<float>(gain * cos_incidence * rp * rp * rc * rc);
+    dot.signal_electrons = static_cast<float>(dot_signal(gain, cos_incidence, hit->distance, camera_distance));
   }
 
   expose(dots, pixels, rng, out);
@@ -145,8 +152,7 @@ Status StructuredLightSimulator::render_plane(double distance_mm, ProtocolRng& r
     dot.visible = true;
     const double projector_distance = z * std::sqrt(d.x() * d.x() + d.y() * d.y() + 1.0);
     const double cos_incidence = z / projector_distance;
-    const double rp = kReferenceDistance / projector_distance, rc = kReferenceDistance / p.norm();
-    dot.signal_electrons = static_cast<float>(gain * cos_incidence * rp * rp * rc * rc);
+    dot.signal_electrons = static_cast<float>(dot_signal(gain, cos_incidence, projector_distance, p.norm()));
   }
 
   expose(dots, pixels, rng, out);
@@ -224,13 +230,7 @@ void StructuredLightSimulator::expose(const std::vector<DotTruth>& dots, const s
     }
   }
 
-  out.version = kIrFrameVersion;
-  out.width = cam.width;
-  out.height = cam.height;
-  out.bits_per_pixel = ph.bits_per_pixel;
-  out.sequence_number = 0;
-  out.capture_time_ns = 0;
-  out.sensor_id = 0;
+  set_ir_frame_header(out, cam.width, cam.height, ph.bits_per_pixel);
   out.valid = 1;
 }
 

@@ -184,13 +184,7 @@ void render(const SensorConfig& cfg, const DotPattern& pattern, const std::vecto
     const auto x = static_cast<std::size_t>(uni(rng) * w), y = static_cast<std::size_t>(uni(rng) * h);
     out.pixels[y * w + x] = static_cast<std::uint16_t>(std::min(max_dn, 100.0 + uni(rng) * (max_dn - 100.0)));
   }
-  out.version = kIrFrameVersion;
-  out.width = cam.width;
-  out.height = cam.height;
-  out.bits_per_pixel = ph.bits_per_pixel;
-  out.sequence_number = 0;
-  out.capture_time_ns = 0;
-  out.sensor_id = 0;
+  set_ir_frame_header(out, cam.width, cam.height, ph.bits_per_pixel);
   out.valid = 1;
 }
 

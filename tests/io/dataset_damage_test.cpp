@@ -139,16 +139,7 @@ TEST_F(DatasetDamage, AnyFlippedBitAfterTheHeaderIsCorrupt) {
 
 TEST_F(DatasetDamage, FlippedHeaderBitsAreRejected) {
   const std::vector<std::uint8_t> whole = read_bytes(pairs_);
-  for (std::size_t at = 0; at < kHeaderBytes; ++at) {
-    for (int bit = 0; bit < 8; ++bit) {
-      std::vector<std::uint8_t> bytes = whole;
-      bytes[at] ^= static_cast<std::uint8_t>(1u << bit);
-      const Status s = read_damaged(bytes);
-      ASSERT_FALSE(s) << "byte " << at << " bit " << bit;
-      const ErrorCode expected = at >= 8 && at < 12 ? ErrorCode::kVersion : ErrorCode::kCorrupt;
-      ASSERT_EQ(s.error().code, expected) << "byte " << at << " bit " << bit << ": " << s.error().message;
-    }
-  }
+  test::expect_flipped_header_bits_rejected(whole, [this](const std::vector<std::uint8_t>& bytes) { return read_damaged(bytes); });
 }
 
 TEST_F(DatasetDamage, WrongMagicIsCorrupt) {

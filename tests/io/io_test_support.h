@@ -22,6 +22,24 @@ namespace sparseface::test {
 
 inline std::filesystem::path scratch_dir() { return sparseface::testing::scratch_dir("io"); }
 
+// Flips every bit of a dataset file's 20-byte header in turn and reads the
+// result with `read_damaged`: the version field (bytes 8..11) must give
+// kVersion, every other byte kCorrupt (FORMAT.md's header, shared by every kind).
+template <typename ReadDamaged>
+void expect_flipped_header_bits_rejected(const std::vector<std::uint8_t>& whole, ReadDamaged read_damaged) {
+  constexpr std::size_t kFileHeaderBytes = 20;
+  for (std::size_t at = 0; at < kFileHeaderBytes; ++at) {
+    for (int bit = 0; bit < 8; ++bit) {
+      std::vector<std::uint8_t> bytes = whole;
+      bytes[at] ^= static_cast<std::uint8_t>(1u << bit);
+      const Status s = read_damaged(bytes);
+      ASSERT_FALSE(s) << "byte " << at << " bit " << bit;
+      const ErrorCode expected = at >= 8 && at < 12 ? ErrorCode::kVersion : ErrorCode::kCorrupt;
+      ASSERT_EQ(s.error().code, expected) << "byte " << at << " bit " << bit << ": " << s.error().message;
+    }
+  }
+}
+
 inline std::vector<std::uint8_t> read_bytes(const std::filesystem::path& path) {
   std::ifstream file(path, std::ios::binary);
   return {std::istreambuf_iterator<char>(file), std::istreambuf_iterator<char>()};

@@ -313,16 +313,7 @@ TEST_F(IrFrameDamage, EveryFlippedBitAfterTheHeaderIsCorrupt) {
 }
 
 TEST_F(IrFrameDamage, FlippedHeaderBitsAreRejected) {
-  for (std::size_t at = 0; at < kHeaderBytes; ++at) {
-    for (int bit = 0; bit < 8; ++bit) {
-      std::vector<std::uint8_t> bytes = whole_;
-      bytes[at] ^= static_cast<std::uint8_t>(1u << bit);
-      const Status s = read_damaged(bytes);
-      ASSERT_FALSE(s) << "byte " << at << " bit " << bit;
-      const ErrorCode expected = at >= 8 && at < 12 ? ErrorCode::kVersion : ErrorCode::kCorrupt;
-      ASSERT_EQ(s.error().code, expected) << "byte " << at << " bit " << bit << ": " << s.error().message;
-    }
-  }
+  test::expect_flipped_header_bits_rejected(whole_, [this](const std::vector<std::uint8_t>& bytes) { return read_damaged(bytes); });
 }
 
 // Payload offsets (FORMAT.md): width at 20, height at 24, bits at 28, the
