@@ -5,7 +5,9 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <array>
 #include <cstring>
+#include <span>
 #include <memory>
 #include <stdexcept>
 
@@ -284,6 +286,36 @@ PYBIND11_MODULE(_sparseface, m) {
     for (auto& v : out) v = rng.next();
     return out;
   }, py::arg("seed"), py::arg("n") = 3, "The first n outputs of the protocol's generator");
+  static_assert(sizeof(Eigen::Vector3f) == 3 * sizeof(float), "points are read in place as (N, 3)");
+  // Coordinate map of any points (N, 3) float32: training builds the second
+  // pass's input (a source moved by a first estimate) with the same rules
+  // the pipeline uses at run time.
+  m.def("coordinate_map", [](py::array_t<float, py::array::c_style | py::array::forcecast> points,
+                             std::array<float, 3> center, int map_size, float map_extent, bool fill) {
+    if (points.ndim() != 2 || points.shape(1) != 3) throw py::value_error("points must have shape (N, 3)");
+    if (map_size < 1 || map_size > 4096) throw py::value_error("map_size must be 1..4096");
+    const MapParams params{map_size, map_extent, fill};
+    const std::size_t plane = static_cast<std::size_t>(map_size) * map_size;
+    std::vector<float> maps(3 * plane);
+    std::vector<std::uint8_t> mask(plane);
+    {
+      const auto* data = reinterpret_cast<const Eigen::Vector3f*>(points.data());
+      const std::span<const Eigen::Vector3f> pts(data, static_cast<std::size_t>(points.shape(0)));
+      py::gil_scoped_release release;
+      const CoordinateMap map =
+          make_coordinate_map(pts, params.geometry(Eigen::Vector3f(center[0], center[1], center[2])),
+                              params.fill_options());
+      std::memcpy(maps.data(), map.x.data(), plane * sizeof(float));
+      std::memcpy(maps.data() + plane, map.y.data(), plane * sizeof(float));
+      std::memcpy(maps.data() + 2 * plane, map.z.data(), plane * sizeof(float));
+      std::memcpy(mask.data(), map.mask.data(), plane);
+    }
+    py::tuple out(2);
+    out[0] = to_array(maps.data(), {3, map_size, map_size});
+    out[1] = to_array(mask.data(), {map_size, map_size});
+    return out;
+  }, py::arg("points"), py::arg("center"), py::arg("map_size") = 256, py::arg("map_extent") = 200.0f,
+     py::arg("fill") = true, "Coordinate map (3, H, W) and mask (H, W) of points (N, 3) about center");
   m.def("scan_seed", &scan_seed, py::arg("identity_seed"), py::arg("scan"), py::arg("purpose"));
   m.def("recognition_set", [](const std::string& name) {
     auto set = make_recognition_set(name);
