@@ -1,0 +1,9 @@
+# pipeline/: the stages after capture (DESIGN.md): registration of a burst
+# to its reference, fusion and denoising, and their quality checks.
+add_library(sparseface_pipeline
+  fusion.cpp
+)
+target_include_directories(sparseface_pipeline PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(sparseface_pipeline
+  PUBLIC sparseface_common sparseface_geometry Eigen3::Eigen
+  PRIVATE sparseface_warnings)
