@@ -1,6 +1,7 @@
 # pipeline/: the stages after capture (DESIGN.md): registration of a burst
 # to its reference, fusion and denoising, and their quality checks.
 add_library(sparseface_pipeline
+  drnet_registration.cpp
   fusion.cpp
 )
 target_include_directories(sparseface_pipeline PUBLIC ${PROJECT_SOURCE_DIR})

@@ -1,0 +1,22 @@
+// What registration needs from an inference engine: planar C x H x W floats
+// in, a few floats out. The fp32 and int8 executors of nn/ both fit behind
+// it (pipeline/nn_pose_network.h), and tests can put a network of their own
+// behind it.
+#pragma once
+
+#include <span>
+
+#include "common/result.h"
+
+namespace sparseface {
+
+class PoseNetwork {
+ public:
+  virtual ~PoseNetwork() = default;
+  // Input: input_size() floats, planar. Output: valid until the next run.
+  virtual Result<std::span<const float>> run(std::span<const float> input) = 0;
+  virtual std::size_t input_size() const = 0;
+  virtual std::size_t output_size() const = 0;
+};
+
+}  // namespace sparseface
