@@ -4,6 +4,10 @@ add_library(sparseface_geometry
   point_cloud.cpp
   sparse_frame.cpp
   kdtree.cpp
+  normals.cpp
+  icp_target.cpp
+  icp_estimators.cpp
+  icp.cpp
   map_geometry.cpp
   map_fill.cpp
   coordinate_map.cpp
