@@ -41,7 +41,7 @@ find_package(GTest REQUIRED)
 # otherwise: ../shared/facemodel next to the checkout.
 get_filename_component(SPARSEFACE_DEFAULT_FACEMODEL "${CMAKE_SOURCE_DIR}/../shared/facemodel" ABSOLUTE)
 
-foreach(component common geometry io synth capture nn pipeline ipc config apps python bench tests)
+foreach(component common geometry io synth capture nn pipeline ipc config baselines apps python bench tests)
   if(EXISTS "${CMAKE_SOURCE_DIR}/${component}/CMakeLists.txt")
     if(component IN_LIST SPARSEFACE_SKIP_COMPONENTS)
       continue()

@@ -24,6 +24,8 @@ packages=(
   libpng-dev zlib1g-dev libsodium-dev libtomlplusplus-dev
   # capture: OpenCV StereoSGBM/StereoBM as the comparison for the speckle decoder
   libopencv-calib3d-dev
+  # registration: Open3D's ICP as the reference for ours (baselines/open3d; optional in CMake)
+  libopen3d-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # Python bindings (Debian's interpreter, /usr/bin/python3)
