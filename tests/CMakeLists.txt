@@ -14,7 +14,7 @@ function(sparseface_test name)
 endfunction()
 
 # One test binary per component: tests/<component>/*_test.cpp.
-foreach(component geometry io synth capture pipeline apps)
+foreach(component geometry io synth capture pipeline baselines apps)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${component}/*_test.cpp)
   if(sources AND TARGET sparseface_${component})
     sparseface_test(${component}_tests SOURCES ${sources} LIBS sparseface_${component})
@@ -32,4 +32,12 @@ endif()
 # The pipeline tests make their bursts with the synthesiser (ground truth).
 if(TARGET pipeline_tests)
   target_link_libraries(pipeline_tests PRIVATE sparseface_synth)
+endif()
+# The ICP tests register the protocol's synthetic pairs against their truth.
+if(TARGET geometry_tests)
+  target_link_libraries(geometry_tests PRIVATE sparseface_synth)
+endif()
+# The Open3D comparison runs both ICPs on the protocol's synthetic pairs.
+if(TARGET baselines_tests)
+  target_link_libraries(baselines_tests PRIVATE sparseface_synth)
 endif()
