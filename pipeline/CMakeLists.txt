@@ -3,6 +3,8 @@
 add_library(sparseface_pipeline
   drnet_registration.cpp
   fusion.cpp
+  frame_registration.cpp
+  registration_quality.cpp
 )
 target_include_directories(sparseface_pipeline PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sparseface_pipeline
