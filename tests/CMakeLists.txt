@@ -20,6 +20,13 @@ foreach(component geometry io synth capture apps)
     sparseface_test(${component}_tests SOURCES ${sources} LIBS sparseface_${component})
   endif()
 endforeach()
+# The int8 kernels' tests (tests/nn/kernels/): their own binary, linked to the
+# kernels alone and needing no face model, so that it also cross-builds for
+# aarch64 and runs under qemu (scripts/test_aarch64.sh).
+file(GLOB nn_kernel_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/nn/kernels/*_test.cpp)
+if(nn_kernel_sources AND TARGET sparseface_nn_kernels)
+  sparseface_test(nn_kernels_tests SOURCES ${nn_kernel_sources} LIBS sparseface_nn_kernels)
+endif()
 # The io tests read back PNG and damage files with libpng and zlib themselves.
 if(TARGET io_tests)
   target_link_libraries(io_tests PRIVATE PNG::PNG ZLIB::ZLIB)

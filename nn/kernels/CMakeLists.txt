@@ -1,0 +1,39 @@
+# sparseface_nn_kernels: the int8 SIMD kernels, one folder per instruction set.
+# The library itself builds for baseline x86-64 (or armv8-a); each ISA's files
+# get their own -m flags, and isa.cpp decides at run time which may run.
+add_library(sparseface_nn_kernels
+  isa.cpp
+  requant.cpp
+  conv.cpp
+  elementwise.cpp
+  scalar/conv_scalar.cpp
+  scalar/elementwise_scalar.cpp
+)
+target_include_directories(sparseface_nn_kernels PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(sparseface_nn_kernels PUBLIC sparseface_common PRIVATE sparseface_warnings)
+
+# sparseface_nn_isa(<NAME> <flags> <sources...>): adds an ISA's sources with
+# their flags and the SPARSEFACE_NN_HAVE_<NAME> definition the dispatchers test.
+function(sparseface_nn_isa name flags)
+  set(sources ${ARGN})
+  target_sources(sparseface_nn_kernels PRIVATE ${sources})
+  set_source_files_properties(${sources} PROPERTIES COMPILE_OPTIONS "${flags}")
+  target_compile_definitions(sparseface_nn_kernels PRIVATE SPARSEFACE_NN_HAVE_${name})
+endfunction()
+
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  set(SPARSEFACE_NN_AVX512_FILES)
+  file(GLOB SPARSEFACE_NN_AVX512_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/avx512_vnni/*.cpp)
+  if(SPARSEFACE_NN_AVX512_FILES)
+    sparseface_nn_isa(AVX512_VNNI "-mavx512f;-mavx512bw;-mavx512vl;-mavx512vnni;-mavx512dq" ${SPARSEFACE_NN_AVX512_FILES})
+  endif()
+  file(GLOB SPARSEFACE_NN_AVX2_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/avx2_vnni/*.cpp)
+  if(SPARSEFACE_NN_AVX2_FILES)
+    sparseface_nn_isa(AVX2_VNNI "-mavx2;-mfma;-mavxvnni" ${SPARSEFACE_NN_AVX2_FILES})
+  endif()
+elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "aarch64|arm64")
+  file(GLOB SPARSEFACE_NN_NEON_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/neon_dot/*.cpp)
+  if(SPARSEFACE_NN_NEON_FILES)
+    sparseface_nn_isa(NEON_DOT "-march=armv8.2-a+dotprod" ${SPARSEFACE_NN_NEON_FILES})
+  endif()
+endif()

@@ -1,0 +1,96 @@
+// int8 2-D convolution, NHWC, batch 1: uint8 activations (per-tensor scale and
+// zero point), int8 weights symmetric per output channel (OHWI, [-127, 127]),
+// int32 bias, exact int32 accumulation, per-channel requantisation
+// (requant.h). A fully connected layer is a 1x1 convolution on a 1 x 1 x C
+// input.
+//
+//   acc[c] = bias[c] + sum over taps and input channels of (q_in - zp_in) * w
+//
+// Padded taps count as q_in = zp_in (real zero). Every Isa gives the same
+// bytes as Isa::scalar.
+//
+// Use: pack_conv() once per layer at load (it checks the shape, copies and
+// reorders the weights for the chosen Isa and allocates); conv_u8() per
+// inference (no allocation, no checks, no CPU feature look-ups). conv_u8's
+// scratch must hold scratch_bytes() bytes (any alignment) and must not
+// overlap in or out; in and out must not overlap.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "common/result.h"
+#include "nn/kernels/aligned_buffer.h"
+#include "nn/kernels/isa.h"
+#include "nn/kernels/requant.h"
+
+namespace sparseface {
+
+struct ConvShape {
+  int in_h = 1, in_w = 1, in_c = 1;
+  int out_c = 1;
+  int kernel_h = 1, kernel_w = 1;
+  int stride_h = 1, stride_w = 1;
+  int pad_top = 0, pad_left = 0, pad_bottom = 0, pad_right = 0;
+  int dilation_h = 1, dilation_w = 1;
+
+  int out_h() const { return (in_h + pad_top + pad_bottom - dilation_h * (kernel_h - 1) - 1) / stride_h + 1; }
+  int out_w() const { return (in_w + pad_left + pad_right - dilation_w * (kernel_w - 1) - 1) / stride_w + 1; }
+  std::size_t input_size() const { return std::size_t(in_h) * in_w * in_c; }
+  std::size_t output_size() const { return std::size_t(out_h()) * out_w() * out_c; }
+  std::size_t weight_count() const { return std::size_t(out_c) * kernel_h * kernel_w * in_c; }
+  // Multiply-accumulates of one inference (the benchmarks' unit).
+  std::int64_t macs() const {
+    return std::int64_t(out_h()) * out_w() * out_c * kernel_h * kernel_w * in_c;
+  }
+};
+
+// Positive sizes, strides and dilations, non-negative padding smaller than the
+// dilated kernel, an output of at least 1 x 1, and sizes small enough that
+// every index fits an int.
+Status check_conv_shape(const ConvShape& shape);
+
+class PackedConv;
+using ConvKernel = void (*)(const PackedConv&, const std::uint8_t* in, std::uint8_t* out,
+                            std::byte* scratch);
+
+// One layer's weights in the layout of one Isa's kernel. The fields are the
+// kernels' business; the runtime uses isa(), shape() and scratch_bytes().
+class PackedConv {
+ public:
+  Isa isa() const { return isa_; }
+  const ConvShape& shape() const { return shape_; }
+  std::size_t scratch_bytes() const { return scratch_bytes_; }
+  std::size_t packed_bytes() const { return weights.size(); }
+
+  // --- filled by the Isa's packer, read by its kernel ---
+  Isa isa_ = Isa::scalar;
+  ConvShape shape_;
+  std::size_t scratch_bytes_ = 0;
+  ConvKernel kernel = nullptr;
+  std::int32_t input_zero_point = 0;
+  Requant requant;
+  AlignedBuffer<std::int8_t> weights;     // Isa-specific order
+  AlignedBuffer<std::int32_t> bias;       // per output channel, zero points folded in (Isa-specific)
+  AlignedBuffer<std::int32_t> requant_lanes;  // per output channel vectors for SIMD requant (Isa-specific)
+  int k_padded = 0;                       // reduction length as packed (Isa-specific)
+  bool im2col = false;                    // the kernel gathers patches into scratch first
+};
+
+// Checks the shape, the weight and bias counts (weights OHWI, values in
+// [-127, 127]; bias one per output channel), the zero point ([0, 255]), the
+// requantisation (one entry per output channel) and that the exact int32
+// accumulator cannot overflow; that the Isa is available on this CPU; then
+// packs. The spans are copied: the caller may free them afterwards.
+Result<PackedConv> pack_conv(Isa isa, const ConvShape& shape, std::span<const std::int8_t> weights_ohwi,
+                             std::span<const std::int32_t> bias, std::int32_t input_zero_point,
+                             const Requant& requant);
+
+// Runs the packed layer: in is in_h x in_w x in_c, out is out_h x out_w x out_c.
+inline void conv_u8(const PackedConv& conv, const std::uint8_t* in, std::uint8_t* out,
+                    std::byte* scratch) {
+  conv.kernel(conv, in, out, scratch);
+}
+
+}  // namespace sparseface

@@ -1,0 +1,120 @@
+#include "nn/kernels/elementwise.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "nn/kernels/elementwise_kernels.h"
+
+namespace sparseface {
+namespace {
+
+Error invalid(std::string message) { return Error{ErrorCode::kInvalidArgument, std::move(message)}; }
+
+bool positive_finite(double x) { return x > 0.0 && std::isfinite(x); }
+bool valid_zero_point(std::int32_t zp) { return zp >= 0 && zp <= 255; }
+
+}  // namespace
+
+Result<AddParams> make_add_params(double a_scale, std::int32_t a_zero_point, double b_scale,
+                                  std::int32_t b_zero_point, double out_scale,
+                                  std::int32_t out_zero_point, bool relu) {
+  if (!positive_finite(a_scale) || !positive_finite(b_scale) || !positive_finite(out_scale)) {
+    return invalid("add: scales must be positive and finite");
+  }
+  if (!valid_zero_point(a_zero_point) || !valid_zero_point(b_zero_point) || !valid_zero_point(out_zero_point)) {
+    return invalid("add: zero points must lie in [0, 255]");
+  }
+  // TFLite's PrepareGeneralSubOp/QuantizedAdd: a common scale of twice the
+  // larger input scale keeps both input multipliers at or below 1/2.
+  const double twice_max = 2.0 * std::max(a_scale, b_scale);
+  AddParams p;
+  p.a_zero_point = a_zero_point;
+  p.b_zero_point = b_zero_point;
+  p.output_zero_point = out_zero_point;
+  p.output_min = relu ? out_zero_point : 0;
+  p.output_max = 255;
+  Result<QuantizedMultiplier> a = quantize_multiplier(a_scale / twice_max);
+  Result<QuantizedMultiplier> b = quantize_multiplier(b_scale / twice_max);
+  Result<QuantizedMultiplier> o =
+      quantize_multiplier(twice_max / (double(1 << AddParams::kLeftShift) * out_scale));
+  if (!a) return a.error();
+  if (!b) return b.error();
+  if (!o) return o.error();
+  p.a_multiplier = *a;
+  p.b_multiplier = *b;
+  p.out_multiplier = *o;
+  return p;
+}
+
+Status check_pool_shape(const PoolShape& s) {
+  if (s.in_h < 1 || s.in_w < 1 || s.channels < 1 || s.kernel_h < 1 || s.kernel_w < 1 || s.stride_h < 1 ||
+      s.stride_w < 1) {
+    return invalid("pooling sizes and strides must be positive");
+  }
+  if (s.pad_top < 0 || s.pad_left < 0 || s.pad_bottom < 0 || s.pad_right < 0 || s.pad_top >= s.kernel_h ||
+      s.pad_bottom >= s.kernel_h || s.pad_left >= s.kernel_w || s.pad_right >= s.kernel_w) {
+    return invalid("pooling padding must be non-negative and smaller than the kernel");
+  }
+  if (s.in_h > (1 << 15) || s.in_w > (1 << 15) || s.channels > (1 << 15) || s.kernel_h > 64 ||
+      s.kernel_w > 64 || s.stride_h > 64 || s.stride_w > 64 ||
+      (long long)s.in_h * s.in_w * s.channels > (1LL << 30)) {
+    return invalid("pooling shape out of the supported range");
+  }
+  if (s.in_h + s.pad_top + s.pad_bottom < s.kernel_h || s.in_w + s.pad_left + s.pad_right < s.kernel_w) {
+    return invalid("pooling kernel is larger than the padded input");
+  }
+  return ok_status();
+}
+
+Result<AvgPoolParams> make_global_avgpool_params(int pixels, int channels, double in_scale,
+                                                 std::int32_t in_zero_point, double out_scale,
+                                                 std::int32_t out_zero_point) {
+  // 255 * pixels must fit the int32 sum.
+  if (pixels < 1 || pixels > (1 << 23) || channels < 1 || channels > (1 << 15)) {
+    return invalid("global average pool: pixels must lie in [1, 2^23] and channels in [1, 2^15]");
+  }
+  if (!positive_finite(in_scale) || !positive_finite(out_scale)) {
+    return invalid("global average pool: scales must be positive and finite");
+  }
+  if (!valid_zero_point(in_zero_point) || !valid_zero_point(out_zero_point)) {
+    return invalid("global average pool: zero points must lie in [0, 255]");
+  }
+  Result<QuantizedMultiplier> m = quantize_multiplier(in_scale / (out_scale * pixels));
+  if (!m) return m.error();
+  AvgPoolParams p;
+  p.pixels = pixels;
+  p.channels = channels;
+  p.input_zero_point = in_zero_point;
+  p.multiplier = *m;
+  p.output_zero_point = out_zero_point;
+  return p;
+}
+
+void add_u8(Isa isa, const AddParams& params, const std::uint8_t* a, const std::uint8_t* b,
+            std::uint8_t* out, std::size_t count) {
+  switch (isa) {
+#if defined(SPARSEFACE_NN_HAVE_AVX512_VNNI)
+    case Isa::avx512_vnni: add_u8_avx512_vnni(params, a, b, out, count); return;
+#endif
+#if defined(SPARSEFACE_NN_HAVE_AVX2_VNNI)
+    case Isa::avx2_vnni: add_u8_avx2_vnni(params, a, b, out, count); return;
+#endif
+#if defined(SPARSEFACE_NN_HAVE_NEON_DOT)
+    case Isa::neon_dot: add_u8_neon_dot(params, a, b, out, count); return;
+#endif
+    default: add_u8_scalar(params, a, b, out, count); return;
+  }
+}
+
+// Pooling is memory-bound byte max/sum; the compiler vectorises the plain
+// loops for every target, so one implementation serves all paths.
+void maxpool_u8(Isa, const PoolShape& shape, const std::uint8_t* in, std::uint8_t* out) {
+  maxpool_u8_scalar(shape, in, out);
+}
+
+void global_avgpool_u8(Isa, const AvgPoolParams& params, const std::uint8_t* in, std::uint8_t* out) {
+  global_avgpool_u8_scalar(params, in, out);
+}
+
+}  // namespace sparseface

@@ -1,0 +1,76 @@
+// Elementwise and pooling int8 kernels on uint8 NHWC tensors (batch 1): the
+// residual add, max pooling and global average pooling. Parameters are made
+// and checked once at load (make_*, check_*); the run functions neither check
+// nor allocate. Every Isa gives the same bytes as Isa::scalar.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "common/result.h"
+#include "nn/kernels/isa.h"
+#include "nn/kernels/requant.h"
+
+namespace sparseface {
+
+// Residual add with TFLite's quantized-add arithmetic: both inputs are
+// shifted left by 20 bits, scaled to a common scale (twice the larger input
+// scale), summed, and requantised to the output:
+//   a' = MBQM((qa - zp_a) << 20, a_mult), b' = MBQM((qb - zp_b) << 20, b_mult)
+//   out = clamp(zp_out + MBQM(a' + b', out_mult), out_min, out_max)
+// where MBQM is multiply_by_quantized_multiplier (requant.h).
+struct AddParams {
+  static constexpr int kLeftShift = 20;
+  std::int32_t a_zero_point = 0, b_zero_point = 0;
+  QuantizedMultiplier a_multiplier, b_multiplier, out_multiplier;
+  std::int32_t output_zero_point = 0;
+  std::int32_t output_min = 0, output_max = 255;
+};
+
+Result<AddParams> make_add_params(double a_scale, std::int32_t a_zero_point, double b_scale,
+                                  std::int32_t b_zero_point, double out_scale,
+                                  std::int32_t out_zero_point, bool relu);
+
+// out[i] = a[i] (+) b[i] for i < count; out may alias a or b.
+void add_u8(Isa isa, const AddParams& params, const std::uint8_t* a, const std::uint8_t* b,
+            std::uint8_t* out, std::size_t count);
+
+// Max pooling; padded taps are ignored (as -infinity), the output keeps the
+// input's scale and zero point.
+struct PoolShape {
+  int in_h = 1, in_w = 1, channels = 1;
+  int kernel_h = 1, kernel_w = 1;
+  int stride_h = 1, stride_w = 1;
+  int pad_top = 0, pad_left = 0, pad_bottom = 0, pad_right = 0;
+
+  int out_h() const { return (in_h + pad_top + pad_bottom - kernel_h) / stride_h + 1; }
+  int out_w() const { return (in_w + pad_left + pad_right - kernel_w) / stride_w + 1; }
+};
+
+// Positive sizes, padding smaller than the kernel (every window holds at least
+// one real tap), an output of at least 1 x 1.
+Status check_pool_shape(const PoolShape& shape);
+
+void maxpool_u8(Isa isa, const PoolShape& shape, const std::uint8_t* in, std::uint8_t* out);
+
+// Global average pooling of pixels x channels to channels:
+//   out[c] = clamp(zp_out + MBQM(sum_p (q[p][c] - zp_in), multiplier), min, max)
+// with the real multiplier in_scale / (out_scale * pixels): the mean's
+// rounding is the requantisation's (ties away from zero, after the Q31
+// product's own rounding).
+struct AvgPoolParams {
+  int pixels = 1, channels = 1;
+  std::int32_t input_zero_point = 0;
+  QuantizedMultiplier multiplier;
+  std::int32_t output_zero_point = 0;
+  std::int32_t output_min = 0, output_max = 255;
+};
+
+Result<AvgPoolParams> make_global_avgpool_params(int pixels, int channels, double in_scale,
+                                                 std::int32_t in_zero_point, double out_scale,
+                                                 std::int32_t out_zero_point);
+
+void global_avgpool_u8(Isa isa, const AvgPoolParams& params, const std::uint8_t* in,
+                       std::uint8_t* out);
+
+}  // namespace sparseface

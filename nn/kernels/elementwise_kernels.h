@@ -1,0 +1,24 @@
+// Internal: the per-Isa elementwise and pooling kernels behind
+// elementwise.h's dispatchers. Only those built into this binary exist.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "nn/kernels/elementwise.h"
+
+namespace sparseface {
+
+void add_u8_scalar(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b, std::uint8_t* out,
+                   std::size_t count);
+void add_u8_avx512_vnni(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b,
+                        std::uint8_t* out, std::size_t count);
+void add_u8_avx2_vnni(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b,
+                      std::uint8_t* out, std::size_t count);
+void add_u8_neon_dot(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b, std::uint8_t* out,
+                     std::size_t count);
+
+void maxpool_u8_scalar(const PoolShape& shape, const std::uint8_t* in, std::uint8_t* out);
+void global_avgpool_u8_scalar(const AvgPoolParams& p, const std::uint8_t* in, std::uint8_t* out);
+
+}  // namespace sparseface

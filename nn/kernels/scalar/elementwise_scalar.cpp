@@ -1,0 +1,51 @@
+// Reference residual add, max pooling and global average pooling.
+#include <algorithm>
+
+#include "nn/kernels/elementwise_kernels.h"
+
+namespace sparseface {
+
+void add_u8_scalar(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b, std::uint8_t* out,
+                   std::size_t count) {
+  for (std::size_t i = 0; i < count; ++i) {
+    const std::int32_t sa = multiply_by_quantized_multiplier(
+        (std::int32_t(a[i]) - p.a_zero_point) * (1 << AddParams::kLeftShift), p.a_multiplier);
+    const std::int32_t sb = multiply_by_quantized_multiplier(
+        (std::int32_t(b[i]) - p.b_zero_point) * (1 << AddParams::kLeftShift), p.b_multiplier);
+    out[i] = requantize_u8(sa + sb, p.out_multiplier, p.output_zero_point, p.output_min, p.output_max);
+  }
+}
+
+void maxpool_u8_scalar(const PoolShape& s, const std::uint8_t* in, std::uint8_t* out) {
+  const int out_h = s.out_h(), out_w = s.out_w(), c = s.channels;
+  for (int oh = 0; oh < out_h; ++oh) {
+    const int h0 = std::max(oh * s.stride_h - s.pad_top, 0);
+    const int h1 = std::min(oh * s.stride_h - s.pad_top + s.kernel_h, s.in_h);
+    for (int ow = 0; ow < out_w; ++ow) {
+      const int w0 = std::max(ow * s.stride_w - s.pad_left, 0);
+      const int w1 = std::min(ow * s.stride_w - s.pad_left + s.kernel_w, s.in_w);
+      std::uint8_t* o = out + (std::size_t(oh) * out_w + ow) * c;
+      std::fill(o, o + c, std::uint8_t{0});
+      for (int ih = h0; ih < h1; ++ih) {
+        for (int iw = w0; iw < w1; ++iw) {
+          const std::uint8_t* x = in + (std::size_t(ih) * s.in_w + iw) * c;
+          for (int ch = 0; ch < c; ++ch) o[ch] = std::max(o[ch], x[ch]);
+        }
+      }
+    }
+  }
+}
+
+void global_avgpool_u8_scalar(const AvgPoolParams& p, const std::uint8_t* in, std::uint8_t* out) {
+  // Channel by channel over a strided column keeps the run allocation-free
+  // without a caller-provided accumulator row.
+  for (int ch = 0; ch < p.channels; ++ch) {
+    std::int32_t sum = 0;
+    const std::uint8_t* x = in + ch;
+    for (int i = 0; i < p.pixels; ++i) sum += x[std::size_t(i) * p.channels];
+    const std::int32_t acc = sum - p.input_zero_point * p.pixels;
+    out[ch] = requantize_u8(acc, p.multiplier, p.output_zero_point, p.output_min, p.output_max);
+  }
+}
+
+}  // namespace sparseface
