@@ -80,7 +80,7 @@ Result<AvgPoolParams> make_global_avgpool_params(int pixels, int channels, doubl
   if (!valid_zero_point(in_zero_point) || !valid_zero_point(out_zero_point)) {
     return invalid("global average pool: zero points must lie in [0, 255]");
   }
-  Result<QuantizedMultiplier> m = quantize_multiplier(in_scale / (out_scale * pixels));
+  Result<QuantizedMultiplier> m = quantize_multiplier(in_scale / out_scale);
   if (!m) return m.error();
   AvgPoolParams p;
   p.pixels = pixels;

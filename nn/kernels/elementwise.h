@@ -53,15 +53,16 @@ Status check_pool_shape(const PoolShape& shape);
 
 void maxpool_u8(Isa isa, const PoolShape& shape, const std::uint8_t* in, std::uint8_t* out);
 
-// Global average pooling of pixels x channels to channels:
-//   out[c] = clamp(zp_out + MBQM(sum_p (q[p][c] - zp_in), multiplier), min, max)
-// with the real multiplier in_scale / (out_scale * pixels): the mean's
-// rounding is the requantisation's (ties away from zero, after the Q31
-// product's own rounding).
+// Global average pooling of pixels x channels to channels, with ONE rounding
+// (half away from zero) of the exact quotient:
+//   out[c] = clamp(zp_out + round(sum_p (q[p][c] - zp_in) * M0 / (pixels * 2^(31 - shift))), min, max)
+// where (M0, shift) = quantize_multiplier(in_scale / out_scale). With equal
+// scales this is zp_out + the mean rounded half away from zero, exactly
+// (the convolution's two-step requantisation would round twice).
 struct AvgPoolParams {
   int pixels = 1, channels = 1;
   std::int32_t input_zero_point = 0;
-  QuantizedMultiplier multiplier;
+  QuantizedMultiplier multiplier;  // in_scale / out_scale (not divided by pixels)
   std::int32_t output_zero_point = 0;
   std::int32_t output_min = 0, output_max = 255;
 };

@@ -105,6 +105,31 @@ bool isa_available(Isa isa) {
   return false;
 }
 
+bool isa_built(Isa isa) {
+  switch (isa) {
+    case Isa::scalar: return true;
+    case Isa::avx2_vnni:
+#if defined(SPARSEFACE_NN_HAVE_AVX2_VNNI)
+      return true;
+#else
+      return false;
+#endif
+    case Isa::avx512_vnni:
+#if defined(SPARSEFACE_NN_HAVE_AVX512_VNNI)
+      return true;
+#else
+      return false;
+#endif
+    case Isa::neon_dot:
+#if defined(SPARSEFACE_NN_HAVE_NEON_DOT)
+      return true;
+#else
+      return false;
+#endif
+  }
+  return false;
+}
+
 Isa detect_isa() { return available_isas().back(); }
 
 Result<Isa> isa_from_environment() {

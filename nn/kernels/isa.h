@@ -27,6 +27,9 @@ Result<Isa> parse_isa(std::string_view name);
 std::span<const Isa> available_isas();
 bool isa_available(Isa isa);
 
+// Whether this binary holds the path's kernels at all (whatever the CPU).
+bool isa_built(Isa isa);
+
 // The fastest available path, from the CPU's features only.
 Isa detect_isa();
 

@@ -5,6 +5,8 @@
 
 namespace sparseface {
 
+__extension__ typedef __int128 Int128;
+
 void add_u8_scalar(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b, std::uint8_t* out,
                    std::size_t count) {
   for (std::size_t i = 0; i < count; ++i) {
@@ -44,7 +46,14 @@ void global_avgpool_u8_scalar(const AvgPoolParams& p, const std::uint8_t* in, st
     const std::uint8_t* x = in + ch;
     for (int i = 0; i < p.pixels; ++i) sum += x[std::size_t(i) * p.channels];
     const std::int32_t acc = sum - p.input_zero_point * p.pixels;
-    out[ch] = requantize_u8(acc, p.multiplier, p.output_zero_point, p.output_min, p.output_max);
+    // acc * M0 / (pixels * 2^(31 - shift)), rounded once: |acc| < 2^31, so the
+    // numerator needs 62 bits and the denominator up to 85.
+    const Int128 num = Int128(acc) * p.multiplier.multiplier;
+    const Int128 den = Int128(p.pixels) << (31 - p.multiplier.shift);
+    const Int128 mag = ((num < 0 ? -num : num) + den / 2) / den;
+    std::int64_t v = p.output_zero_point + std::int64_t(num < 0 ? -mag : mag);
+    v = std::clamp<std::int64_t>(v, p.output_min, p.output_max);
+    out[ch] = std::uint8_t(v);
   }
 }
 

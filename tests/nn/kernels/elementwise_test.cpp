@@ -1,0 +1,177 @@
+// Residual add, max pooling and global average pooling: the reference
+// against independent formulas, and every available Isa against the
+// reference.
+#include "nn/kernels/elementwise.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "nn/kernels/isa.h"
+
+namespace sparseface {
+namespace {
+
+std::vector<std::uint8_t> random_bytes(std::size_t n, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::vector<std::uint8_t> v(n);
+  for (auto& x : v) x = std::uint8_t(rng());
+  return v;
+}
+
+// TFLite's quantized add, with MBQM written as the closed floor form.
+std::uint8_t independent_add(int qa, int qb, const AddParams& p) {
+  auto mbqm = [](std::int64_t x, QuantizedMultiplier m) {
+    const std::int64_t t = x * m.multiplier + (std::int64_t{1} << 30);
+    const std::int64_t hi = t >= 0 ? t >> 31 : -((-t + (std::int64_t{1} << 31) - 1) >> 31);
+    const int r = -m.shift;
+    if (r <= 0) return hi;
+    const std::int64_t d = std::int64_t{1} << r;
+    const std::int64_t mag = (std::llabs(hi) + d / 2) / d;
+    return hi < 0 ? -mag : mag;
+  };
+  const std::int64_t a = mbqm(std::int64_t(qa - p.a_zero_point) << 20, p.a_multiplier);
+  const std::int64_t b = mbqm(std::int64_t(qb - p.b_zero_point) << 20, p.b_multiplier);
+  const std::int64_t o = p.output_zero_point + mbqm(a + b, p.out_multiplier);
+  return std::uint8_t(std::clamp<std::int64_t>(o, p.output_min, p.output_max));
+}
+
+TEST(AddU8, ReferenceMatchesIndependentFormulaAndRealArithmetic) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> log_scale(-6.0, 0.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    const double sa = std::exp2(log_scale(rng)), sb = std::exp2(log_scale(rng)),
+                 so = std::exp2(log_scale(rng) + 1.0);
+    const int za = int(rng() % 256), zb = int(rng() % 256), zo = int(rng() % 256);
+    const bool relu = trial % 2 == 1;
+    auto p = make_add_params(sa, za, sb, zb, so, zo, relu);
+    ASSERT_TRUE(p.ok());
+    const std::size_t n = 1 + rng() % 300;
+    const auto a = random_bytes(n, rng()), b = random_bytes(n, rng());
+    std::vector<std::uint8_t> out(n);
+    add_u8(Isa::scalar, *p, a.data(), b.data(), out.data(), n);
+    for (std::size_t i = 0; i < n; ++i) {
+      ASSERT_EQ(out[i], independent_add(a[i], b[i], *p));
+      const double real = (sa * (a[i] - za) + sb * (b[i] - zb)) / so + zo;
+      const double clamped = std::clamp(real, relu ? double(zo) : 0.0, 255.0);
+      ASSERT_LE(std::abs(out[i] - clamped), 1.0) << real;
+    }
+  }
+  EXPECT_FALSE(make_add_params(0.0, 0, 1.0, 0, 1.0, 0, false).ok());
+  EXPECT_FALSE(make_add_params(1.0, 300, 1.0, 0, 1.0, 0, false).ok());
+}
+
+TEST(AddU8, EveryIsaEqualsScalar) {
+  std::mt19937_64 rng(12);
+  for (int trial = 0; trial < 100; ++trial) {
+    auto p = make_add_params(0.01 + 0.1 * (rng() % 100) / 100.0, int(rng() % 256),
+                             0.01 + 0.1 * (rng() % 100) / 100.0, int(rng() % 256),
+                             0.02 + 0.2 * (rng() % 100) / 100.0, int(rng() % 256), trial % 3 == 0)
+                 .value();
+    const std::size_t n = rng() % 1000;
+    const auto a = random_bytes(n, rng()), b = random_bytes(n, rng());
+    std::vector<std::uint8_t> expected(n);
+    add_u8(Isa::scalar, p, a.data(), b.data(), expected.data(), n);
+    for (Isa isa : available_isas()) {
+      SCOPED_TRACE(to_string(isa));
+      std::vector<std::uint8_t> out(n, 0x5A);
+      add_u8(isa, p, a.data(), b.data(), out.data(), n);
+      ASSERT_EQ(out, expected) << "n = " << n;
+      // In place, as the runtime does for a residual block.
+      std::vector<std::uint8_t> in_place = a;
+      add_u8(isa, p, in_place.data(), b.data(), in_place.data(), n);
+      ASSERT_EQ(in_place, expected);
+    }
+  }
+}
+
+TEST(MaxPoolU8, MatchesBruteForceOverShapes) {
+  std::uint64_t seed = 20;
+  for (int k : {1, 2, 3}) {
+    for (int stride : {1, 2}) {
+      for (int pad = 0; pad < k; ++pad) {
+        for (int c : {1, 3, 16, 17, 64}) {
+          PoolShape s;
+          s.in_h = 5 + int(seed % 4);
+          s.in_w = 4 + int(seed % 5);
+          s.channels = c;
+          s.kernel_h = s.kernel_w = k;
+          s.stride_h = s.stride_w = stride;
+          s.pad_top = s.pad_left = pad;
+          s.pad_bottom = s.pad_right = std::max(0, pad - int(seed % 2));
+          ASSERT_TRUE(check_pool_shape(s).ok());
+          const auto in = random_bytes(std::size_t(s.in_h) * s.in_w * c, seed++);
+          std::vector<std::uint8_t> expected(std::size_t(s.out_h()) * s.out_w() * c);
+          for (int oy = 0; oy < s.out_h(); ++oy)
+            for (int ox = 0; ox < s.out_w(); ++ox)
+              for (int ch = 0; ch < c; ++ch) {
+                int best = -1;
+                for (int ky = 0; ky < k; ++ky)
+                  for (int kx = 0; kx < k; ++kx) {
+                    const int y = oy * stride - pad + ky, x = ox * stride - pad + kx;
+                    if (y < 0 || x < 0 || y >= s.in_h || x >= s.in_w) continue;
+                    best = std::max(best, int(in[(std::size_t(y) * s.in_w + x) * c + ch]));
+                  }
+                ASSERT_GE(best, 0);
+                expected[(std::size_t(oy) * s.out_w() + ox) * c + ch] = std::uint8_t(best);
+              }
+          for (Isa isa : available_isas()) {
+            std::vector<std::uint8_t> out(expected.size());
+            maxpool_u8(isa, s, in.data(), out.data());
+            ASSERT_EQ(out, expected) << to_string(isa) << " k" << k << " s" << stride << " p" << pad;
+          }
+        }
+      }
+    }
+  }
+  PoolShape bad;
+  bad.kernel_h = bad.kernel_w = 3;
+  bad.in_h = bad.in_w = 4;
+  bad.channels = 2;
+  bad.pad_top = 3;
+  EXPECT_FALSE(check_pool_shape(bad).ok());
+}
+
+// Exact when the scales agree (the mean rounded half away from zero);
+// otherwise within half a step of the real mean (one rounding).
+TEST(GlobalAvgPoolU8, MatchesTheMeanWithinOneStepAndExactlyWhenScalesAgree) {
+  std::mt19937_64 rng(30);
+  for (int trial = 0; trial < 60; ++trial) {
+    const bool same = trial % 2 == 0;
+    const int pixels = 1 + int(rng() % 200), channels = 1 + int(rng() % 70);
+    const int zi = int(rng() % 256), zo = int(rng() % 256);
+    const double si = 0.02, so = same ? 0.02 : 0.005 + 0.05 * double(rng() % 100) / 100.0;
+    auto p = make_global_avgpool_params(pixels, channels, si, zi, so, same ? zi : zo);
+    ASSERT_TRUE(p.ok());
+    const auto in = random_bytes(std::size_t(pixels) * channels, rng());
+    std::vector<std::uint8_t> out(static_cast<std::size_t>(channels));
+    global_avgpool_u8(Isa::scalar, *p, in.data(), out.data());
+    for (int ch = 0; ch < channels; ++ch) {
+      std::int64_t sum = 0;
+      for (int i = 0; i < pixels; ++i) sum += in[std::size_t(i) * channels + ch] - zi;
+      if (same) {
+        // One scale: out = zp + the mean rounded half away from zero.
+        const std::int64_t mag = (2 * std::llabs(sum) + pixels) / (2 * pixels);
+        const std::int64_t mean = sum < 0 ? -mag : mag;
+        ASSERT_EQ(out[std::size_t(ch)], std::clamp<std::int64_t>(zi + mean, 0, 255)) << sum << "/" << pixels;
+      } else {
+        const double real = std::clamp(si * double(sum) / pixels / so + zo, 0.0, 255.0);
+        ASSERT_LE(std::abs(out[std::size_t(ch)] - real), 0.5 + 1e-6);
+      }
+    }
+    for (Isa isa : available_isas()) {
+      std::vector<std::uint8_t> got(out.size());
+      global_avgpool_u8(isa, *p, in.data(), got.data());
+      ASSERT_EQ(got, out) << to_string(isa);
+    }
+  }
+  EXPECT_FALSE(make_global_avgpool_params(0, 4, 1.0, 0, 1.0, 0).ok());
+  EXPECT_FALSE(make_global_avgpool_params(4, 4, 1.0, -1, 1.0, 0).ok());
+}
+
+}  // namespace
+}  // namespace sparseface
