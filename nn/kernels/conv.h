@@ -75,7 +75,10 @@ class PackedConv {
   AlignedBuffer<std::int32_t> bias;       // per output channel, zero points folded in (Isa-specific)
   AlignedBuffer<std::int32_t> requant_lanes;  // per output channel vectors for SIMD requant (Isa-specific)
   int k_padded = 0;                       // reduction length as packed (Isa-specific)
+  int taps = 0;                           // kernel positions the packed layout loops over
+  int oc_padded = 0;                      // output channels rounded up to the vector width
   bool im2col = false;                    // the kernel gathers patches into scratch first
+  bool left_shifts = false;               // some channel's multiplier is >= 1
 };
 
 // Checks the shape, the weight and bias counts (weights OHWI, values in

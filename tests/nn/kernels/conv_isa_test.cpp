@@ -1,0 +1,85 @@
+// Every available SIMD path against the scalar reference, bit for bit, over
+// the generated sweep. Paths this CPU lacks are skipped (GTEST_SKIP), never
+// passed silently.
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "nn/kernels/conv.h"
+#include "tests/nn/kernels/conv_cases.h"
+
+namespace sparseface {
+namespace {
+
+using testing::ConvCase;
+
+std::vector<std::uint8_t> run(Isa isa, const ConvCase& c) {
+  auto packed = pack_conv(isa, c.shape, c.weights, c.bias, c.input_zero_point, c.requant);
+  EXPECT_TRUE(packed.ok()) << (packed.ok() ? "" : packed.error().message);
+  if (!packed.ok()) return {};
+  // Guard bytes around out and scratch catch writes outside them.
+  constexpr std::size_t kGuard = 64;
+  std::vector<std::uint8_t> out(c.shape.output_size() + 2 * kGuard, 0xC3);
+  std::vector<std::byte> scratch(packed->scratch_bytes() + 2 * kGuard, std::byte{0x3C});
+  conv_u8(*packed, c.input.data(), out.data() + kGuard, scratch.data() + kGuard);
+  for (std::size_t i = 0; i < kGuard; ++i) {
+    EXPECT_EQ(out[i], 0xC3);
+    EXPECT_EQ(out[out.size() - 1 - i], 0xC3);
+    EXPECT_EQ(scratch[i], std::byte{0x3C});
+    EXPECT_EQ(scratch[scratch.size() - 1 - i], std::byte{0x3C});
+  }
+  return {out.begin() + kGuard, out.end() - kGuard};
+}
+
+class ConvIsa : public ::testing::TestWithParam<Isa> {};
+
+TEST_P(ConvIsa, BitExactAgainstScalarOverSweep) {
+  const Isa isa = GetParam();
+  if (!isa_built(isa)) GTEST_SKIP() << to_string(isa) << " is not built into this binary";
+  if (!isa_available(isa)) GTEST_SKIP() << "this CPU lacks " << to_string(isa);
+  std::uint64_t seed = 1000;
+  for (const ConvShape& shape : testing::conv_sweep()) {
+    const ConvCase c = testing::make_conv_case(shape, seed++);
+    SCOPED_TRACE(c.name);
+    const std::vector<std::uint8_t> expected = run(Isa::scalar, c);
+    const std::vector<std::uint8_t> got = run(isa, c);
+    ASSERT_EQ(got.size(), expected.size());
+    std::size_t first = 0;
+    while (first < got.size() && got[first] == expected[first]) ++first;
+    ASSERT_EQ(first, got.size()) << "first difference at " << first << ": " << int(got[first]) << " vs "
+                                 << int(expected[first]);
+  }
+}
+
+// Larger layers of the networks' kinds: several tiles and blocks, and a
+// second run on the same packed layer gives the same bytes (no state).
+TEST_P(ConvIsa, BitExactOnNetworkLayers) {
+  const Isa isa = GetParam();
+  if (!isa_built(isa)) GTEST_SKIP() << to_string(isa) << " is not built into this binary";
+  if (!isa_available(isa)) GTEST_SKIP() << "this CPU lacks " << to_string(isa);
+  const ConvShape shapes[] = {
+      testing::conv_shape(24, 24, 6, 64, 7, 2, 3),    // DRNet stem at 48 x 48
+      testing::conv_shape(24, 24, 1, 64, 7, 2, 3),    // FRNet stem
+      testing::conv_shape(12, 12, 64, 64, 3, 1, 1),
+      testing::conv_shape(12, 12, 64, 128, 3, 2, 1),
+      testing::conv_shape(12, 12, 64, 128, 1, 2, 0),  // downsample
+      testing::conv_shape(3, 3, 512, 512, 3, 1, 1),
+  };
+  std::uint64_t seed = 77;
+  for (const ConvShape& shape : shapes) {
+    const ConvCase c = testing::make_conv_case(shape, seed++);
+    SCOPED_TRACE(c.name);
+    const auto expected = run(Isa::scalar, c);
+    EXPECT_EQ(run(isa, c), expected);
+    EXPECT_EQ(run(isa, c), expected);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(AllPaths, ConvIsa,
+                         ::testing::Values(Isa::avx2_vnni, Isa::avx512_vnni, Isa::neon_dot),
+                         [](const ::testing::TestParamInfo<Isa>& param) { return std::string(to_string(param.param)); });
+
+}  // namespace
+}  // namespace sparseface
