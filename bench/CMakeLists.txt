@@ -9,3 +9,10 @@ target_compile_definitions(synth_bench PRIVATE SPARSEFACE_DEFAULT_FACEMODEL="${S
 # Speckle decoding (capture/decode) of a simulated frame.
 add_executable(capture_bench capture_bench.cpp)
 target_link_libraries(capture_bench PRIVATE sparseface_capture sparseface_warnings benchmark::benchmark)
+
+# int8 convolution kernels (nn/kernels) on ResNet-18's layer shapes, as GMAC/s
+# and as a share of the measured dot-product peak; see bench/README.md.
+if(TARGET sparseface_nn_kernels)
+  add_executable(nn_kernels_bench nn_kernels_bench.cpp)
+  target_link_libraries(nn_kernels_bench PRIVATE sparseface_nn_kernels sparseface_warnings benchmark::benchmark)
+endif()

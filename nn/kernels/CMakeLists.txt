@@ -6,6 +6,7 @@ add_library(sparseface_nn_kernels
   requant.cpp
   conv.cpp
   elementwise.cpp
+  peak.cpp
   scalar/conv_scalar.cpp
   scalar/elementwise_scalar.cpp
 )
