@@ -32,7 +32,7 @@ namespace {
 constexpr int kLanes = 16;      // int32 lanes per zmm = output channels per zmm
 constexpr int kBlockVecs = 4;   // zmm per output-channel block
 constexpr int kBlock = kLanes * kBlockVecs;
-constexpr int kMaxTile = 12;    // pixels per tile, at most (sizes im2col's scratch)
+constexpr int kGatherPixels = 24;  // im2col rows gathered at once: a multiple of every tile
 
 // Pixels per tile for M zmm of channels: about 24 accumulators, leaving
 // registers for M weights and a broadcast.
@@ -62,38 +62,43 @@ inline void dot_groups(__m512i (&acc)[N][M], const std::uint8_t* const (&x)[N], 
 }
 
 // Gathers one output pixel's patch (k order kh, kw, ic) into row, padded
-// taps and the k tail as zp_in.
+// taps and the k tail as zp_in. A kernel row lying wholly inside the input
+// is one copy (dilation 1), which is the common case.
 void gather_patch(const ConvShape& s, const std::uint8_t* in, int oh, int ow, std::uint8_t zp,
                   int k_padded, std::uint8_t* row) {
   std::uint8_t* r = row;
+  const std::size_t c = std::size_t(s.in_c);
+  const int iw0 = ow * s.stride_w - s.pad_left;
+  const bool row_inside = s.dilation_w == 1 && iw0 >= 0 && iw0 + s.kernel_w <= s.in_w;
   for (int kh = 0; kh < s.kernel_h; ++kh) {
     const int ih = oh * s.stride_h - s.pad_top + kh * s.dilation_h;
-    for (int kw = 0; kw < s.kernel_w; ++kw) {
-      const int iw = ow * s.stride_w - s.pad_left + kw * s.dilation_w;
-      if (ih >= 0 && ih < s.in_h && iw >= 0 && iw < s.in_w) {
-        std::memcpy(r, in + (std::size_t(ih) * s.in_w + iw) * s.in_c, std::size_t(s.in_c));
-      } else {
-        std::memset(r, zp, std::size_t(s.in_c));
+    const std::size_t run = std::size_t(s.kernel_w) * c;
+    if (ih < 0 || ih >= s.in_h) {
+      std::memset(r, zp, run);
+    } else if (row_inside) {
+      std::memcpy(r, in + (std::size_t(ih) * s.in_w + iw0) * c, run);
+    } else {
+      for (int kw = 0; kw < s.kernel_w; ++kw) {
+        const int iw = iw0 + kw * s.dilation_w;
+        if (iw >= 0 && iw < s.in_w) std::memcpy(r + kw * c, in + (std::size_t(ih) * s.in_w + iw) * c, c);
+        else std::memset(r + kw * c, zp, c);
       }
-      r += s.in_c;
     }
+    r += run;
   }
   std::memset(r, zp, std::size_t(row + k_padded - r));
 }
 
-// One block of M zmm of output channels starting at oc0, over every pixel.
+// One block of M vectors of output channels starting at oc0, over the pixels
+// [p_begin, p_end). In im2col mode `cols` holds those pixels' patches.
 template <int M, bool kLeftShifts>
-void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, std::byte* scratch, int oc0,
-                const std::int8_t* w_block) {
+void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, const std::uint8_t* zp_row,
+                const std::uint8_t* cols, int oc0, const std::int8_t* w_block, int p_begin, int p_end) {
   constexpr int N = tile_pixels(M);
   const ConvShape& s = c.shape();
   const int out_w = s.out_w();
-  const int pixels = s.out_h() * out_w;
   const int groups_per_tap = c.im2col ? c.k_padded / 4 : s.in_c / 4;
   const std::size_t tap_stride = std::size_t(groups_per_tap) * M * 64;
-  auto* const cols = reinterpret_cast<std::uint8_t*>(scratch);
-  const std::uint8_t* const zp_row = cols;
-  const std::uint8_t zp = std::uint8_t(c.input_zero_point);
 
   __m512i bias[M];
   avx512::RequantLanes lanes[M];
@@ -114,9 +119,9 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
     store_mask[m] = __mmask16((1u << valid) - 1u);
   }
 
-  for (int p0 = 0; p0 < pixels; p0 += N) {
-    const int count = std::min(N, pixels - p0);
-    int ih0[N], iw0[N];
+  for (int p0 = p_begin; p0 < p_end; p0 += N) {
+    const int count = std::min(N, p_end - p0);
+    int ih0[N], iw0[N];  // the tile's top-left input positions
     for (int n = 0; n < N; ++n) {
       const int p = p0 + std::min(n, count - 1);  // the tail repeats the last pixel, unstored
       ih0[n] = (p / out_w) * s.stride_h - s.pad_top;
@@ -129,12 +134,7 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
     if (c.im2col) {
       const std::uint8_t* x[N];
       for (int n = 0; n < N; ++n) {
-        std::uint8_t* row = cols + std::size_t(n) * c.k_padded;
-        if (n < count) {
-          const int p = p0 + n;
-          gather_patch(s, in, p / out_w, p % out_w, zp, c.k_padded, row);
-        }
-        x[n] = n < count ? row : cols;  // tail rows reuse row 0
+        x[n] = cols + std::size_t(p0 + std::min(n, count - 1) - p_begin) * c.k_padded;
       }
       dot_groups<N, M>(acc, x, w_block, groups_per_tap);
     } else {
@@ -162,25 +162,50 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
   }
 }
 
+// Every block over the pixels [p_begin, p_end).
 template <bool kLeftShifts>
-void run_blocks(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, std::byte* scratch) {
+void run_blocks(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, const std::uint8_t* zp_row,
+                const std::uint8_t* cols, int p_begin, int p_end) {
   const int out_c = c.shape().out_c;
   for (int oc0 = 0; oc0 < out_c; oc0 += kBlock) {
     const int vecs = std::min(kBlockVecs, (out_c - oc0 + kLanes - 1) / kLanes);
     const std::int8_t* w = c.weights.data() + std::size_t(oc0 / kBlock) * c.k_padded * kBlock;
     switch (vecs) {
-      case 1: conv_block<1, kLeftShifts>(c, in, out, scratch, oc0, w); break;
-      case 2: conv_block<2, kLeftShifts>(c, in, out, scratch, oc0, w); break;
-      case 3: conv_block<3, kLeftShifts>(c, in, out, scratch, oc0, w); break;
-      default: conv_block<4, kLeftShifts>(c, in, out, scratch, oc0, w); break;
+      case 1: conv_block<1, kLeftShifts>(c, in, out, zp_row, cols, oc0, w, p_begin, p_end); break;
+      case 2: conv_block<2, kLeftShifts>(c, in, out, zp_row, cols, oc0, w, p_begin, p_end); break;
+      case 3: conv_block<3, kLeftShifts>(c, in, out, zp_row, cols, oc0, w, p_begin, p_end); break;
+      default: conv_block<4, kLeftShifts>(c, in, out, zp_row, cols, oc0, w, p_begin, p_end); break;
     }
   }
 }
 
+// Direct: blocks outer, pixels inner, so a block's weights stay in cache.
+// im2col: pixels outer (kGatherPixels at a time, gathered once), blocks inner
+// (the stems' weights are small).
+template <bool kLeftShifts>
+void run(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, std::byte* scratch) {
+  const ConvShape& s = c.shape();
+  const int pixels = s.out_h() * s.out_w();
+  auto* const buffer = reinterpret_cast<std::uint8_t*>(scratch);
+  if (!c.im2col) {
+    std::memset(buffer, c.input_zero_point, std::size_t(s.in_c));
+    run_blocks<kLeftShifts>(c, in, out, buffer, nullptr, 0, pixels);
+    return;
+  }
+  const std::uint8_t zp = std::uint8_t(c.input_zero_point);
+  for (int p0 = 0; p0 < pixels; p0 += kGatherPixels) {
+    const int p1 = std::min(pixels, p0 + kGatherPixels);
+    for (int p = p0; p < p1; ++p) {
+      gather_patch(s, in, p / s.out_w(), p % s.out_w(), zp, c.k_padded,
+                   buffer + std::size_t(p - p0) * c.k_padded);
+    }
+    run_blocks<kLeftShifts>(c, in, out, nullptr, buffer, p0, p1);
+  }
+}
+
 void conv_u8_avx512_vnni(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, std::byte* scratch) {
-  if (!c.im2col) std::memset(scratch, c.input_zero_point, std::size_t(c.shape().in_c));
-  if (c.left_shifts) run_blocks<true>(c, in, out, scratch);
-  else run_blocks<false>(c, in, out, scratch);
+  if (c.left_shifts) run<true>(c, in, out, scratch);
+  else run<false>(c, in, out, scratch);
 }
 
 }  // namespace
@@ -193,7 +218,7 @@ void pack_conv_avx512_vnni(PackedConv& c, std::span<const std::int8_t> weights_o
   c.k_padded = (k + 3) / 4 * 4;
   c.taps = c.im2col ? 1 : s.kernel_h * s.kernel_w;
   c.oc_padded = (s.out_c + kLanes - 1) / kLanes * kLanes;
-  c.scratch_bytes_ = c.im2col ? std::size_t(kMaxTile) * c.k_padded : std::size_t(s.in_c);
+  c.scratch_bytes_ = c.im2col ? std::size_t(kGatherPixels) * c.k_padded : std::size_t(s.in_c);
 
   // Blocks of 64 channels; the last holds only the zmm it needs.
   std::size_t total = 0;
