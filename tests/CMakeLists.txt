@@ -14,7 +14,7 @@ function(sparseface_test name)
 endfunction()
 
 # One test binary per component: tests/<component>/*_test.cpp.
-foreach(component geometry io synth capture apps)
+foreach(component geometry io synth capture nn apps)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${component}/*_test.cpp)
   if(sources AND TARGET sparseface_${component})
     sparseface_test(${component}_tests SOURCES ${sources} LIBS sparseface_${component})
@@ -28,4 +28,8 @@ endif()
 if(TARGET apps_tests)
   add_dependencies(apps_tests sparseface)
   target_compile_definitions(apps_tests PRIVATE SPARSEFACE_EXE="$<TARGET_FILE:sparseface>")
+endif()
+# The nn tests fix up checksums of damaged model files with zlib themselves.
+if(TARGET nn_tests)
+  target_link_libraries(nn_tests PRIVATE ZLIB::ZLIB)
 endif()
