@@ -33,3 +33,8 @@ endif()
 if(TARGET nn_tests)
   target_link_libraries(nn_tests PRIVATE ZLIB::ZLIB)
 endif()
+# ...and run train/export_nn.py with Debian's Python (torch) for fixtures.
+if(TARGET nn_tests)
+  target_compile_definitions(nn_tests PRIVATE
+    SPARSEFACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SPARSEFACE_TORCH_PYTHON="/usr/bin/python3")
+endif()

@@ -1,0 +1,52 @@
+// run() allocates nothing: every global operator new in this binary is
+// counted, and a run between two readings of the counter must not move it.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "nn/network.h"
+#include "torch_fixtures.h"
+
+namespace {
+std::atomic<std::size_t> g_allocations{0};
+}
+
+void* operator new(std::size_t n) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace sparseface::nn {
+namespace {
+
+TEST(NoAllocation, CounterSeesAllocations) {
+  const std::size_t before = g_allocations.load();
+  auto* v = new std::vector<int>(100);
+  EXPECT_GT(g_allocations.load(), before);
+  delete v;
+}
+
+TEST(NoAllocation, Fp32RunAllocatesNothing) {
+  const test::TorchFixture& f = test::torch_fixture("drnet");
+  Result<Network> net = Network::open(f.model);
+  ASSERT_TRUE(net);
+  const std::vector<float> input = test::read_floats(f.input);
+  ASSERT_TRUE(net->run(input));  // first run outside the count, as start-up
+  const std::size_t before = g_allocations.load();
+  for (int i = 0; i < 3; ++i) {
+    Result<std::span<const float>> out = net->run(input);
+    if (!out) ADD_FAILURE();
+  }
+  EXPECT_EQ(g_allocations.load(), before);
+}
+
+}  // namespace
+}  // namespace sparseface::nn
