@@ -1,5 +1,11 @@
-# nn: the graph runtime (model files, fp32 and int8 executors, quantisation).
-# The int8 kernels have their own block (nn/kernels/); keep the two apart.
+# nn: the int8 runtime. Two blocks kept apart: the kernels (nn/kernels/, this
+# block) and the graph runtime (model files, executors, quantisation).
+
+# --- int8 kernels (branch nn-kernels) ---
+add_subdirectory(kernels)
+# --- end int8 kernels ---
+
+# --- graph runtime (branch nn-runtime) ---
 add_library(sparseface_nn
   model.cpp
   model_file.cpp
@@ -10,8 +16,9 @@ add_library(sparseface_nn
 )
 target_include_directories(sparseface_nn PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sparseface_nn
-  PUBLIC sparseface_common
+  PUBLIC sparseface_common sparseface_nn_kernels
   PRIVATE sparseface_warnings ZLIB::ZLIB)
 # The fp32 GEMM wants fused multiply-adds where the target has them (ISO C++
 # mode turns contraction off); the fp32 path is a reference to 1e-4, not bits.
 set_source_files_properties(fp32/gemm_f32.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=fast")
+# --- end graph runtime ---
