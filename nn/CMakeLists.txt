@@ -13,6 +13,8 @@ add_library(sparseface_nn
   fp32/gemm_f32.cpp
   fp32/layers_f32.cpp
   network.cpp
+  int8_network.cpp
+  quantize.cpp
 )
 target_include_directories(sparseface_nn PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sparseface_nn

@@ -6,7 +6,10 @@
 #include <cstdlib>
 #include <new>
 
+#include "nn/int8_network.h"
+#include "nn/model_file.h"
 #include "nn/network.h"
+#include "nn/quantize.h"
 #include "torch_fixtures.h"
 
 namespace {
@@ -46,6 +49,30 @@ TEST(NoAllocation, Fp32RunAllocatesNothing) {
     if (!out) ADD_FAILURE();
   }
   EXPECT_EQ(g_allocations.load(), before);
+}
+
+}  // namespace
+}  // namespace sparseface::nn
+
+namespace sparseface::nn {
+namespace {
+
+TEST(NoAllocation, Int8RunAllocatesNothing) {
+  Result<Model> m = read_model(test::torch_fixture("frnet").model);
+  ASSERT_TRUE(m);
+  const std::vector<float> input = test::read_floats(test::torch_fixture("frnet").input);
+  Result<QuantParams> q = calibrate(*m, input, CalibrationOptions{});
+  ASSERT_TRUE(q);
+  m->quant = *q;
+  for (Isa isa : available_isas()) {
+    Result<Int8Network> net = Int8Network::create(*m, isa);
+    ASSERT_TRUE(net) << net.error().message;
+    ASSERT_TRUE(net->run(input));
+    const std::size_t before = g_allocations.load();
+    for (int i = 0; i < 3; ++i)
+      if (!net->run(input)) ADD_FAILURE();
+    EXPECT_EQ(g_allocations.load(), before) << to_string(isa);
+  }
 }
 
 }  // namespace

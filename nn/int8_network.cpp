@@ -1,0 +1,252 @@
+#include "nn/int8_network.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "nn/arena_plan.h"
+#include "nn/model_file.h"
+
+namespace sparseface::nn {
+namespace {
+
+Error invalid(const std::string& what) { return Error{ErrorCode::kInvalidArgument, "int8 network: " + what}; }
+
+std::uint8_t quantize_value(float x, const TensorQuant& q) {
+  const float v = std::nearbyint(x / q.scale) + static_cast<float>(q.zero_point);
+  return static_cast<std::uint8_t>(std::clamp(v, 0.0f, 255.0f));
+}
+
+float dequantize_value(std::uint8_t v, const TensorQuant& q) {
+  return q.scale * static_cast<float>(static_cast<std::int32_t>(v) - q.zero_point);
+}
+
+ConvShape conv_shape(const Layer& layer, const TensorShape& in, const TensorShape& out) {
+  const Window& w = layer.window;
+  ConvShape s;
+  s.in_h = static_cast<int>(in.h);
+  s.in_w = static_cast<int>(in.w);
+  s.in_c = static_cast<int>(in.c);
+  s.out_c = static_cast<int>(out.c);
+  s.kernel_h = static_cast<int>(w.kernel_h);
+  s.kernel_w = static_cast<int>(w.kernel_w);
+  s.stride_h = static_cast<int>(w.stride_h);
+  s.stride_w = static_cast<int>(w.stride_w);
+  s.pad_top = static_cast<int>(w.pad_top);
+  s.pad_left = static_cast<int>(w.pad_left);
+  s.pad_bottom = static_cast<int>(w.pad_bottom);
+  s.pad_right = static_cast<int>(w.pad_right);
+  s.dilation_h = static_cast<int>(w.dilation_h);
+  s.dilation_w = static_cast<int>(w.dilation_w);
+  return s;
+}
+
+}  // namespace
+
+std::vector<std::int8_t> quantize_weights(std::span<const float> weights, std::span<const float> scales) {
+  std::vector<std::int8_t> q(weights.size());
+  const std::size_t per_channel = scales.empty() ? 0 : weights.size() / scales.size();
+  for (std::size_t i = 0; i < weights.size(); ++i) {
+    const double v = std::round(double{weights[i]} / double{scales[i / per_channel]});
+    q[i] = static_cast<std::int8_t>(std::clamp(v, -127.0, 127.0));
+  }
+  return q;
+}
+
+Result<std::vector<std::int32_t>> quantize_bias(std::span<const float> bias, double input_scale,
+                                                std::span<const float> weight_scales) {
+  std::vector<std::int32_t> q(bias.size());
+  for (std::size_t o = 0; o < bias.size(); ++o) {
+    const double v = std::round(double{bias[o]} / (input_scale * double{weight_scales[o]}));
+    if (!(std::abs(v) <= double{std::numeric_limits<std::int32_t>::max()}))
+      return Error{ErrorCode::kOutOfRange, "bias " + std::to_string(o) + " does not fit int32 at its scale"};
+    q[o] = static_cast<std::int32_t>(v);
+  }
+  return q;
+}
+
+Result<Int8Network> Int8Network::create(const Model& model, NetworkOptions options) {
+  Result<Isa> isa = isa_from_environment();
+  if (!isa) return isa.error();
+  return create(model, *isa, options);
+}
+
+Result<Int8Network> Int8Network::open(const std::filesystem::path& path, NetworkOptions options) {
+  Result<Model> model = read_model(path);
+  if (!model) return model.error();
+  return create(*model, options);
+}
+
+Result<Int8Network> Int8Network::create(const Model& model, Isa isa, NetworkOptions options) {
+  if (Status s = validate_model(model); !s) return invalid(s.error().message);
+  if (!model.quant) return invalid("the model has no int8 section (run sparseface nn quantize)");
+  if (!isa_available(isa)) return invalid(std::string("kernel path ") + to_string(isa) + " is not available here");
+  const QuantParams& qp = *model.quant;
+  Int8Network net;
+  net.isa_ = isa;
+  net.tensors_ = model.tensors;
+  net.layers_ = model.layers;
+  net.quant_ = qp.tensors;
+  net.outputs_ = model.outputs;
+  std::vector<std::size_t> bytes;
+  for (const TensorShape& t : model.tensors) bytes.push_back(t.elements());
+  const ArenaPlan plan = plan_arena(model, bytes, !options.keep_every_tensor);
+  net.offsets_ = plan.offsets;
+  net.arena_.assign(plan.bytes, 0);
+  net.float_results_.resize(model.tensors.size());
+
+  std::size_t scratch = 0;
+  for (std::size_t i = 0; i < model.layers.size(); ++i) {
+    const Layer& layer = model.layers[i];
+    const std::string where = "layer " + std::to_string(i) + " (" + to_string(layer.kind) + "): ";
+    const TensorShape& in = model.tensors[layer.inputs[0]];
+    const TensorShape& out = model.tensors[layer.output];
+    const TensorQuant& qin = qp.tensors[layer.inputs[0]];
+    const TensorQuant& qout = qp.tensors[layer.output];
+    Step step{layer.kind, net.offsets_[layer.inputs[0]], layer.inputs.size() > 1 ? net.offsets_[layer.inputs[1]] : 0,
+              net.offsets_[layer.output], 0};
+    switch (layer.kind) {
+      case LayerKind::kConv2d:
+      case LayerKind::kFullyConnected: {
+        const std::span<const float> scales = qp.weight_scales[i];
+        const std::vector<std::int8_t> w =
+            quantize_weights(std::span(model.weights).subspan(layer.weight_offset, layer.weight_count), scales);
+        Result<std::vector<std::int32_t>> b =
+            quantize_bias(std::span(model.weights).subspan(layer.bias_offset, layer.bias_count), qin.scale, scales);
+        if (!b) return invalid(where + b.error().message);
+        Result<Requant> rq = make_requant(qin.scale, scales, qout.scale, qout.zero_point, layer.relu);
+        if (!rq) return invalid(where + rq.error().message);
+        Result<PackedConv> packed = pack_conv(isa, conv_shape(layer, in, out), w, *b, qin.zero_point, *rq);
+        if (!packed) return invalid(where + packed.error().message);
+        scratch = std::max(scratch, packed->scratch_bytes());
+        step.index = net.convs_.size();
+        net.convs_.push_back(std::move(packed).value());
+        break;
+      }
+      case LayerKind::kAdd: {
+        const TensorQuant& qb = qp.tensors[layer.inputs[1]];
+        Result<AddParams> p = make_add_params(qin.scale, qin.zero_point, qb.scale, qb.zero_point, qout.scale,
+                                              qout.zero_point, layer.relu);
+        if (!p) return invalid(where + p.error().message);
+        step.index = net.adds_.size();
+        net.adds_.push_back(*p);
+        break;
+      }
+      case LayerKind::kMaxPool: {
+        // Max pooling is exact only when the output keeps the input's scale.
+        if (qin != qout) return invalid(where + "output quantisation must equal its input's");
+        const Window& w = layer.window;
+        PoolShape s{static_cast<int>(in.h), static_cast<int>(in.w), static_cast<int>(in.c),
+                    static_cast<int>(w.kernel_h), static_cast<int>(w.kernel_w), static_cast<int>(w.stride_h),
+                    static_cast<int>(w.stride_w), static_cast<int>(w.pad_top), static_cast<int>(w.pad_left),
+                    static_cast<int>(w.pad_bottom), static_cast<int>(w.pad_right)};
+        if (Status st = check_pool_shape(s); !st) return invalid(where + st.error().message);
+        step.index = net.pools_.size();
+        net.pools_.push_back(s);
+        break;
+      }
+      case LayerKind::kGlobalAvgPool: {
+        Result<AvgPoolParams> p = make_global_avgpool_params(static_cast<int>(in.h * in.w), static_cast<int>(in.c),
+                                                             qin.scale, qin.zero_point, qout.scale, qout.zero_point);
+        if (!p) return invalid(where + p.error().message);
+        step.index = net.avgpools_.size();
+        net.avgpools_.push_back(*p);
+        break;
+      }
+      case LayerKind::kFlatten:
+        if (qin != qout) return invalid(where + "output quantisation must equal its input's");
+        break;
+      case LayerKind::kL2Normalize:
+        step.index = i;
+        net.float_results_[layer.output].assign(out.elements(), 0.0f);
+        break;
+      case LayerKind::kAvgPool: return invalid(where + "no int8 kernel for windowed average pooling");
+    }
+    net.steps_.push_back(step);
+  }
+  net.scratch_.assign(std::max<std::size_t>(scratch, 1), std::byte{0});
+  for (std::uint32_t t : model.outputs) net.output_buffers_.emplace_back(model.tensors[t].elements(), 0.0f);
+  return net;
+}
+
+std::span<const std::uint8_t> Int8Network::tensor(std::size_t t) const {
+  return std::span(arena_).subspan(offsets_[t], tensors_[t].elements());
+}
+
+void Int8Network::set_tensor(std::size_t t, std::span<const float> hwc) {
+  std::uint8_t* dst = arena_.data() + offsets_[t];
+  for (std::size_t i = 0; i < hwc.size(); ++i) dst[i] = quantize_value(hwc[i], quant_[t]);
+}
+
+void Int8Network::dequantize_tensor(std::size_t t, std::span<float> hwc) const {
+  if (!float_results_[t].empty()) {
+    std::copy(float_results_[t].begin(), float_results_[t].end(), hwc.begin());
+    return;
+  }
+  const std::uint8_t* src = arena_.data() + offsets_[t];
+  for (std::size_t i = 0; i < hwc.size(); ++i) hwc[i] = dequantize_value(src[i], quant_[t]);
+}
+
+void Int8Network::run_layer(std::size_t i) {
+  const Step& step = steps_[i];
+  std::uint8_t* arena = arena_.data();
+  const std::uint8_t* x = arena + step.in0;
+  std::uint8_t* y = arena + step.out;
+  const Layer& layer = layers_[i];
+  switch (step.kind) {
+    case LayerKind::kConv2d:
+    case LayerKind::kFullyConnected: conv_u8(convs_[step.index], x, y, scratch_.data()); break;
+    case LayerKind::kAdd:
+      add_u8(isa_, adds_[step.index], x, arena + step.in1, y, tensors_[layer.output].elements());
+      break;
+    case LayerKind::kMaxPool: maxpool_u8(isa_, pools_[step.index], x, y); break;
+    case LayerKind::kGlobalAvgPool: global_avgpool_u8(isa_, avgpools_[step.index], x, y); break;
+    case LayerKind::kFlatten: std::memcpy(y, x, tensors_[layer.output].elements()); break;
+    case LayerKind::kL2Normalize: {
+      // In float from the dequantised input: an embedding's direction is
+      // what matters, and uint8 would cost it precision for nothing.
+      const TensorQuant& qin = quant_[layer.inputs[0]];
+      std::vector<float>& f = float_results_[layer.output];
+      double sum = 0.0;
+      for (std::size_t k = 0; k < f.size(); ++k) {
+        f[k] = dequantize_value(x[k], qin);
+        sum += double{f[k]} * double{f[k]};
+      }
+      const float norm = std::max(static_cast<float>(std::sqrt(sum)), layer.eps);
+      for (std::size_t k = 0; k < f.size(); ++k) {
+        f[k] /= norm;
+        y[k] = quantize_value(f[k], quant_[layer.output]);
+      }
+      break;
+    }
+    case LayerKind::kAvgPool: break;  // refused at load
+  }
+}
+
+Result<std::span<const float>> Int8Network::run(std::span<const float> input) {
+  const TensorShape& s = tensors_[0];
+  if (input.size() != s.elements())
+    return Error{ErrorCode::kInvalidArgument, "network input has " + std::to_string(input.size()) +
+                                                  " values, the model takes " + std::to_string(s.elements())};
+  // Planar float -> H x W x C uint8.
+  const std::size_t pixels = std::size_t{s.h} * s.w;
+  std::uint8_t* in = arena_.data() + offsets_[0];
+  for (std::size_t c = 0; c < s.c; ++c)
+    for (std::size_t p = 0; p < pixels; ++p) in[p * s.c + c] = quantize_value(input[c * pixels + p], quant_[0]);
+  for (std::size_t i = 0; i < steps_.size(); ++i) run_layer(i);
+  for (std::size_t o = 0; o < outputs_.size(); ++o) {
+    const std::uint32_t t = outputs_[o];
+    const TensorShape& os = tensors_[t];
+    const std::size_t op = std::size_t{os.h} * os.w;
+    std::vector<float>& dst = output_buffers_[o];
+    const std::uint8_t* q = arena_.data() + offsets_[t];
+    for (std::size_t c = 0; c < os.c; ++c)
+      for (std::size_t p = 0; p < op; ++p)
+        dst[c * op + p] = float_results_[t].empty() ? dequantize_value(q[p * os.c + c], quant_[t])
+                                                    : float_results_[t][p * os.c + c];
+  }
+  return std::span<const float>(output_buffers_[0]);
+}
+
+}  // namespace sparseface::nn

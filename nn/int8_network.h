@@ -1,0 +1,89 @@
+// The int8 executor on the nn/kernels API: uint8 activations (per tensor,
+// asymmetric), int8 weights (per output channel, symmetric), int32 biases,
+// requantised per channel; the scheme of nn/FORMAT.md's QIN8 section. Every
+// layer's kernel is packed at load for one Isa; run() allocates nothing and
+// gives the same bytes on every Isa.
+//
+// The input is planar C x H x W float, quantised with tensor 0's parameters;
+// outputs come back planar float: dequantised, except an L2 normalisation's
+// output, which is computed in float from its dequantised input (an
+// embedding keeps its precision). Average pooling other than global has no
+// int8 kernel and is refused at load.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <span>
+#include <vector>
+
+#include "common/result.h"
+#include "nn/kernels/conv.h"
+#include "nn/kernels/elementwise.h"
+#include "nn/kernels/isa.h"
+#include "nn/model.h"
+#include "nn/network.h"
+
+namespace sparseface::nn {
+
+// The layer's int8 weights: clamp(round_half_away(w / scale[o]), -127, 127).
+std::vector<std::int8_t> quantize_weights(std::span<const float> weights, std::span<const float> scales);
+// The biases at scale input_scale * weight_scale[o], rounded half away from
+// zero; kOutOfRange when one does not fit int32.
+Result<std::vector<std::int32_t>> quantize_bias(std::span<const float> bias, double input_scale,
+                                                std::span<const float> weight_scales);
+
+class Int8Network {
+ public:
+  // The model must carry an int8 section (sparseface nn quantize adds it).
+  static Result<Int8Network> create(const Model& model, Isa isa, NetworkOptions options = {});
+  // Isa from SPARSEFACE_NN_ISA, else the CPU's best.
+  static Result<Int8Network> create(const Model& model, NetworkOptions options = {});
+  static Result<Int8Network> open(const std::filesystem::path& path, NetworkOptions options = {});
+
+  Isa isa() const { return isa_; }
+  const TensorShape& input_shape() const { return tensors_[0]; }
+  std::size_t output_count() const { return outputs_.size(); }
+  const TensorShape& output_shape(std::size_t i) const { return tensors_[outputs_[i]]; }
+
+  Result<std::span<const float>> run(std::span<const float> input);
+  std::span<const float> output(std::size_t i) const { return output_buffers_[i]; }
+
+  // Tensor t's uint8 values after a run (H x W x C); with keep_every_tensor
+  // every tensor stays readable.
+  std::span<const std::uint8_t> tensor(std::size_t t) const;
+  // Layer at a time, for per-layer error reports (keep_every_tensor only):
+  // quantise a float H x W x C tensor into t, run layer i on what its input
+  // tensors hold, read t back as float H x W x C.
+  void set_tensor(std::size_t t, std::span<const float> hwc);
+  void run_layer(std::size_t i);
+  void dequantize_tensor(std::size_t t, std::span<float> hwc) const;
+
+  std::size_t arena_bytes() const { return arena_.size(); }
+
+ private:
+  struct Step {
+    LayerKind kind;
+    std::size_t in0 = 0, in1 = 0, out = 0;  // byte offsets into the arena
+    std::size_t index = 0;                  // into convs_, adds_, pools_, avgpools_, or layers_ (L2)
+  };
+
+  Isa isa_ = Isa::scalar;
+  std::vector<TensorShape> tensors_;
+  std::vector<Layer> layers_;
+  std::vector<TensorQuant> quant_;
+  std::vector<std::uint32_t> outputs_;
+  std::vector<std::size_t> offsets_;
+  std::vector<PackedConv> convs_;
+  std::vector<AddParams> adds_;
+  std::vector<PoolShape> pools_;
+  std::vector<AvgPoolParams> avgpools_;
+  std::vector<Step> steps_;
+  std::vector<std::uint8_t> arena_;
+  std::vector<std::byte> scratch_;
+  // Per tensor: float values of L2 normalisations' outputs (empty otherwise).
+  std::vector<std::vector<float>> float_results_;
+  std::vector<std::vector<float>> output_buffers_;
+};
+
+}  // namespace sparseface::nn

@@ -1,0 +1,60 @@
+// Post-training quantisation: an fp32 model and calibration inputs in, the
+// int8 section (QIN8, nn/FORMAT.md) out, with a report of the error each
+// layer adds.
+//
+// Activations: every tensor's range [lo, hi] over the calibration inputs,
+// widened to hold 0 (so padding and ReLU's floor are exact), gives
+// scale = (hi - lo) / 255 and zero_point = round(-lo / scale). lo and hi are
+// the minimum and maximum, or (kPercentile) the given percentile of a
+// 4096-bin histogram of each end. Max pooling and flatten keep their
+// input's parameters (required by the int8 kernels). Weights: per output
+// channel, scale = max |w| / 127.
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "common/result.h"
+#include "nn/kernels/isa.h"
+#include "nn/model.h"
+
+namespace sparseface::nn {
+
+enum class RangeMethod { kMinMax, kPercentile };
+
+struct CalibrationOptions {
+  RangeMethod method = RangeMethod::kMinMax;
+  // kPercentile: hi is this percentile of the values, lo the (100 - p)th.
+  double percentile = 99.99;
+};
+
+// inputs: N planar C x H x W inputs back to back (N >= 1).
+Result<QuantParams> calibrate(const Model& model, std::span<const float> inputs, const CalibrationOptions& options);
+
+// Per layer, the int8 network against fp32 on the given inputs:
+// "added" runs the layer alone in int8 on its fp32 inputs (quantised), so it
+// is the error this layer adds; "through" is the whole int8 network up to
+// this layer. Relative RMS = ||int8 - fp32|| / ||fp32||; cosine of the two.
+struct LayerError {
+  std::size_t layer = 0;
+  LayerKind kind = LayerKind::kConv2d;
+  std::uint32_t output = 0;
+  double added_relative_rms = 0.0, added_cosine = 1.0;
+  double through_relative_rms = 0.0, through_cosine = 1.0;
+};
+
+struct QuantizationReport {
+  std::vector<LayerError> layers;
+  std::vector<double> output_cosines;  // per input, output 0 of int8 vs fp32
+};
+
+Result<QuantizationReport> measure_quantization_error(const Model& quantized, std::span<const float> inputs, Isa isa);
+
+// A calibration file: raw little-endian float32, N x C x H x W for the
+// model's input shape (N from the file's size).
+Result<std::vector<float>> read_calibration_file(const std::filesystem::path& path, const TensorShape& input);
+
+}  // namespace sparseface::nn

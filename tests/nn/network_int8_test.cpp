@@ -1,0 +1,171 @@
+// The int8 executor against the fp32 one on PyTorch-exported networks
+// (calibrated here on seeded random inputs, measured on others), bit
+// identity between every available kernel path, and its refusals.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "nn/int8_network.h"
+#include "nn/model_file.h"
+#include "nn/network.h"
+#include "nn/quantize.h"
+#include "nn_test_support.h"
+#include "torch_fixtures.h"
+
+namespace sparseface::nn {
+namespace {
+
+std::vector<float> random_inputs(const TensorShape& shape, std::size_t n, float range, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(-range, range);
+  std::vector<float> v(shape.elements() * n);
+  for (float& x : v) x = u(rng);
+  return v;
+}
+
+double cosine(std::span<const float> a, std::span<const float> b) {
+  double dot = 0, aa = 0, bb = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    dot += double{a[i]} * double{b[i]};
+    aa += double{a[i]} * double{a[i]};
+    bb += double{b[i]} * double{b[i]};
+  }
+  return dot / std::sqrt(aa * bb);
+}
+
+struct Quantized {
+  Model model;
+  float input_range;
+};
+
+Quantized quantized_fixture(const std::string& name, RangeMethod method = RangeMethod::kMinMax) {
+  Result<Model> m = read_model(test::torch_fixture(name).model);
+  EXPECT_TRUE(m) << m.error().message;
+  const float range = name == "drnet" ? 100.0f : 1.0f;  // as the fixture's input (torch_fixtures.h)
+  const std::vector<float> calibration = random_inputs(m->tensors[0], 16, range, 100);
+  Result<QuantParams> q = calibrate(*m, calibration, CalibrationOptions{method, 99.99});
+  EXPECT_TRUE(q) << q.error().message;
+  m->quant = *q;
+  return {*m, range};
+}
+
+// Tolerance of the int8 path: output cosine >= 0.99 against fp32 on inputs
+// it was not calibrated on (random-weight networks, random inputs).
+void expect_close_to_fp32(const std::string& name, RangeMethod method) {
+  const Quantized q = quantized_fixture(name, method);
+  Result<Network> fp32 = Network::create(q.model);
+  Result<Int8Network> int8 = Int8Network::create(q.model);
+  ASSERT_TRUE(fp32 && int8) << (int8 ? "" : int8.error().message);
+  const std::vector<float> inputs = random_inputs(q.model.tensors[0], 8, q.input_range, 200);
+  const std::size_t per = q.model.tensors[0].elements();
+  double worst = 1.0;
+  for (std::size_t k = 0; k < 8; ++k) {
+    const std::span<const float> x = std::span(inputs).subspan(k * per, per);
+    const std::vector<float> want((*fp32->run(x)).begin(), (*fp32->run(x)).end());
+    Result<std::span<const float>> got = int8->run(x);
+    ASSERT_TRUE(got);
+    worst = std::min(worst, cosine(*got, want));
+  }
+  EXPECT_GE(worst, 0.99) << name;
+  ::testing::Test::RecordProperty("worst_cosine", std::to_string(worst));
+  std::printf("%s (%s): worst output cosine int8 vs fp32 over 8 inputs: %.5f\n", name.c_str(),
+              method == RangeMethod::kMinMax ? "minmax" : "percentile", worst);
+}
+
+TEST(NetworkInt8, DrnetCloseToFp32) { expect_close_to_fp32("drnet", RangeMethod::kMinMax); }
+TEST(NetworkInt8, DrnetPercentileCloseToFp32) { expect_close_to_fp32("drnet", RangeMethod::kPercentile); }
+TEST(NetworkInt8, FrnetEmbeddingCloseToFp32) { expect_close_to_fp32("frnet", RangeMethod::kMinMax); }
+
+TEST(NetworkInt8, EveryIsaGivesTheSameBytes) {
+  const Quantized q = quantized_fixture("drnet");
+  const std::vector<float> input = random_inputs(q.model.tensors[0], 1, q.input_range, 300);
+  Result<Int8Network> reference = Int8Network::create(q.model, Isa::scalar, NetworkOptions{.keep_every_tensor = true});
+  ASSERT_TRUE(reference);
+  ASSERT_TRUE(reference->run(input));
+  for (Isa isa : available_isas()) {
+    Result<Int8Network> net = Int8Network::create(q.model, isa, NetworkOptions{.keep_every_tensor = true});
+    ASSERT_TRUE(net) << to_string(isa) << ": " << net.error().message;
+    ASSERT_TRUE(net->run(input));
+    for (std::size_t t = 0; t < q.model.tensors.size(); ++t) {
+      const std::span<const std::uint8_t> a = reference->tensor(t), b = net->tensor(t);
+      ASSERT_TRUE(std::equal(a.begin(), a.end(), b.begin())) << to_string(isa) << " differs at tensor " << t;
+    }
+    const std::span<const float> a = reference->output(0), b = net->output(0);
+    EXPECT_TRUE(std::equal(a.begin(), a.end(), b.begin())) << to_string(isa);
+  }
+  std::printf("compared %zu kernel path(s) against scalar\n", available_isas().size());
+}
+
+TEST(NetworkInt8, ModelWithoutInt8SectionIsRefused) {
+  Result<Model> m = read_model(test::torch_fixture("drnet").model);
+  ASSERT_TRUE(m);
+  Result<Int8Network> net = Int8Network::create(*m, Isa::scalar);
+  ASSERT_FALSE(net);
+  EXPECT_EQ(net.error().code, ErrorCode::kInvalidArgument);
+  EXPECT_NE(net.error().message.find("no int8 section"), std::string::npos);
+}
+
+TEST(NetworkInt8, WindowedAveragePoolIsRefused) {
+  Model m = test::every_layer_model();
+  m.quant = test::some_quant(m);
+  m.quant->tensors[2] = m.quant->tensors[1];  // max pool keeps its input's parameters
+  m.quant->tensors[7] = m.quant->tensors[6];  // so does flatten
+  Result<Int8Network> net = Int8Network::create(m, Isa::scalar);
+  ASSERT_FALSE(net);
+  EXPECT_NE(net.error().message.find("average pooling"), std::string::npos) << net.error().message;
+}
+
+TEST(Calibration, RangesHoldZeroAndPoolsKeepTheirInput) {
+  const Quantized q = quantized_fixture("drnet");
+  const QuantParams& p = *q.model.quant;
+  for (std::size_t i = 0; i < q.model.layers.size(); ++i) {
+    const Layer& l = q.model.layers[i];
+    if (l.kind == LayerKind::kMaxPool || l.kind == LayerKind::kFlatten) {
+      EXPECT_EQ(p.tensors[l.output], p.tensors[l.inputs[0]]) << "layer " << i;
+    }
+    if (l.relu) {
+      EXPECT_EQ(p.tensors[l.output].zero_point, 0) << "layer " << i << ": ReLU output starts at 0";
+    }
+  }
+  for (const TensorQuant& t : p.tensors) {
+    EXPECT_GT(t.scale, 0.0f);
+    EXPECT_GE(t.zero_point, 0);
+    EXPECT_LE(t.zero_point, 255);
+  }
+  // Input in +-100: scale about 200 / 255, zero point about the middle.
+  EXPECT_NEAR(p.tensors[0].scale, 200.0f / 255.0f, 0.01f);
+  EXPECT_NEAR(p.tensors[0].zero_point, 128, 2);
+}
+
+TEST(Calibration, PercentileRangesAreNoWiderThanMinMax) {
+  const Quantized a = quantized_fixture("drnet", RangeMethod::kMinMax);
+  const Quantized b = quantized_fixture("drnet", RangeMethod::kPercentile);
+  int narrower = 0;
+  for (std::size_t t = 0; t < a.model.tensors.size(); ++t) {
+    EXPECT_LE(b.model.quant->tensors[t].scale, a.model.quant->tensors[t].scale * 1.0001f) << "tensor " << t;
+    if (b.model.quant->tensors[t].scale < a.model.quant->tensors[t].scale * 0.99f) ++narrower;
+  }
+  EXPECT_GT(narrower, 0);
+}
+
+TEST(Calibration, ErrorReportNamesEveryLayer) {
+  const Quantized q = quantized_fixture("drnet");
+  const std::vector<float> inputs = random_inputs(q.model.tensors[0], 2, q.input_range, 400);
+  Result<QuantizationReport> r = measure_quantization_error(q.model, inputs, Isa::scalar);
+  ASSERT_TRUE(r) << r.error().message;
+  ASSERT_EQ(r->layers.size(), q.model.layers.size());
+  ASSERT_EQ(r->output_cosines.size(), 2u);
+  for (const LayerError& e : r->layers) {
+    EXPECT_GT(e.added_cosine, 0.98) << "layer " << e.layer;
+    EXPECT_LE(e.added_relative_rms, e.through_relative_rms + 0.05) << "layer " << e.layer;
+    if (e.kind == LayerKind::kMaxPool) {
+      EXPECT_LT(e.added_relative_rms, 0.02);  // exact up to the input's rounding
+    }
+  }
+  // The last layer's "through" error is the output's.
+  EXPECT_NEAR(r->layers.back().through_cosine, (r->output_cosines[0] + r->output_cosines[1]) / 2, 0.01);
+}
+
+}  // namespace
+}  // namespace sparseface::nn
