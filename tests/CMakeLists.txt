@@ -14,7 +14,7 @@ function(sparseface_test name)
 endfunction()
 
 # One test binary per component: tests/<component>/*_test.cpp.
-foreach(component geometry io synth capture pipeline baselines apps)
+foreach(component geometry io synth capture nn pipeline baselines apps)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${component}/*_test.cpp)
   if(sources AND TARGET sparseface_${component})
     sparseface_test(${component}_tests SOURCES ${sources} LIBS sparseface_${component})
@@ -47,4 +47,13 @@ endif()
 # The Open3D comparison runs both ICPs on the protocol's synthetic pairs.
 if(TARGET baselines_tests)
   target_link_libraries(baselines_tests PRIVATE sparseface_synth)
+endif()
+# The nn tests fix up checksums of damaged model files with zlib themselves.
+if(TARGET nn_tests)
+  target_link_libraries(nn_tests PRIVATE ZLIB::ZLIB)
+endif()
+# ...and run train/export_nn.py with Debian's Python (torch) for fixtures.
+if(TARGET nn_tests)
+  target_compile_definitions(nn_tests PRIVATE
+    SPARSEFACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SPARSEFACE_TORCH_PYTHON="/usr/bin/python3")
 endif()
