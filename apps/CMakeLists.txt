@@ -8,6 +8,10 @@ add_library(sparseface_apps
   cmd_eval.cpp
   cmd_record.cpp
   eval_sensor.cpp
+  eval_registration.cpp
+  cdf_plot.cpp
+  registration_methods.cpp
+  registration_icp.cpp
   opencv_stereo.cpp
 )
 target_include_directories(sparseface_apps PUBLIC ${PROJECT_SOURCE_DIR})
@@ -18,3 +22,9 @@ target_link_libraries(sparseface_apps
 add_executable(sparseface main.cpp)
 target_compile_definitions(sparseface PRIVATE SPARSEFACE_VERSION="${PROJECT_VERSION}")
 target_link_libraries(sparseface PRIVATE sparseface_apps sparseface_warnings)
+
+# Open3D's ICP joins the registration evaluation when baselines/open3d was built.
+if(TARGET sparseface_baselines)
+  target_sources(sparseface_apps PRIVATE registration_open3d.cpp)
+  target_link_libraries(sparseface_apps PRIVATE sparseface_baselines)
+endif()

@@ -3,8 +3,10 @@
 #include <iostream>
 #include <memory>
 
+#include "apps/eval_registration.h"
 #include "apps/eval_sensor.h"
 #include "apps/options.h"
+#include "apps/registration_methods.h"
 
 namespace sparseface::apps {
 namespace {
@@ -41,6 +43,44 @@ int run_sensor(SensorArgs& a) {
   return kExitOk;
 }
 
+struct RegistrationArgs {
+  ModelOption model;
+  ProtocolOptions protocol;
+  RegistrationEvalOptions eval;
+  std::string set = "standard";
+  std::vector<std::string> methods;
+  bool json = false;
+  bool list_methods = false;
+};
+
+int run_registration(RegistrationArgs& a) {
+  if (a.list_methods) {
+    for (const RegistrationMethodEntry& e : registration_methods()) std::cout << e.name << "  " << e.description << "\n";
+    return kExitOk;
+  }
+  auto methods = make_registration_methods(a.methods);
+  if (!methods) {
+    std::cerr << "sparseface eval registration: " << methods.error().message << "\n";
+    return kExitUsage;
+  }
+  a.eval.set = *parse_registration_set(a.set);
+  a.eval.synth = a.protocol.synth;
+  a.eval.protocol = a.protocol.registration;
+  auto model = a.model.load();
+  if (!model) return kExitNoModel;
+  auto report = evaluate_registration(*model, a.eval, *methods);
+  if (!report) {
+    std::cerr << "sparseface eval registration: " << report.error().message << "\n";
+    return kExitFailure;
+  }
+  std::cout << (a.json ? format_json(*report) + "\n" : format_table(*report));
+  if (!a.eval.png_dir.empty() && !a.json) {
+    std::cout << "image: " << a.eval.png_dir << "/registration_" << a.set << "_cdf.png\n"
+              << registration_png_legend(*report);
+  }
+  return kExitOk;
+}
+
 }  // namespace
 
 void add_eval_command(CLI::App& app, int& exit_code) {
@@ -61,6 +101,24 @@ void add_eval_command(CLI::App& app, int& exit_code) {
   s->add_flag("--json", sensor->json, "Print the figures as JSON");
   s->add_flag("-q,--quiet", sensor->eval.quiet, "No progress on stderr");
   s->callback([sensor, &exit_code] { exit_code = run_sensor(*sensor); });
+
+  auto reg = std::make_shared<RegistrationArgs>();
+  CLI::App* r = eval->add_subcommand(
+      "registration", "Registration (Tables 2 and 3): every method on the standard or difficult set, side by side");
+  reg->model.add(*r);
+  reg->protocol.add(*r);
+  r->add_option("--set", reg->set, "standard | difficult")->capture_default_str()->check(
+      CLI::IsMember({"standard", "difficult"}));
+  r->add_option("--pairs", reg->eval.pairs, "Pairs, one identity each")->capture_default_str()->check(
+      CLI::Range(1u, 1'000'000u));
+  r->add_option("--first-pair", reg->eval.first_pair, "Skip this many pairs of the set")->capture_default_str();
+  r->add_option("--methods", reg->methods, "Comma-separated methods (default: all; see --list-methods)")
+      ->delimiter(',');
+  r->add_flag("--list-methods", reg->list_methods, "List the methods this build has and exit");
+  r->add_option("--png", reg->eval.png_dir, "Write the error distributions (CDF curves) as a PNG here");
+  r->add_flag("--json", reg->json, "Print the figures as JSON");
+  r->add_flag("-q,--quiet", reg->eval.quiet, "No progress on stderr");
+  r->callback([reg, &exit_code] { exit_code = run_registration(*reg); });
 }
 
 }  // namespace sparseface::apps

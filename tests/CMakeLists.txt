@@ -37,3 +37,7 @@ endif()
 if(TARGET baselines_tests)
   target_link_libraries(baselines_tests PRIVATE sparseface_synth)
 endif()
+# The registration evaluation's tests parse its JSON.
+if(TARGET apps_tests)
+  target_link_libraries(apps_tests PRIVATE nlohmann_json::nlohmann_json)
+endif()

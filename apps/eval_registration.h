@@ -1,0 +1,59 @@
+// PROTOCOLS.md "Registration" (the paper's Tables 2 and 3): every
+// registration method on the standard or difficult set, side by side.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "apps/registration_methods.h"
+#include "synth/face_model.h"
+#include "synth/registration_sets.h"
+#include "synth/synthesizer.h"
+
+namespace sparseface::apps {
+
+struct RegistrationEvalOptions {
+  RegistrationSet set = RegistrationSet::kStandard;
+  std::uint32_t pairs = kRegistrationSetPairs;
+  std::uint32_t first_pair = 0;  // pair k is identity first_identity(set) + k
+  SynthOptions synth;
+  RegistrationProtocol protocol;
+  std::string png_dir;           // empty: no plot
+  bool quiet = false;
+};
+
+inline constexpr double kFailureRotationDeg = 5.0;
+inline constexpr double kFailureTranslationMm = 5.0;
+
+struct RegistrationFigures {
+  std::string method;
+  // Over the pairs the method answered (an error is a failure with no error figures).
+  std::vector<double> rotation_errors_deg;
+  std::vector<double> translation_errors_mm;
+  double rotation_mean = 0, rotation_median = 0, rotation_p95 = 0;
+  double translation_mean = 0, translation_median = 0, translation_p95 = 0;
+  std::uint32_t failures = 0;    // > 5 degrees or > 5 mm, or an error
+  std::uint32_t errors = 0;      // the method returned an error
+  double failure_rate = 0;
+  double time_mean_ms = 0, time_median_ms = 0;
+};
+
+struct RegistrationEvalReport {
+  RegistrationSet set = RegistrationSet::kStandard;
+  std::uint32_t pairs = 0;
+  std::uint64_t first_identity = 0;
+  double truth_angle_median_deg = 0;  // median relative rotation of the pairs
+  std::vector<RegistrationFigures> methods;
+};
+
+Result<RegistrationEvalReport> evaluate_registration(const FaceModel& model, const RegistrationEvalOptions& options,
+                                                     std::vector<std::unique_ptr<RegistrationMethod>>& methods);
+std::string format_table(const RegistrationEvalReport& report);
+std::string format_json(const RegistrationEvalReport& report);
+// The error distributions as CDF curves, one colour per method (the table
+// prints the colours): rotation on the left, translation on the right.
+Status write_registration_png(const std::string& path, const RegistrationEvalReport& report);
+std::string registration_png_legend(const RegistrationEvalReport& report);
+
+}  // namespace sparseface::apps

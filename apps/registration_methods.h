@@ -1,0 +1,45 @@
+// The registration methods `sparseface eval registration` compares
+// (PROTOCOLS.md, "Registration"): one interface, one class per method, and
+// one table that names them. A new method (DRNet, say) is a class with a
+// factory and one line in the table in registration_methods.cpp.
+#pragma once
+
+#include <memory>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "common/result.h"
+#include "geometry/rigid_transform.h"
+#include "geometry/sparse_frame.h"
+
+namespace sparseface::apps {
+
+class RegistrationMethod {
+ public:
+  virtual ~RegistrationMethod() = default;
+  virtual std::string_view name() const = 0;
+  // The transform that maps source points onto target points, in camera
+  // coordinates (x_target = R x_source + t). Everything a method needs to
+  // compute from the two frames (a KD-tree, normals, coordinate maps) is
+  // computed here, so that the time around this call is the method's time.
+  // An error counts as a failure of the method on that pair.
+  virtual Result<RigidTransform> register_pair(const SparseFrame& source, const SparseFrame& target) = 0;
+};
+
+struct RegistrationMethodEntry {
+  std::string_view name;
+  std::string_view description;
+  std::unique_ptr<RegistrationMethod> (*make)();
+};
+
+// Every method this build has, in the order the evaluation lists them.
+std::span<const RegistrationMethodEntry> registration_methods();
+
+// The named methods (every method when `names` is empty), or
+// kInvalidArgument naming the unknown one and the known ones.
+Result<std::vector<std::unique_ptr<RegistrationMethod>>> make_registration_methods(
+    const std::vector<std::string>& names);
+
+}  // namespace sparseface::apps
