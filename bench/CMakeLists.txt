@@ -9,3 +9,8 @@ target_compile_definitions(synth_bench PRIVATE SPARSEFACE_DEFAULT_FACEMODEL="${S
 # Speckle decoding (capture/decode) of a simulated frame.
 add_executable(capture_bench capture_bench.cpp)
 target_link_libraries(capture_bench PRIVATE sparseface_capture sparseface_warnings benchmark::benchmark)
+
+# ICP (geometry/icp.h): target preparation, per-iteration cost, the protocol baseline.
+add_executable(icp_bench icp_bench.cpp)
+target_link_libraries(icp_bench PRIVATE sparseface_synth sparseface_warnings benchmark::benchmark)
+target_compile_definitions(icp_bench PRIVATE SPARSEFACE_DEFAULT_FACEMODEL="${SPARSEFACE_DEFAULT_FACEMODEL}")

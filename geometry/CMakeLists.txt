@@ -4,6 +4,7 @@ add_library(sparseface_geometry
   point_cloud.cpp
   sparse_frame.cpp
   kdtree.cpp
+  cell_grid.cpp
   normals.cpp
   icp_target.cpp
   icp_estimators.cpp

@@ -35,11 +35,15 @@ void IcpAligner::move_source(const RigidTransform& t) {
   for (std::size_t i = 0; i < source_.size(); ++i) moved_[i] = r * source_[i] + t.translation;
 }
 
-IcpAligner::Evaluation IcpAligner::find_correspondences(const IcpTarget& target, float max_distance_sq) {
+IcpAligner::Evaluation IcpAligner::find_correspondences(const IcpTarget& target, const IcpOptions& options,
+                                                        float max_distance_sq) {
   correspondences_.clear();
   double sum_sq = 0.0;
+  const bool grid = options.search == CorrespondenceSearch::kProjectiveGrid;
   for (std::size_t i = 0; i < moved_.size(); ++i) {
-    const std::optional<Neighbor> nearest = target.tree().nearest(moved_[i].cast<float>());
+    const Eigen::Vector3f query = moved_[i].cast<float>();
+    const std::optional<Neighbor> nearest =
+        grid ? target.grid().nearest(query, options.grid_radius_cells) : target.tree().nearest(query);
     if (!nearest || nearest->distance_sq > max_distance_sq) continue;
     correspondences_.push_back({static_cast<std::uint32_t>(i), nearest->index, nearest->distance_sq});
     // Fitness and RMSE in double: near convergence the float distance's
@@ -85,9 +89,14 @@ Result<IcpResult> IcpAligner::align(std::span<const Eigen::Vector3f> source, con
   if (!(c.max_correspondence_distance_mm > 0.0f) || !std::isfinite(c.max_correspondence_distance_mm) ||
       !(c.relative_fitness >= 0.0) || !(c.relative_rmse >= 0.0) || !(options.trim_share >= 0.0) ||
       !(options.trim_share < 1.0) ||
-      (options.kernel.kind != RobustKernelKind::kNone && !(options.kernel.scale_mm > 0.0))) {
+      (options.kernel.kind != RobustKernelKind::kNone && !(options.kernel.scale_mm > 0.0)) ||
+      options.grid_radius_cells < 0 || options.grid_radius_cells > 8) {
     return Error{ErrorCode::kInvalidArgument,
-                 "ICP: invalid options (distance and kernel scale > 0, relative criteria >= 0, trim share in [0, 1))"};
+                 "ICP: invalid options (distance and kernel scale > 0, relative criteria >= 0, trim share in [0, 1), "
+                 "grid radius 0 to 8 cells)"};
+  }
+  if (options.search == CorrespondenceSearch::kProjectiveGrid && target.grid().empty()) {
+    return Error{ErrorCode::kInvalidArgument, "ICP: the target has no cell grid (not a sparse frame in front of the camera)"};
   }
   source_.resize(source.size());
   moved_.resize(source.size());
@@ -100,7 +109,7 @@ Result<IcpResult> IcpAligner::align(std::span<const Eigen::Vector3f> source, con
   IcpResult result;
   result.transform = initial;
   move_source(result.transform);
-  Evaluation now = find_correspondences(target, max_distance_sq);
+  Evaluation now = find_correspondences(target, options, max_distance_sq);
   if (correspondences_.empty()) {
     return Error{ErrorCode::kOutOfRange, "ICP: no source point within " +
                                              std::to_string(c.max_correspondence_distance_mm) +
@@ -113,11 +122,11 @@ Result<IcpResult> IcpAligner::align(std::span<const Eigen::Vector3f> source, con
     const RigidTransform candidate = *step * result.transform;
     move_source(candidate);
     const Evaluation before = now;
-    now = find_correspondences(target, max_distance_sq);
+    now = find_correspondences(target, options, max_distance_sq);
     if (correspondences_.empty()) {
       // The step threw every point out of reach: undo it.
       move_source(result.transform);
-      now = find_correspondences(target, max_distance_sq);
+      now = find_correspondences(target, options, max_distance_sq);
       break;
     }
     result.transform = candidate;

@@ -32,8 +32,15 @@ struct IcpCriteria {
   double relative_rmse = 1e-6;
 };
 
+enum class CorrespondenceSearch : std::uint8_t {
+  kKdTree,         // the true nearest target point (the protocol's baseline, as Open3D)
+  kProjectiveGrid, // the nearest among the target points in the query's image-cell window (cell_grid.h): for refinement from a close start
+};
+
 struct IcpOptions {
   IcpCriteria criteria;
+  CorrespondenceSearch search = CorrespondenceSearch::kKdTree;
+  int grid_radius_cells = 1;  // kProjectiveGrid: the window is (2 r + 1)^2 cells
   RobustKernel kernel;
   // Share of the correspondences (the farthest) left out of each estimate,
   // in [0, 1): a trimmed ICP for clouds that only partly overlap.
@@ -78,7 +85,7 @@ class IcpAligner {
     double rmse = 0.0;
   };
   void move_source(const RigidTransform& t);
-  Evaluation find_correspondences(const IcpTarget& target, float max_distance_sq);
+  Evaluation find_correspondences(const IcpTarget& target, const IcpOptions& options, float max_distance_sq);
   std::span<const IcpCorrespondence> trimmed(double trim_share);
 
   std::vector<Eigen::Vector3f> frame_points_;

@@ -35,6 +35,7 @@ Status IcpTarget::prepare(std::span<const Eigen::Vector3f> points, bool with_nor
   if (points.data() != points_.data()) points_.assign(points.begin(), points.end());
   centroid_ = sum / static_cast<double>(points_.size());
   tree_.build(points_);
+  grid_.build(points_);
   normals_.clear();
   if (with_normals) {
     normals_.resize(points_.size());

@@ -1,5 +1,6 @@
 // The target of an ICP alignment, prepared once: its points, a KD-tree over
-// them and (for point-to-plane) their normals. A 6-frame sequence registers
+// them, their image-cell grid (cell_grid.h) and (for point-to-plane) their
+// normals. A 6-frame sequence registers
 // five frames to one reference, so the reference is prepared once and reused
 // by every alignment against it.
 #pragma once
@@ -10,6 +11,7 @@
 #include <vector>
 
 #include "common/result.h"
+#include "geometry/cell_grid.h"
 #include "geometry/kdtree.h"
 #include "geometry/normals.h"
 #include "geometry/sparse_frame.h"
@@ -40,12 +42,14 @@ class IcpTarget {
   std::span<const Eigen::Vector3f> points() const { return points_; }
   std::span<const Eigen::Vector3f> normals() const { return normals_; }
   const KdTree& tree() const { return tree_; }
+  const CellGrid& grid() const { return grid_; }
   const Eigen::Vector3d& centroid() const { return centroid_; }
 
  private:
   std::vector<Eigen::Vector3f> points_;
   std::vector<Eigen::Vector3f> normals_;
-  KdTree tree_;  // borrows points_ (a vector's buffer keeps its address when the vector moves)
+  KdTree tree_;    // borrows points_ (a vector's buffer keeps its address when the vector moves)
+  CellGrid grid_;  // borrows points_ too
   Eigen::Vector3d centroid_ = Eigen::Vector3d::Zero();
   bool prepared_ = false;
 };

@@ -104,6 +104,35 @@ TEST(Icp, PointToPlaneFindsTheTruthOnStandardPairs) {
   EXPECT_LT(translation_sum / pairs, 0.5);
 }
 
+TEST(Icp, ProjectiveGridRefinementFromACloseStartMatchesTheKdTree) {
+  // From about a degree and a millimetre off (what a network gives), a few
+  // grid iterations land where the KD-tree's do.
+  const FaceSynthesizer synth(face_model());
+  IcpTarget target;
+  IcpAligner aligner;
+  const PointToPlaneEstimator plane;
+  double grid_error = 0.0, tree_error = 0.0;
+  for (int i = 0; i < 10; ++i) {
+    auto pair = make_registration_pair(synth, RegistrationSet::kStandard, kStandardSetFirstIdentity + 100 + i);
+    ASSERT_TRUE(pair.ok());
+    ASSERT_TRUE(target.prepare(pair->target).ok());
+    const RigidTransform truth = RigidTransform::about_pivot(pair->truth.rotation, pair->centroid, pair->truth.translation);
+    const RigidTransform start =
+        RigidTransform::about_pivot(Quaternion::from_euler({0.7, -0.6, 0.5}), pair->centroid, {0.8, -0.6, 0.5}) * truth;
+    IcpOptions grid, tree;
+    grid.search = CorrespondenceSearch::kProjectiveGrid;
+    grid.criteria.max_iterations = tree.criteria.max_iterations = 5;
+    auto a = aligner.align(pair->source, target, plane, grid, start);
+    auto b = aligner.align(pair->source, target, plane, tree, start);
+    ASSERT_TRUE(a.ok() && b.ok());
+    grid_error += rotation_error_deg(pair->truth.rotation, a->transform.rotation);
+    tree_error += rotation_error_deg(pair->truth.rotation, b->transform.rotation);
+    EXPECT_LT(rotation_error_deg(a->transform.rotation, b->transform.rotation), 0.3) << i;
+  }
+  EXPECT_LT(grid_error / 10, 0.4);
+  EXPECT_LT(grid_error, tree_error * 1.2);
+}
+
 TEST(Icp, WithoutIcpTheInitialGuessIsFarFromTheTruth) {
   // The test above can fail: the centroid guess alone is tens of degrees off.
   const FaceSynthesizer synth(face_model());
