@@ -16,3 +16,8 @@ if(TARGET sparseface_nn_kernels)
   add_executable(nn_kernels_bench nn_kernels_bench.cpp)
   target_link_libraries(nn_kernels_bench PRIVATE sparseface_nn_kernels sparseface_warnings benchmark::benchmark)
 endif()
+
+# ICP (geometry/icp.h): target preparation, per-iteration cost, the protocol baseline.
+add_executable(icp_bench icp_bench.cpp)
+target_link_libraries(icp_bench PRIVATE sparseface_synth sparseface_warnings benchmark::benchmark)
+target_compile_definitions(icp_bench PRIVATE SPARSEFACE_DEFAULT_FACEMODEL="${SPARSEFACE_DEFAULT_FACEMODEL}")

@@ -57,3 +57,7 @@ if(TARGET nn_tests)
   target_compile_definitions(nn_tests PRIVATE
     SPARSEFACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SPARSEFACE_TORCH_PYTHON="/usr/bin/python3")
 endif()
+# The registration evaluation's tests parse its JSON.
+if(TARGET apps_tests)
+  target_link_libraries(apps_tests PRIVATE nlohmann_json::nlohmann_json)
+endif()
