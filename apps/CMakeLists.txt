@@ -12,12 +12,17 @@ add_library(sparseface_apps
   cdf_plot.cpp
   registration_methods.cpp
   registration_icp.cpp
+  registration_drnet.cpp
   opencv_stereo.cpp
 )
 target_include_directories(sparseface_apps PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sparseface_apps
-  PUBLIC sparseface_synth sparseface_io sparseface_capture CLI11::CLI11
+  PUBLIC sparseface_synth sparseface_io sparseface_capture sparseface_pipeline CLI11::CLI11
   PRIVATE sparseface_warnings nlohmann_json::nlohmann_json Threads::Threads sparseface_opencv_stereo)
+
+# The default DRNet model is the one committed in this source tree (models/).
+set_source_files_properties(registration_methods.cpp PROPERTIES
+  COMPILE_DEFINITIONS "SPARSEFACE_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
 
 add_executable(sparseface main.cpp)
 target_compile_definitions(sparseface PRIVATE SPARSEFACE_VERSION="${PROJECT_VERSION}")

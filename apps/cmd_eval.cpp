@@ -2,6 +2,7 @@
 
 #include <iostream>
 #include <memory>
+#include <optional>
 
 #include "apps/eval_registration.h"
 #include "apps/eval_sensor.h"
@@ -51,6 +52,8 @@ struct RegistrationArgs {
   std::vector<std::string> methods;
   bool json = false;
   bool list_methods = false;
+  std::string drnet_model = default_drnet_model().string();
+  std::optional<std::uint64_t> first_identity;
 };
 
 int run_registration(RegistrationArgs& a) {
@@ -58,7 +61,8 @@ int run_registration(RegistrationArgs& a) {
     for (const RegistrationMethodEntry& e : registration_methods()) std::cout << e.name << "  " << e.description << "\n";
     return kExitOk;
   }
-  auto methods = make_registration_methods(a.methods);
+  if (a.first_identity) a.eval.first_identity = a.first_identity;
+  auto methods = make_registration_methods(a.methods, MethodContext{a.drnet_model});
   if (!methods) {
     std::cerr << "sparseface eval registration: " << methods.error().message << "\n";
     return kExitUsage;
@@ -115,6 +119,10 @@ void add_eval_command(CLI::App& app, int& exit_code) {
   r->add_option("--methods", reg->methods, "Comma-separated methods (default: all; see --list-methods)")
       ->delimiter(',');
   r->add_flag("--list-methods", reg->list_methods, "List the methods this build has and exit");
+  r->add_option("--drnet-model", reg->drnet_model, "DRNet model file (nn/ format with an int8 section)")
+      ->capture_default_str();
+  r->add_option("--first-identity", reg->first_identity,
+                "Pairs from this identity seed on instead of the set's test seeds (validation: 100000..199999)");
   r->add_option("--png", reg->eval.png_dir, "Write the error distributions (CDF curves) as a PNG here");
   r->add_flag("--json", reg->json, "Print the figures as JSON");
   r->add_flag("-q,--quiet", reg->eval.quiet, "No progress on stderr");

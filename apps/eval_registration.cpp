@@ -51,7 +51,7 @@ Result<RegistrationEvalReport> evaluate_registration(const FaceModel& model, con
   RegistrationEvalReport report;
   report.set = o.set;
   report.pairs = o.pairs;
-  report.first_identity = first_identity(o.set) + o.first_pair;
+  report.first_identity = o.first_identity.value_or(first_identity(o.set)) + o.first_pair;
   std::vector<std::vector<double>> times(methods.size());
   report.methods.resize(methods.size());
   for (std::size_t m = 0; m < methods.size(); ++m) report.methods[m].method = std::string(methods[m]->name());

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,9 @@ struct RegistrationEvalOptions {
   RegistrationSet set = RegistrationSet::kStandard;
   std::uint32_t pairs = kRegistrationSetPairs;
   std::uint32_t first_pair = 0;  // pair k is identity first_identity(set) + k
+  // Instead of the set's test identities (validation: 100,000..199,999,
+  // for choosing thresholds without touching test seeds).
+  std::optional<std::uint64_t> first_identity;
   SynthOptions synth;
   RegistrationProtocol protocol;
   std::string png_dir;           // empty: no plot

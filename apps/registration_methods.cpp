@@ -1,6 +1,9 @@
 #include "apps/registration_methods.h"
 
 
+#include <cstdlib>
+
+#include "apps/registration_drnet.h"
 #include "apps/registration_icp.h"
 #ifdef SPARSEFACE_HAVE_OPEN3D
 #include "apps/registration_open3d.h"
@@ -15,15 +18,29 @@ std::unique_ptr<RegistrationMethod> make_icp_point_refined() {
   return make_icp_refined_method(make_icp_point_method(), 5);
 }
 
+// Methods that need nothing from the context.
+template <std::unique_ptr<RegistrationMethod> (*Make)()>
+Result<std::unique_ptr<RegistrationMethod>> plain(const MethodContext&) {
+  return Make();
+}
+
 constexpr RegistrationMethodEntry kMethods[] = {
-    {"icp-point", "ICP point-to-point (ours), the protocol's baseline settings", make_icp_point_method},
-    {"icp-plane", "ICP point-to-plane (ours), the protocol's baseline settings", make_icp_plane_method},
-    {"icp-point+icp", "ICP point-to-point, then 5 point-to-plane iterations (ours)", make_icp_point_refined},
+    {"drnet", "DRNet, one pass (the paper's Ours), fp32", make_drnet_method<1, false, false>},
+    {"drnet2", "DRNet, two passes (the paper's Ours*), fp32", make_drnet_method<2, false, false>},
+    {"drnet2+icp", "DRNet, two passes, then up to 8 point-to-plane ICP iterations (shipped), fp32",
+     make_drnet_method<2, true, false>},
+    {"drnet-int8", "DRNet, one pass, int8", make_drnet_method<1, false, true>},
+    {"drnet2-int8", "DRNet, two passes, int8", make_drnet_method<2, false, true>},
+    {"drnet2+icp-int8", "DRNet, two passes, then ICP refinement, int8 (what the device runs)",
+     make_drnet_method<2, true, true>},
+    {"icp-point", "ICP point-to-point (ours), the protocol's baseline settings", plain<make_icp_point_method>},
+    {"icp-plane", "ICP point-to-plane (ours), the protocol's baseline settings", plain<make_icp_plane_method>},
+    {"icp-point+icp", "ICP point-to-point, then 5 point-to-plane iterations (ours)", plain<make_icp_point_refined>},
 #ifdef SPARSEFACE_HAVE_OPEN3D
     {"open3d-point", "Open3D 0.16 RegistrationICP point-to-point, the protocol's baseline settings",
-     make_open3d_point_method},
+     plain<make_open3d_point_method>},
     {"open3d-plane", "Open3D 0.16 RegistrationICP point-to-plane, the protocol's baseline settings",
-     make_open3d_plane_method},
+     plain<make_open3d_plane_method>},
 #endif
 };
 
@@ -31,11 +48,20 @@ constexpr RegistrationMethodEntry kMethods[] = {
 
 std::span<const RegistrationMethodEntry> registration_methods() { return kMethods; }
 
+std::filesystem::path default_drnet_model() {
+  if (const char* env = std::getenv("SPARSEFACE_DRNET_MODEL"); env != nullptr && *env != '\0') return env;
+  return std::filesystem::path(SPARSEFACE_SOURCE_DIR) / "models" / "drnet" / "drnet.sfnn";
+}
+
 Result<std::vector<std::unique_ptr<RegistrationMethod>>> make_registration_methods(
-    const std::vector<std::string>& names) {
+    const std::vector<std::string>& names, const MethodContext& context) {
   std::vector<std::unique_ptr<RegistrationMethod>> out;
   if (names.empty()) {
-    for (const RegistrationMethodEntry& e : kMethods) out.push_back(e.make());
+    for (const RegistrationMethodEntry& e : kMethods) {
+      auto m = e.make(context);
+      if (!m) return m.error();
+      out.push_back(std::move(m).value());
+    }
     return out;
   }
   for (const std::string& name : names) {
@@ -48,7 +74,9 @@ Result<std::vector<std::unique_ptr<RegistrationMethod>>> make_registration_metho
       for (const RegistrationMethodEntry& e : kMethods) known += (known.empty() ? "" : ", ") + std::string(e.name);
       return Error{ErrorCode::kInvalidArgument, "unknown registration method '" + name + "' (this build has: " + known + ")"};
     }
-    out.push_back(found->make());
+    auto m = found->make(context);
+    if (!m) return m.error();
+    out.push_back(std::move(m).value());
   }
   return out;
 }

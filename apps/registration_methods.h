@@ -1,9 +1,10 @@
 // The registration methods `sparseface eval registration` compares
 // (PROTOCOLS.md, "Registration"): one interface, one class per method, and
-// one table that names them. A new method (DRNet, say) is a class with a
-// factory and one line in the table in registration_methods.cpp.
+// one table that names them. A new method is a class with a factory and
+// one line in the table in registration_methods.cpp.
 #pragma once
 
+#include <filesystem>
 #include <memory>
 #include <span>
 #include <string>
@@ -28,10 +29,20 @@ class RegistrationMethod {
   virtual Result<RigidTransform> register_pair(const SparseFrame& source, const SparseFrame& target) = 0;
 };
 
+// What a method may need from the command line: the trained networks.
+struct MethodContext {
+  std::filesystem::path drnet_model;  // nn/ model file with an int8 section (models/drnet/)
+};
+
+// The default DRNet model: SPARSEFACE_DRNET_MODEL, else the one committed
+// in models/drnet/ of the source tree this binary was built from.
+std::filesystem::path default_drnet_model();
+
 struct RegistrationMethodEntry {
   std::string_view name;
   std::string_view description;
-  std::unique_ptr<RegistrationMethod> (*make)();
+  // An error (a missing or damaged model file, say) names the method and why.
+  Result<std::unique_ptr<RegistrationMethod>> (*make)(const MethodContext& context);
 };
 
 // Every method this build has, in the order the evaluation lists them.
@@ -40,6 +51,6 @@ std::span<const RegistrationMethodEntry> registration_methods();
 // The named methods (every method when `names` is empty), or
 // kInvalidArgument naming the unknown one and the known ones.
 Result<std::vector<std::unique_ptr<RegistrationMethod>>> make_registration_methods(
-    const std::vector<std::string>& names);
+    const std::vector<std::string>& names, const MethodContext& context = {default_drnet_model()});
 
 }  // namespace sparseface::apps

@@ -3,10 +3,12 @@
 add_library(sparseface_pipeline
   drnet_registration.cpp
   fusion.cpp
+  burst_registration.cpp
+  nn_pose_network.cpp
   frame_registration.cpp
   registration_quality.cpp
 )
 target_include_directories(sparseface_pipeline PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sparseface_pipeline
-  PUBLIC sparseface_common sparseface_geometry Eigen3::Eigen
+  PUBLIC sparseface_common sparseface_geometry sparseface_nn Eigen3::Eigen
   PRIVATE sparseface_warnings)

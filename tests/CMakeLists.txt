@@ -37,8 +37,10 @@ if(TARGET apps_tests)
   target_compile_definitions(apps_tests PRIVATE SPARSEFACE_EXE="$<TARGET_FILE:sparseface>")
 endif()
 # The pipeline tests make their bursts with the synthesiser (ground truth).
+# The DRNet model tests read the committed model from models/.
 if(TARGET pipeline_tests)
   target_link_libraries(pipeline_tests PRIVATE sparseface_synth)
+  target_compile_definitions(pipeline_tests PRIVATE SPARSEFACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 # The ICP tests register the protocol's synthetic pairs against their truth.
 if(TARGET geometry_tests)

@@ -1,0 +1,47 @@
+#include "apps/registration_drnet.h"
+
+#include <string>
+
+#include "pipeline/frame_registration.h"
+#include "pipeline/nn_pose_network.h"
+
+namespace sparseface::apps {
+namespace {
+
+class DrnetMethod final : public RegistrationMethod {
+ public:
+  DrnetMethod(std::string name, FrameRegistration registration)
+      : name_(std::move(name)), registration_(std::move(registration)) {}
+  std::string_view name() const override { return name_; }
+  Result<RigidTransform> register_pair(const SparseFrame& source, const SparseFrame& target) override {
+    if (auto s = registration_.set_reference(target); !s.ok()) return s.error();
+    auto r = registration_.register_frame(source);
+    if (!r) return r.error();
+    return r->transform;
+  }
+
+ private:
+  std::string name_;
+  FrameRegistration registration_;
+};
+
+}  // namespace
+
+Result<std::unique_ptr<RegistrationMethod>> make_drnet_method(const MethodContext& context, int passes, bool refine,
+                                                              bool int8) {
+  std::string name = passes == 1 ? "drnet" : "drnet2";
+  if (refine) name += "+icp";
+  if (int8) name += "-int8";
+  auto network = open_pose_network(context.drnet_model, int8 ? NetworkPrecision::kInt8 : NetworkPrecision::kFp32);
+  if (!network)
+    return Error{network.error().code, name + ": " + context.drnet_model.string() + ": " + network.error().message +
+                                           " (--drnet-model or SPARSEFACE_DRNET_MODEL)"};
+  FrameRegistrationOptions options;
+  options.drnet.passes = passes;
+  options.refine.enabled = refine;
+  auto registration = FrameRegistration::create(std::move(network).value(), options);
+  if (!registration) return Error{registration.error().code, name + ": " + registration.error().message};
+  return std::unique_ptr<RegistrationMethod>(new DrnetMethod(name, std::move(registration).value()));
+}
+
+}  // namespace sparseface::apps

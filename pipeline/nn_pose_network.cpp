@@ -1,0 +1,37 @@
+#include "pipeline/nn_pose_network.h"
+
+#include "nn/int8_network.h"
+#include "nn/network.h"
+
+namespace sparseface {
+namespace {
+
+template <typename Executor>
+class ExecutorPoseNetwork final : public PoseNetwork {
+ public:
+  explicit ExecutorPoseNetwork(Executor executor) : executor_(std::move(executor)) {}
+  Result<std::span<const float>> run(std::span<const float> input) override { return executor_.run(input); }
+  std::size_t input_size() const override { return executor_.input_shape().elements(); }
+  std::size_t output_size() const override {
+    return executor_.output_count() == 0 ? 0 : executor_.output_shape(0).elements();
+  }
+
+ private:
+  Executor executor_;
+};
+
+template <typename Executor>
+Result<std::unique_ptr<PoseNetwork>> wrap(Result<Executor> executor) {
+  if (!executor) return executor.error();
+  return std::unique_ptr<PoseNetwork>(new ExecutorPoseNetwork<Executor>(std::move(executor).value()));
+}
+
+}  // namespace
+
+Result<std::unique_ptr<PoseNetwork>> open_pose_network(const std::filesystem::path& model,
+                                                       NetworkPrecision precision) {
+  if (precision == NetworkPrecision::kInt8) return wrap(nn::Int8Network::open(model));
+  return wrap(nn::Network::open(model));
+}
+
+}  // namespace sparseface
