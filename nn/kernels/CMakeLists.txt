@@ -10,7 +10,10 @@ add_library(sparseface_nn_kernels
   scalar/conv_scalar.cpp
   scalar/elementwise_scalar.cpp
 )
-target_include_directories(sparseface_nn_kernels PUBLIC ${PROJECT_SOURCE_DIR})
+# The repository root, so that headers are "nn/kernels/..." here and in the
+# standalone aarch64 build (cmake/aarch64_kernels).
+get_filename_component(SPARSEFACE_NN_ROOT "${CMAKE_CURRENT_SOURCE_DIR}/../.." ABSOLUTE)
+target_include_directories(sparseface_nn_kernels PUBLIC ${SPARSEFACE_NN_ROOT})
 target_link_libraries(sparseface_nn_kernels PUBLIC sparseface_common PRIVATE sparseface_warnings)
 
 # sparseface_nn_isa(<NAME> <flags> <sources...>): adds an ISA's sources with
