@@ -15,4 +15,14 @@ target_link_libraries(capture_bench PRIVATE sparseface_capture sparseface_warnin
 if(TARGET sparseface_nn_kernels)
   add_executable(nn_kernels_bench nn_kernels_bench.cpp)
   target_link_libraries(nn_kernels_bench PRIVATE sparseface_nn_kernels sparseface_warnings benchmark::benchmark)
+  # oneDNN's int8 convolution as the reference (Debian libdnnl-dev), if present.
+  # Found by hand: Debian's dnnl-config.cmake insists on OpenCL (its GPU
+  # runtime), which the CPU path never uses.
+  find_library(SPARSEFACE_DNNL_LIBRARY dnnl)
+  find_path(SPARSEFACE_DNNL_INCLUDE_DIR oneapi/dnnl/dnnl.hpp)
+  if(SPARSEFACE_DNNL_LIBRARY AND SPARSEFACE_DNNL_INCLUDE_DIR)
+    target_include_directories(nn_kernels_bench SYSTEM PRIVATE ${SPARSEFACE_DNNL_INCLUDE_DIR})
+    target_link_libraries(nn_kernels_bench PRIVATE ${SPARSEFACE_DNNL_LIBRARY})
+    target_compile_definitions(nn_kernels_bench PRIVATE SPARSEFACE_HAVE_DNNL)
+  endif()
 endif()

@@ -1,22 +1,33 @@
 // int8 convolution kernels on the ResNet-18 layer shapes, one core, batch 1:
 // GMAC/s per layer and path, and the same as a share of the path's measured
 // dot-product peak (nn/kernels/peak.h: 12 independent vpdpbusd/sdot chains),
-// which runs first and is printed in the context. DRNet and FRNet are
+// which runs first and is printed in the context. With Debian's libdnnl-dev
+// the same layers (same tensors and scales) also run on oneDNN's int8
+// convolution (its preferred blocked layouts, reorders outside the timed
+// loop, one thread), labelled with the implementation oneDNN chose and the
+// largest output difference from our kernel. DRNet and FRNet are
 // ResNet-18s on 256 x 256 inputs (6 and 1 channels); the shipped sizes are
 // 96 x 96 ones. The scalar reference runs on the 96 x 96 shapes only.
 //
 //   taskset -c 1 build/<dir>/bench/nn_kernels_bench --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "nn/kernels/conv.h"
 #include "nn/kernels/isa.h"
 #include "nn/kernels/peak.h"
 #include "tests/nn/kernels/conv_cases.h"
+
+#if defined(SPARSEFACE_HAVE_DNNL)
+#include <oneapi/dnnl/dnnl.hpp>
+#endif
 
 namespace sparseface {
 namespace {
@@ -77,6 +88,74 @@ void bm_conv(benchmark::State& state, Isa isa, ConvShape shape) {
   state.counters["MMAC"] = double(shape.macs()) * 1e-6;
 }
 
+#if defined(SPARSEFACE_HAVE_DNNL)
+void bm_onednn(benchmark::State& state, ConvShape shape) {
+  using dnnl::memory;
+  using dt = memory::data_type;
+  using tag = memory::format_tag;
+  const testing::ConvCase c = testing::make_conv_case(shape, 42);
+  const ConvShape& s = c.shape;
+  try {
+    dnnl::engine eng(dnnl::engine::kind::cpu, 0);
+    dnnl::stream strm(eng);
+    const memory::dims src_dims{1, s.in_c, s.in_h, s.in_w}, wei_dims{s.out_c, s.in_c, s.kernel_h, s.kernel_w},
+        bias_dims{s.out_c}, dst_dims{1, s.out_c, s.out_h(), s.out_w()};
+    const memory::dims strides{s.stride_h, s.stride_w}, dilation{s.dilation_h - 1, s.dilation_w - 1},
+        pad_l{s.pad_top, s.pad_left}, pad_r{s.pad_bottom, s.pad_right};
+    const dnnl::convolution_forward::desc desc(
+        dnnl::prop_kind::forward_inference, dnnl::algorithm::convolution_direct,
+        memory::desc(src_dims, dt::u8, tag::any), memory::desc(wei_dims, dt::s8, tag::any),
+        memory::desc(bias_dims, dt::s32, tag::x), memory::desc(dst_dims, dt::u8, tag::any), strides, dilation,
+        pad_l, pad_r);
+    dnnl::primitive_attr attr;
+    std::vector<float> scales;
+    for (const QuantizedMultiplier& q : c.requant.channels) {
+      scales.push_back(float(double(q.multiplier) * std::exp2(q.shift - 31)));
+    }
+    attr.set_output_scales(1 << 1, scales);
+    attr.set_zero_points(DNNL_ARG_SRC, 0, {c.input_zero_point});
+    attr.set_zero_points(DNNL_ARG_DST, 0, {c.requant.output_zero_point});
+    const dnnl::convolution_forward::primitive_desc pd(desc, attr, eng);
+    memory user_src({src_dims, dt::u8, tag::nhwc}, eng, const_cast<std::uint8_t*>(c.input.data()));
+    memory user_wei({wei_dims, dt::s8, tag::ohwi}, eng, const_cast<std::int8_t*>(c.weights.data()));
+    memory bias(pd.bias_desc(), eng, const_cast<std::int32_t*>(c.bias.data()));
+    memory src(pd.src_desc(), eng), wei(pd.weights_desc(), eng), dst(pd.dst_desc(), eng);
+    dnnl::reorder(user_src, src).execute(strm, user_src, src);
+    dnnl::reorder(user_wei, wei).execute(strm, user_wei, wei);
+    strm.wait();
+    dnnl::convolution_forward conv(pd);
+    const std::unordered_map<int, memory> args{
+        {DNNL_ARG_SRC, src}, {DNNL_ARG_WEIGHTS, wei}, {DNNL_ARG_BIAS, bias}, {DNNL_ARG_DST, dst}};
+    for (auto _ : state) {
+      conv.execute(strm, args);
+      strm.wait();
+    }
+    // The same work: oneDNN's output against ours (its rounding differs).
+    std::vector<std::uint8_t> theirs(s.output_size()), ours(s.output_size());
+    memory user_dst({dst_dims, dt::u8, tag::nhwc}, eng, theirs.data());
+    dnnl::reorder(dst, user_dst).execute(strm, dst, user_dst);
+    strm.wait();
+    auto packed = pack_conv(detect_isa(), s, c.weights, c.bias, c.input_zero_point, c.requant).value();
+    std::vector<std::byte> scratch(packed.scratch_bytes());
+    conv_u8(packed, c.input.data(), ours.data(), scratch.data());
+    int max_diff = 0;
+    for (std::size_t i = 0; i < ours.size(); ++i) max_diff = std::max(max_diff, std::abs(int(ours[i]) - theirs[i]));
+    state.SetLabel(pd.impl_info_str());
+    state.counters["max_diff"] = max_diff;
+  } catch (const dnnl::error& e) {
+    state.SkipWithError(e.what());
+    return;
+  }
+  const double gmac = double(shape.macs()) * 1e-9;
+  state.counters["GMAC/s"] = benchmark::Counter(gmac, benchmark::Counter::kIsIterationInvariantRate);
+  if (auto peak = g_peak_gmacs.find(Isa::avx512_vnni); peak != g_peak_gmacs.end()) {
+    state.counters["of_peak"] =
+        benchmark::Counter(gmac / peak->second, benchmark::Counter::kIsIterationInvariantRate);
+  }
+  state.counters["MMAC"] = double(shape.macs()) * 1e-6;
+}
+#endif
+
 void bm_peak(benchmark::State& state, Isa isa, bool ymm) {
   double gmacs = 0.0;
   for (auto _ : state) {
@@ -95,6 +174,8 @@ void bm_peak(benchmark::State& state, Isa isa, bool ymm) {
 
 int main(int argc, char** argv) {
   using namespace sparseface;
+  // One thread for oneDNN's OpenMP runtime, set before it starts.
+  setenv("OMP_NUM_THREADS", "1", 0);
   for (Isa isa : available_isas()) {
     if (isa == Isa::scalar) continue;
     if (auto p = measure_peak(isa)) {
@@ -122,6 +203,12 @@ int main(int argc, char** argv) {
           ->Unit(benchmark::kMicrosecond);
     }
   }
+#if defined(SPARSEFACE_HAVE_DNNL)
+  for (const Layer& l : layers) {
+    benchmark::RegisterBenchmark(("conv/onednn/" + l.name).c_str(), bm_onednn, l.shape)
+        ->Unit(benchmark::kMicrosecond);
+  }
+#endif
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

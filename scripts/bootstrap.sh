@@ -26,6 +26,8 @@ packages=(
   libopencv-calib3d-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # oneDNN's int8 convolution, the reference in bench/nn_kernels_bench
+  libdnnl-dev
   # the NEON int8 kernels: cross compiler and qemu-user (scripts/test_aarch64.sh)
   g++-aarch64-linux-gnu qemu-user
   # Python bindings (Debian's interpreter, /usr/bin/python3)

@@ -131,7 +131,9 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
       iw0[n] = (p % out_w) * s.stride_w - s.pad_left;
     }
     __m256i acc[N][M];
+#pragma GCC unroll 12
     for (int n = 0; n < N; ++n)
+#pragma GCC unroll 4
       for (int m = 0; m < M; ++m) acc[n][m] = bias[m];
 
     if (c.im2col) {
@@ -155,7 +157,11 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
       }
     }
 
-    for (int n = 0; n < count; ++n) {
+    // Constant trip counts everywhere acc is indexed (here a test, not a
+    // shorter loop) let the compiler keep the whole tile in registers.
+#pragma GCC unroll 12
+    for (int n = 0; n < N; ++n) {
+      if (n >= count) break;
       std::uint8_t* o = out + std::size_t(p0 + n) * s.out_c + oc0;
       for (int m = 0; m < M; ++m) {
         const std::uint64_t bytes = avx2::to_bytes(avx2::requantize<kLeftShifts>(acc[n][m], lanes[m], qout));

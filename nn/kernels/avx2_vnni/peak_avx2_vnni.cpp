@@ -1,4 +1,5 @@
-// Twelve independent VEX vpdpbusd chains on ymm (AVX-VNNI).
+// Twelve independent VEX vpdpbusd chains on ymm (AVX-VNNI), in asm so that
+// the accumulators certainly stay in registers.
 #include <immintrin.h>
 
 #include "nn/kernels/peak_loops.h"
@@ -6,23 +7,25 @@
 namespace sparseface {
 
 double peak_loop_avx2_vnni(std::int64_t iterations) {
-  __m256i acc[12];
-  for (int j = 0; j < 12; ++j) acc[j] = _mm256_set1_epi32(j);
   const __m256i a = _mm256_set1_epi32(0x01020304), b = _mm256_set1_epi32(0x01fe01fe);
+  std::int64_t n = iterations;
   const double t0 = thread_seconds();
-  for (std::int64_t i = 0; i < iterations; ++i) {
-#pragma GCC unroll 12
-    for (int j = 0; j < 12; ++j) {
-      acc[j] = _mm256_dpbusd_avx_epi32(acc[j], a, b);
-      __asm__ volatile("" : "+x"(acc[j]));  // keeps every chain alive and in a register
-    }
+  if (n > 0) {
+    __asm__ volatile(
+        "1:\n\t"
+        "%{vex%} vpdpbusd %[b], %[a], %%ymm0\n\t%{vex%} vpdpbusd %[b], %[a], %%ymm1\n\t"
+        "%{vex%} vpdpbusd %[b], %[a], %%ymm2\n\t%{vex%} vpdpbusd %[b], %[a], %%ymm3\n\t"
+        "%{vex%} vpdpbusd %[b], %[a], %%ymm4\n\t%{vex%} vpdpbusd %[b], %[a], %%ymm5\n\t"
+        "%{vex%} vpdpbusd %[b], %[a], %%ymm6\n\t%{vex%} vpdpbusd %[b], %[a], %%ymm7\n\t"
+        "%{vex%} vpdpbusd %[b], %[a], %%ymm8\n\t%{vex%} vpdpbusd %[b], %[a], %%ymm9\n\t"
+        "%{vex%} vpdpbusd %[b], %[a], %%ymm10\n\t%{vex%} vpdpbusd %[b], %[a], %%ymm11\n\t"
+        "dec %[n]\n\tjnz 1b"
+        : [n] "+r"(n)
+        : [a] "x"(a), [b] "x"(b)
+        : "xmm0", "xmm1", "xmm2", "xmm3", "xmm4", "xmm5", "xmm6", "xmm7", "xmm8", "xmm9", "xmm10", "xmm11",
+          "cc");
   }
-  const double t1 = thread_seconds();
-  __m256i sum = acc[0];
-  for (int j = 1; j < 12; ++j) sum = _mm256_add_epi32(sum, acc[j]);
-  volatile int sink = _mm256_extract_epi32(sum, 0);
-  (void)sink;
-  return t1 - t0;
+  return thread_seconds() - t0;
 }
 
 }  // namespace sparseface

@@ -127,7 +127,9 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
       iw0[n] = (p % out_w) * s.stride_w - s.pad_left;
     }
     int32x4_t acc[N][M];
+#pragma GCC unroll 12
     for (int n = 0; n < N; ++n)
+#pragma GCC unroll 4
       for (int m = 0; m < M; ++m) acc[n][m] = bias[m];
 
     if (c.im2col) {
@@ -151,7 +153,11 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
       }
     }
 
-    for (int n = 0; n < count; ++n) {
+    // Constant trip counts everywhere acc is indexed (here a test, not a
+    // shorter loop) let the compiler keep the whole tile in registers.
+#pragma GCC unroll 12
+    for (int n = 0; n < N; ++n) {
+      if (n >= count) break;
       std::uint8_t* o = out + std::size_t(p0 + n) * s.out_c + oc0;
       for (int m = 0; m < M; ++m) {
         const std::uint32_t bytes = neon::to_bytes(neon::requantize<kLeftShifts>(acc[n][m], lanes[m], qout));

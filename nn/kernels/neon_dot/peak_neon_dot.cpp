@@ -1,4 +1,5 @@
-// Twelve independent sdot chains on 128-bit vectors.
+// Twelve independent sdot chains on 128-bit vectors, in asm so that the
+// accumulators certainly stay in registers.
 #include <arm_neon.h>
 
 #include "nn/kernels/peak_loops.h"
@@ -6,23 +7,24 @@
 namespace sparseface {
 
 double peak_loop_neon_dot(std::int64_t iterations) {
-  int32x4_t acc[12];
-  for (int j = 0; j < 12; ++j) acc[j] = vdupq_n_s32(j);
   const int8x16_t a = vdupq_n_s8(3), b = vdupq_n_s8(-5);
+  std::int64_t n = iterations;
   const double t0 = thread_seconds();
-  for (std::int64_t i = 0; i < iterations; ++i) {
-#pragma GCC unroll 12
-    for (int j = 0; j < 12; ++j) {
-      acc[j] = vdotq_s32(acc[j], a, b);
-      __asm__ volatile("" : "+w"(acc[j]));  // keeps every chain alive and in a register
-    }
+  if (n > 0) {
+    __asm__ volatile(
+        "1:\n\t"
+        "sdot v0.4s, %[a].16b, %[b].16b\n\tsdot v1.4s, %[a].16b, %[b].16b\n\t"
+        "sdot v2.4s, %[a].16b, %[b].16b\n\tsdot v3.4s, %[a].16b, %[b].16b\n\t"
+        "sdot v4.4s, %[a].16b, %[b].16b\n\tsdot v5.4s, %[a].16b, %[b].16b\n\t"
+        "sdot v6.4s, %[a].16b, %[b].16b\n\tsdot v7.4s, %[a].16b, %[b].16b\n\t"
+        "sdot v16.4s, %[a].16b, %[b].16b\n\tsdot v17.4s, %[a].16b, %[b].16b\n\t"
+        "sdot v18.4s, %[a].16b, %[b].16b\n\tsdot v19.4s, %[a].16b, %[b].16b\n\t"
+        "subs %[n], %[n], #1\n\tb.ne 1b"
+        : [n] "+r"(n)
+        : [a] "w"(a), [b] "w"(b)
+        : "v0", "v1", "v2", "v3", "v4", "v5", "v6", "v7", "v16", "v17", "v18", "v19", "cc");
   }
-  const double t1 = thread_seconds();
-  int32x4_t sum = acc[0];
-  for (int j = 1; j < 12; ++j) sum = vaddq_s32(sum, acc[j]);
-  volatile int sink = vgetq_lane_s32(sum, 0);
-  (void)sink;
-  return t1 - t0;
+  return thread_seconds() - t0;
 }
 
 }  // namespace sparseface
