@@ -11,8 +11,12 @@
 // accumulators: per group of four input channels it loads M weight vectors
 // and broadcasts each pixel's four input bytes. Input channels are read in
 // place when in_c is a multiple of 4 (padded taps read a row of zp_in bytes
-// in scratch); otherwise (the stems, 1 or 6 channels) each tile's patches are
-// gathered into scratch first (im2col), with k padded to a multiple of 4.
+// in scratch). Otherwise (the stems, 1 or 6 channels) a tap is a whole kernel
+// row, kernel_w * in_c contiguous input bytes padded to a multiple of 4 (the
+// padding reads the next pixel's bytes against zero weights), read in place
+// where the row lies inside the input and gathered into scratch at the
+// borders; with dilation as well, each tile's patches are gathered whole
+// (im2col).
 //
 // Exactness: vpdpbusd sums u8 * s8 without saturation, so the accumulator is
 // bias - zp_in * sum(w) + sum(q * w), which equals the reference's
@@ -33,6 +37,7 @@ constexpr int kLanes = 16;      // int32 lanes per zmm = output channels per zmm
 constexpr int kBlockVecs = 4;   // zmm per output-channel block
 constexpr int kBlock = kLanes * kBlockVecs;
 constexpr int kGatherPixels = 24;  // im2col rows gathered at once: a multiple of every tile
+constexpr int kMaxTile = 12;       // pixels per tile, at most
 
 // Pixels per tile for M zmm of channels: about 24 accumulators, leaving
 // registers for M weights and a broadcast.
@@ -61,6 +66,19 @@ inline void dot_groups(__m512i (&acc)[N][M], const std::uint8_t* const (&x)[N], 
   }
 }
 
+// Copies n <= 64 bytes with one masked load and store (no libc call: the
+// stems copy 7 to 42 bytes per kernel row, 7 rows per pixel).
+inline void copy_small(std::uint8_t* dst, const std::uint8_t* src, std::size_t n) {
+  const __mmask64 mask = n >= 64 ? ~__mmask64{0} : (__mmask64{1} << n) - 1;
+  _mm512_mask_storeu_epi8(dst, mask, _mm512_maskz_loadu_epi8(mask, src));
+}
+
+// Sets n <= 64 bytes to v, likewise without a call.
+inline void fill_small(std::uint8_t* dst, std::uint8_t v, std::size_t n) {
+  const __mmask64 mask = n >= 64 ? ~__mmask64{0} : (__mmask64{1} << n) - 1;
+  _mm512_mask_storeu_epi8(dst, mask, _mm512_set1_epi8(char(v)));
+}
+
 // Gathers one output pixel's patch (k order kh, kw, ic) into row, padded
 // taps and the k tail as zp_in. A kernel row lying wholly inside the input
 // is one copy (dilation 1), which is the common case.
@@ -70,13 +88,15 @@ void gather_patch(const ConvShape& s, const std::uint8_t* in, int oh, int ow, st
   const std::size_t c = std::size_t(s.in_c);
   const int iw0 = ow * s.stride_w - s.pad_left;
   const bool row_inside = s.dilation_w == 1 && iw0 >= 0 && iw0 + s.kernel_w <= s.in_w;
+  const std::size_t run = std::size_t(s.kernel_w) * c;
   for (int kh = 0; kh < s.kernel_h; ++kh) {
     const int ih = oh * s.stride_h - s.pad_top + kh * s.dilation_h;
-    const std::size_t run = std::size_t(s.kernel_w) * c;
     if (ih < 0 || ih >= s.in_h) {
       std::memset(r, zp, run);
     } else if (row_inside) {
-      std::memcpy(r, in + (std::size_t(ih) * s.in_w + iw0) * c, run);
+      const std::uint8_t* src = in + (std::size_t(ih) * s.in_w + iw0) * c;
+      if (run <= 64) copy_small(r, src, run);
+      else std::memcpy(r, src, run);
     } else {
       for (int kw = 0; kw < s.kernel_w; ++kw) {
         const int iw = iw0 + kw * s.dilation_w;
@@ -90,15 +110,17 @@ void gather_patch(const ConvShape& s, const std::uint8_t* in, int oh, int ow, st
 }
 
 // One block of M vectors of output channels starting at oc0, over the pixels
-// [p_begin, p_end). In im2col mode `cols` holds those pixels' patches.
+// [p_begin, p_end). In im2col mode `cols` holds those pixels' patches; in
+// row-tap mode it is room for one gathered row per tile pixel.
 template <int M, bool kLeftShifts>
 void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, const std::uint8_t* zp_row,
                 const std::uint8_t* cols, int oc0, const std::int8_t* w_block, int p_begin, int p_end) {
   constexpr int N = tile_pixels(M);
   const ConvShape& s = c.shape();
   const int out_w = s.out_w();
-  const int groups_per_tap = c.im2col ? c.k_padded / 4 : s.in_c / 4;
+  const int groups_per_tap = c.tap_bytes / 4;
   const std::size_t tap_stride = std::size_t(groups_per_tap) * M * 64;
+  const std::size_t input_size = s.input_size();
 
   __m512i bias[M];
   avx512::RequantLanes lanes[M];
@@ -139,6 +161,37 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
         x[n] = cols + std::size_t(p0 + std::min(n, count - 1) - p_begin) * c.k_padded;
       }
       dot_groups<N, M>(acc, x, w_block, groups_per_tap);
+    } else if (c.row_taps) {
+      const std::int8_t* w = w_block;
+      const std::size_t row_bytes = std::size_t(s.kernel_w) * s.in_c;
+      for (int kh = 0; kh < s.kernel_h; ++kh, w += tap_stride) {
+        const std::uint8_t* x[N];
+        for (int n = 0; n < N; ++n) {
+          const int ih = ih0[n] + kh * s.dilation_h;
+          if (unsigned(ih) >= unsigned(s.in_h)) {
+            x[n] = zp_row;
+            continue;
+          }
+          const std::size_t offset = (std::size_t(ih) * s.in_w + iw0[n]) * s.in_c;
+          if (iw0[n] >= 0 && iw0[n] + s.kernel_w <= s.in_w && offset + c.tap_bytes <= input_size) {
+            x[n] = in + offset;
+            continue;
+          }
+          // A border row, gathered. No library calls in this function: a call
+          // would make the compiler keep the accumulators in memory.
+          std::uint8_t* slot = const_cast<std::uint8_t*>(cols) + std::size_t(n) * c.tap_bytes;
+          const std::uint8_t zp = std::uint8_t(c.input_zero_point);
+          for (int kw = 0; kw < s.kernel_w; ++kw) {
+            const int iw = iw0[n] + kw;
+            std::uint8_t* d = slot + std::size_t(kw) * s.in_c;
+            const std::uint8_t* src = in + (std::size_t(ih) * s.in_w + iw) * s.in_c;
+            for (int ch = 0; ch < s.in_c; ++ch) d[ch] = unsigned(iw) < unsigned(s.in_w) ? src[ch] : zp;
+          }
+          for (std::size_t b = row_bytes; b < std::size_t(c.tap_bytes); ++b) slot[b] = zp;
+          x[n] = slot;
+        }
+        dot_groups<N, M>(acc, x, w, groups_per_tap);
+      }
     } else {
       const std::int8_t* w = w_block;
       for (int kh = 0; kh < s.kernel_h; ++kh) {
@@ -194,8 +247,9 @@ void run(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, std::by
   const int pixels = s.out_h() * s.out_w();
   auto* const buffer = reinterpret_cast<std::uint8_t*>(scratch);
   if (!c.im2col) {
-    std::memset(buffer, c.input_zero_point, std::size_t(s.in_c));
-    run_blocks<kLeftShifts>(c, in, out, buffer, nullptr, 0, pixels);
+    // A zp_in row for padded taps; in row-tap mode, gather slots after it.
+    std::memset(buffer, c.input_zero_point, std::size_t(c.tap_bytes));
+    run_blocks<kLeftShifts>(c, in, out, buffer, buffer + c.tap_bytes, 0, pixels);
     return;
   }
   const std::uint8_t zp = std::uint8_t(c.input_zero_point);
@@ -220,11 +274,27 @@ void pack_conv_avx512_vnni(PackedConv& c, std::span<const std::int8_t> weights_o
                            std::span<const std::int32_t> bias) {
   const ConvShape& s = c.shape();
   const int k = s.kernel_h * s.kernel_w * s.in_c;
-  c.im2col = s.in_c % 4 != 0;
-  c.k_padded = (k + 3) / 4 * 4;
-  c.taps = c.im2col ? 1 : s.kernel_h * s.kernel_w;
+  // The reduction as taps of `run` weights each, padded to tap_bytes.
+  int run = s.in_c;
+  if (s.in_c % 4 == 0) {
+    c.taps = s.kernel_h * s.kernel_w;
+    c.tap_bytes = s.in_c;
+  } else if (s.dilation_w == 1) {
+    c.row_taps = true;
+    c.taps = s.kernel_h;
+    run = s.kernel_w * s.in_c;
+    c.tap_bytes = (run + 3) / 4 * 4;
+  } else {
+    c.im2col = true;
+    c.taps = 1;
+    run = k;
+    c.tap_bytes = (k + 3) / 4 * 4;
+  }
+  c.k_padded = c.taps * c.tap_bytes;
   c.oc_padded = (s.out_c + kLanes - 1) / kLanes * kLanes;
-  c.scratch_bytes_ = c.im2col ? std::size_t(kGatherPixels) * c.k_padded : std::size_t(s.in_c);
+  c.scratch_bytes_ = c.im2col     ? std::size_t(kGatherPixels) * c.k_padded
+                     : c.row_taps ? std::size_t(1 + kMaxTile) * c.tap_bytes
+                                  : std::size_t(s.in_c);
 
   // Blocks of 64 channels; the last holds only the zmm it needs.
   std::size_t total = 0;
@@ -241,7 +311,8 @@ void pack_conv_avx512_vnni(PackedConv& c, std::span<const std::int8_t> weights_o
         for (int lane = 0; lane < kLanes; ++lane)
           for (int j = 0; j < 4; ++j) {
             const int oc = oc0 + m * kLanes + lane, kk = g * 4 + j;
-            *dst++ = (oc < s.out_c && kk < k) ? weights_ohwi[std::size_t(oc) * k + kk] : std::int8_t{0};
+            const int tap = kk / c.tap_bytes, r = kk % c.tap_bytes;
+            *dst++ = (oc < s.out_c && r < run) ? weights_ohwi[std::size_t(oc) * k + tap * run + r] : std::int8_t{0};
           }
   }
 
