@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -74,6 +75,34 @@ TEST_P(ConvIsa, BitExactOnNetworkLayers) {
     const auto expected = run(Isa::scalar, c);
     EXPECT_EQ(run(isa, c), expected);
     EXPECT_EQ(run(isa, c), expected);
+  }
+}
+
+// The runtime's route: SPARSEFACE_NN_ISA forces each path in turn, and the
+// path it yields gives the reference's bytes.
+TEST(ConvDispatch, EachForcedPathEqualsScalar) {
+  const char* old = std::getenv("SPARSEFACE_NN_ISA");
+  const std::string saved = old ? old : "";
+  const ConvCase c = testing::make_conv_case(testing::conv_shape(11, 9, 24, 40, 3, 2, 1), 5);
+  const auto expected = run(Isa::scalar, c);
+  for (Isa isa : available_isas()) {
+    setenv("SPARSEFACE_NN_ISA", to_string(isa), 1);
+    auto chosen = isa_from_environment();
+    ASSERT_TRUE(chosen.ok()) << chosen.error().message;
+    ASSERT_EQ(*chosen, isa);
+    EXPECT_EQ(run(*chosen, c), expected) << to_string(isa);
+  }
+  if (old) setenv("SPARSEFACE_NN_ISA", saved.c_str(), 1);
+  else unsetenv("SPARSEFACE_NN_ISA");
+}
+
+// Packing for a path this CPU or build lacks is an error, not a fallback.
+TEST(ConvDispatch, PackingForAnUnavailablePathIsAnError) {
+  const ConvCase c = testing::make_conv_case(testing::conv_shape(5, 5, 8, 8, 3, 1, 1), 6);
+  for (Isa isa : {Isa::avx2_vnni, Isa::avx512_vnni, Isa::neon_dot}) {
+    if (isa_available(isa)) continue;
+    auto packed = pack_conv(isa, c.shape, c.weights, c.bias, c.input_zero_point, c.requant);
+    EXPECT_FALSE(packed.ok()) << to_string(isa);
   }
 }
 
