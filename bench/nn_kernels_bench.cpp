@@ -115,6 +115,12 @@ void bm_onednn(benchmark::State& state, ConvShape shape) {
     attr.set_output_scales(1 << 1, scales);
     attr.set_zero_points(DNNL_ARG_SRC, 0, {c.input_zero_point});
     attr.set_zero_points(DNNL_ARG_DST, 0, {c.requant.output_zero_point});
+    // Our clamp to [out_min, out_max] (fused ReLU when out_min = zp), before
+    // oneDNN adds the destination zero point.
+    dnnl::post_ops ops;
+    ops.append_eltwise(1.0f, dnnl::algorithm::eltwise_clip, float(c.requant.output_min - c.requant.output_zero_point),
+                       float(c.requant.output_max - c.requant.output_zero_point));
+    attr.set_post_ops(ops);
     const dnnl::convolution_forward::primitive_desc pd(desc, attr, eng);
     memory user_src({src_dims, dt::u8, tag::nhwc}, eng, const_cast<std::uint8_t*>(c.input.data()));
     memory user_wei({wei_dims, dt::s8, tag::ohwi}, eng, const_cast<std::int8_t*>(c.weights.data()));

@@ -172,7 +172,8 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
             x[n] = zp_row;
             continue;
           }
-          const std::size_t offset = (std::size_t(ih) * s.in_w + iw0[n]) * s.in_c;
+          // May be "negative" at the left border: only used with in-range bytes.
+          const std::size_t offset = (std::size_t(ih) * s.in_w + std::size_t(std::ptrdiff_t(iw0[n]))) * s.in_c;
           if (iw0[n] >= 0 && iw0[n] + s.kernel_w <= s.in_w && offset + c.tap_bytes <= input_size) {
             x[n] = in + offset;
             continue;
@@ -180,14 +181,28 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
           // A border row, gathered. No library calls in this function: a call
           // would make the compiler keep the accumulators in memory.
           std::uint8_t* slot = const_cast<std::uint8_t*>(cols) + std::size_t(n) * c.tap_bytes;
-          const std::uint8_t zp = std::uint8_t(c.input_zero_point);
-          for (int kw = 0; kw < s.kernel_w; ++kw) {
-            const int iw = iw0[n] + kw;
-            std::uint8_t* d = slot + std::size_t(kw) * s.in_c;
-            const std::uint8_t* src = in + (std::size_t(ih) * s.in_w + iw) * s.in_c;
-            for (int ch = 0; ch < s.in_c; ++ch) d[ch] = unsigned(iw) < unsigned(s.in_w) ? src[ch] : zp;
+          const int kw_lo = std::max(0, -iw0[n]), kw_hi = std::min(s.kernel_w, s.in_w - iw0[n]);
+          if (c.tap_bytes <= 64) {
+            // One masked load: the bytes of taps inside the input, zp_in
+            // elsewhere (masked-off bytes are never read).
+            const unsigned lo = unsigned(kw_lo * s.in_c), hi = unsigned(std::max(kw_hi, kw_lo) * s.in_c);
+            const __mmask64 valid = ((hi >= 64 ? ~__mmask64{0} : (__mmask64{1} << hi) - 1)) &
+                                    ~((__mmask64{1} << lo) - 1);
+            const auto row_start = reinterpret_cast<std::uintptr_t>(in) + offset;
+            const __m512i bytes = _mm512_mask_loadu_epi8(_mm512_set1_epi8(char(c.input_zero_point)), valid,
+                                                         reinterpret_cast<const void*>(row_start));
+            _mm512_mask_storeu_epi8(slot, (c.tap_bytes >= 64 ? ~__mmask64{0} : (__mmask64{1} << c.tap_bytes) - 1),
+                                    bytes);
+          } else {
+            const std::uint8_t zp = std::uint8_t(c.input_zero_point);
+            for (int kw = 0; kw < s.kernel_w; ++kw) {
+              std::uint8_t* d = slot + std::size_t(kw) * s.in_c;
+              const bool inside = kw >= kw_lo && kw < kw_hi;
+              const std::uint8_t* src = in + (std::size_t(ih) * s.in_w + (iw0[n] + kw)) * s.in_c;
+              for (int ch = 0; ch < s.in_c; ++ch) d[ch] = inside ? src[ch] : zp;
+            }
+            for (std::size_t b = row_bytes; b < std::size_t(c.tap_bytes); ++b) slot[b] = zp;
           }
-          for (std::size_t b = row_bytes; b < std::size_t(c.tap_bytes); ++b) slot[b] = zp;
           x[n] = slot;
         }
         dot_groups<N, M>(acc, x, w, groups_per_tap);

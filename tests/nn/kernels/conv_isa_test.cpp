@@ -63,6 +63,8 @@ TEST_P(ConvIsa, BitExactOnNetworkLayers) {
   const ConvShape shapes[] = {
       testing::conv_shape(24, 24, 6, 64, 7, 2, 3),    // DRNet stem at 48 x 48
       testing::conv_shape(24, 24, 1, 64, 7, 2, 3),    // FRNet stem
+      testing::conv_shape(96, 96, 6, 64, 7, 2, 3),    // the shipped DRNet's stem
+      testing::conv_shape(96, 96, 1, 64, 7, 2, 3),
       testing::conv_shape(12, 12, 64, 64, 3, 1, 1),
       testing::conv_shape(12, 12, 64, 128, 3, 2, 1),
       testing::conv_shape(12, 12, 64, 128, 1, 2, 0),  // downsample
