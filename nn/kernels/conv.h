@@ -78,6 +78,7 @@ class PackedConv {
   int taps = 0;                           // kernel positions the packed layout loops over
   int tap_bytes = 0;                      // packed reduction bytes per tap (a multiple of 4)
   int oc_padded = 0;                      // output channels rounded up to the vector width
+  int block_vecs = 0;                     // vectors of output channels per packed block
   bool im2col = false;                    // the kernel gathers patches into scratch first
   bool row_taps = false;                  // a tap is a whole kernel row (kernel_w * in_c bytes)
   bool left_shifts = false;               // some channel's multiplier is >= 1

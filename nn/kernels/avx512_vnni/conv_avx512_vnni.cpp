@@ -34,10 +34,10 @@ namespace sparseface {
 namespace {
 
 constexpr int kLanes = 16;      // int32 lanes per zmm = output channels per zmm
-constexpr int kBlockVecs = 4;   // zmm per output-channel block
-constexpr int kBlock = kLanes * kBlockVecs;
+constexpr int kMaxBlockVecs = 4;  // zmm per output-channel block, at most
 constexpr int kGatherPixels = 24;  // im2col rows gathered at once: a multiple of every tile
 constexpr int kMaxTile = 12;       // pixels per tile, at most
+
 
 // Pixels per tile for M zmm of channels: about 24 accumulators, leaving
 // registers for M weights and a broadcast.
@@ -241,9 +241,10 @@ template <bool kLeftShifts>
 void run_blocks(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, const std::uint8_t* zp_row,
                 const std::uint8_t* cols, int p_begin, int p_end) {
   const int out_c = c.shape().out_c;
-  for (int oc0 = 0; oc0 < out_c; oc0 += kBlock) {
-    const int vecs = std::min(kBlockVecs, (out_c - oc0 + kLanes - 1) / kLanes);
-    const std::int8_t* w = c.weights.data() + std::size_t(oc0 / kBlock) * c.k_padded * kBlock;
+  const int block = c.block_vecs * kLanes;
+  for (int oc0 = 0; oc0 < out_c; oc0 += block) {
+    const int vecs = std::min(c.block_vecs, (out_c - oc0 + kLanes - 1) / kLanes);
+    const std::int8_t* w = c.weights.data() + std::size_t(oc0 / block) * c.k_padded * block;
     switch (vecs) {
       case 1: conv_block<1, kLeftShifts>(c, in, out, zp_row, cols, oc0, w, p_begin, p_end); break;
       case 2: conv_block<2, kLeftShifts>(c, in, out, zp_row, cols, oc0, w, p_begin, p_end); break;
@@ -283,6 +284,20 @@ void conv_u8_avx512_vnni(const PackedConv& c, const std::uint8_t* in, std::uint8
   else run<false>(c, in, out, scratch);
 }
 
+// Blocks of 64 channels (6-pixel tiles) or of 32 (12-pixel tiles). Measured
+// (bench/README.md): 12-pixel tiles are faster for the 3x3 layers read in
+// place (fewer weight reads per output), 6-pixel ones for the 1x1 layers
+// and the stems, and wherever 12-pixel tiles would leave many slots of the
+// last tile empty (a 3x3 on 8 x 8 outputs).
+int choose_block_vecs(const PackedConv& c) {
+  const ConvShape& s = c.shape();
+  const bool spatial = s.kernel_h * s.kernel_w > 1 && !c.row_taps && !c.im2col;
+  if (!spatial) return kMaxBlockVecs;
+  const int pixels = s.out_h() * s.out_w();
+  const int waste12 = (pixels + 11) / 12 * 12 - pixels, waste6 = (pixels + 5) / 6 * 6 - pixels;
+  return waste12 <= waste6 + pixels / 16 ? 2 : kMaxBlockVecs;
+}
+
 }  // namespace
 
 void pack_conv_avx512_vnni(PackedConv& c, std::span<const std::int8_t> weights_ohwi,
@@ -311,16 +326,18 @@ void pack_conv_avx512_vnni(PackedConv& c, std::span<const std::int8_t> weights_o
                      : c.row_taps ? std::size_t(1 + kMaxTile) * c.tap_bytes
                                   : std::size_t(s.in_c);
 
-  // Blocks of 64 channels; the last holds only the zmm it needs.
+  // The last block holds only the zmm it needs.
+  c.block_vecs = choose_block_vecs(c);
+  const int block = c.block_vecs * kLanes;
   std::size_t total = 0;
-  for (int oc0 = 0; oc0 < s.out_c; oc0 += kBlock) {
-    const int vecs = std::min(kBlockVecs, (s.out_c - oc0 + kLanes - 1) / kLanes);
+  for (int oc0 = 0; oc0 < s.out_c; oc0 += block) {
+    const int vecs = std::min(c.block_vecs, (s.out_c - oc0 + kLanes - 1) / kLanes);
     total += std::size_t(c.k_padded) * vecs * kLanes;
   }
   c.weights = AlignedBuffer<std::int8_t>(total);
   std::int8_t* dst = c.weights.data();
-  for (int oc0 = 0; oc0 < s.out_c; oc0 += kBlock) {
-    const int vecs = std::min(kBlockVecs, (s.out_c - oc0 + kLanes - 1) / kLanes);
+  for (int oc0 = 0; oc0 < s.out_c; oc0 += block) {
+    const int vecs = std::min(c.block_vecs, (s.out_c - oc0 + kLanes - 1) / kLanes);
     for (int g = 0; g < c.k_padded / 4; ++g)
       for (int m = 0; m < vecs; ++m)
         for (int lane = 0; lane < kLanes; ++lane)
