@@ -31,7 +31,7 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   if(SPARSEFACE_NN_AVX512_FILES)
     # GCC 12's own avx512fintrin.h trips -Wmaybe-uninitialized (its
     # _mm512_undefined_* placeholders), a false positive in every file using it.
-    sparseface_nn_isa(AVX512_VNNI "-mavx512f;-mavx512bw;-mavx512vl;-mavx512vnni;-mavx512dq;-Wno-maybe-uninitialized"
+    sparseface_nn_isa(AVX512_VNNI "-mavx512f;-mavx512bw;-mavx512vl;-mavx512vnni;-Wno-maybe-uninitialized"
                       ${SPARSEFACE_NN_AVX512_FILES})
   endif()
   file(GLOB SPARSEFACE_NN_AVX2_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/avx2_vnni/*.cpp)

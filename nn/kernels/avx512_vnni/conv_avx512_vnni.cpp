@@ -26,6 +26,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <vector>
 
 #include "nn/kernels/avx512_vnni/requant_avx512.h"
 #include "nn/kernels/conv_packers.h"
@@ -123,14 +124,12 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
   const std::size_t input_size = s.input_size();
 
   __m512i bias[M];
-  avx512::RequantLanes lanes[M];
+  avx512::FusedRequantLanes lanes[M];
   const std::int32_t* rq = c.requant_lanes.data();
   for (int m = 0; m < M; ++m) {
     const int oc = oc0 + m * kLanes;
     bias[m] = _mm512_load_si512(c.bias.data() + oc);
-    lanes[m].multiplier = _mm512_load_si512(rq + oc);
-    lanes[m].right = _mm512_load_si512(rq + c.oc_padded + oc);
-    lanes[m].left = _mm512_load_si512(rq + 2 * c.oc_padded + oc);
+    lanes[m] = avx512::load_fused_lanes(rq + std::size_t(oc / kLanes) * avx512::kFusedVectors * kLanes);
   }
   const avx512::RequantOutput qout{_mm512_set1_epi32(c.requant.output_zero_point),
                                    _mm512_set1_epi32(c.requant.output_min),
@@ -229,7 +228,7 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
       if (n >= count) break;
       std::uint8_t* o = out + std::size_t(p0 + n) * s.out_c + oc0;
       for (int m = 0; m < M; ++m) {
-        const __m512i v = avx512::requantize<kLeftShifts>(acc[n][m], lanes[m], qout);
+        const __m512i v = avx512::requantize_fused<kLeftShifts>(acc[n][m], lanes[m], qout);
         _mm_mask_storeu_epi8(o + m * kLanes, store_mask[m], _mm512_cvtepi32_epi8(v));
       }
     }
@@ -349,16 +348,20 @@ void pack_conv_avx512_vnni(PackedConv& c, std::span<const std::int8_t> weights_o
   }
 
   c.bias = AlignedBuffer<std::int32_t>(std::size_t(c.oc_padded));
-  c.requant_lanes = AlignedBuffer<std::int32_t>(3 * std::size_t(c.oc_padded));
+  c.requant_lanes = AlignedBuffer<std::int32_t>(std::size_t(avx512::kFusedVectors) * c.oc_padded);
+  std::vector<std::int32_t> multipliers(std::size_t(c.oc_padded), 0), shifts(std::size_t(c.oc_padded), 0);
   c.left_shifts = false;
   for (int oc = 0; oc < s.out_c; ++oc) {
     c.bias[std::size_t(oc)] =
         bias[std::size_t(oc)] - c.input_zero_point * weight_sum(weights_ohwi, std::size_t(k), oc);
     const QuantizedMultiplier q = c.requant.channels[std::size_t(oc)];
-    c.requant_lanes[std::size_t(oc)] = q.multiplier;
-    c.requant_lanes[std::size_t(c.oc_padded + oc)] = q.shift < 0 ? -q.shift : 0;
-    c.requant_lanes[std::size_t(2 * c.oc_padded + oc)] = q.shift > 0 ? q.shift : 0;
+    multipliers[std::size_t(oc)] = q.multiplier;
+    shifts[std::size_t(oc)] = q.shift;
     c.left_shifts = c.left_shifts || q.shift > 0;
+  }
+  for (int oc = 0; oc < c.oc_padded; oc += kLanes) {
+    avx512::fill_fused_lanes(multipliers.data() + oc, shifts.data() + oc,
+                             c.requant_lanes.data() + std::size_t(oc / kLanes) * avx512::kFusedVectors * kLanes);
   }
   c.kernel = &conv_u8_avx512_vnni;
 }

@@ -73,4 +73,65 @@ inline __m512i requantize(__m512i acc, const RequantLanes& q, const RequantOutpu
   return _mm512_min_epi32(_mm512_max_epi32(v, o.min), o.max);
 }
 
+// The convolutions' requantisation in fewer instructions, still lane for
+// lane equal to requantize_u8(). With t = SRDHM(a, M) = floor((a*M + 2^30) /
+// 2^31) and RoundingDivideByPOT(t, r) = floor((t + 2^(r-1) - [t < 0]) / 2^r)
+// (r >= 1), the nested floors fold into one 64-bit rounding shift:
+//   out = floor((a*M + C - [a*M < 0] * S) / 2^(31 + r)),
+//   C = 2^30 + 2^(30 + r), S = 2^31   (r >= 1);   C = 2^30, S = 0   (r = 0)
+// ([a*M < 0] may replace [t < 0]: they differ only where t = 0, and both give
+// 0 there). |a*M| < 2^62 and C < 2^62, so nothing overflows; the result fits
+// int32. Per 16 channels the packer stores the vectors below.
+struct FusedRequantLanes {
+  __m512i multiplier;      // M, even lanes used by mul_epi32
+  __m512i multiplier_odd;  // M of the odd lanes, moved to the even halves
+  __m512i add_even, add_odd;          // C, as 8 int64
+  __m512i add_neg_even, add_neg_odd;  // C - S
+  __m512i shift_even, shift_odd;      // 31 + r, as 8 int64
+  __m512i left;                       // left shift, [0, 30]
+};
+constexpr int kFusedVectors = 9;  // zmm per 16 channels in the packed table
+
+template <bool kLeftShifts>
+inline __m512i requantize_fused(__m512i acc, const FusedRequantLanes& q, const RequantOutput& o) {
+  if constexpr (kLeftShifts) acc = saturating_left_shift(acc, q.left);
+  const __m512i pe = _mm512_mul_epi32(acc, q.multiplier);
+  const __m512i po = _mm512_mul_epi32(_mm512_srli_epi64(acc, 32), q.multiplier_odd);
+  const __m512i zero = _mm512_setzero_si512();
+  const __m512i ae = _mm512_mask_blend_epi64(_mm512_cmplt_epi64_mask(pe, zero), q.add_even, q.add_neg_even);
+  const __m512i ao = _mm512_mask_blend_epi64(_mm512_cmplt_epi64_mask(po, zero), q.add_odd, q.add_neg_odd);
+  const __m512i re = _mm512_srav_epi64(_mm512_add_epi64(pe, ae), q.shift_even);
+  const __m512i ro = _mm512_srav_epi64(_mm512_add_epi64(po, ao), q.shift_odd);
+  __m512i v = _mm512_mask_blend_epi32(__mmask16(0xAAAA), re, _mm512_slli_epi64(ro, 32));
+  // Capping v at 512 changes no result (zp, min, max lie in [0, 255]) and
+  // keeps the zero-point add from overflowing; v > -2^31 already.
+  v = _mm512_add_epi32(_mm512_min_epi32(v, _mm512_set1_epi32(512)), o.zero_point);
+  return _mm512_min_epi32(_mm512_max_epi32(v, o.min), o.max);
+}
+
+// Fills the packed table for channels [oc0, oc0 + 16) from (M, shift) pairs.
+inline void fill_fused_lanes(const std::int32_t* multiplier, const std::int32_t* shift, std::int32_t* table) {
+  auto* t64 = reinterpret_cast<std::int64_t*>(table);
+  for (int lane = 0; lane < 16; ++lane) table[lane] = multiplier[lane];
+  for (int i = 0; i < 8; ++i) {
+    table[16 + 2 * i] = multiplier[2 * i + 1];
+    table[16 + 2 * i + 1] = 0;
+    for (int half = 0; half < 2; ++half) {
+      const int lane = 2 * i + half;
+      const int r = shift[lane] < 0 ? -shift[lane] : 0;
+      const std::int64_t c = (std::int64_t{1} << 30) + (r >= 1 ? std::int64_t{1} << (30 + r) : 0);
+      const std::int64_t sgn = r >= 1 ? std::int64_t{1} << 31 : 0;
+      t64[(2 + half) * 8 + i] = c;            // add_even / add_odd at vectors 2, 3
+      t64[(4 + half) * 8 + i] = c - sgn;      // add_neg_even / add_neg_odd at 4, 5
+      t64[(6 + half) * 8 + i] = 31 + r;       // shift_even / shift_odd at 6, 7
+    }
+  }
+  for (int lane = 0; lane < 16; ++lane) table[8 * 16 + lane] = shift[lane] > 0 ? shift[lane] : 0;
+}
+
+inline FusedRequantLanes load_fused_lanes(const std::int32_t* table) {
+  auto v = [&](int i) { return _mm512_load_si512(table + 16 * i); };
+  return {v(0), v(1), v(2), v(3), v(4), v(5), v(6), v(7), v(8)};
+}
+
 }  // namespace sparseface::avx512
