@@ -283,19 +283,11 @@ void conv_u8_avx512_vnni(const PackedConv& c, const std::uint8_t* in, std::uint8
   else run<false>(c, in, out, scratch);
 }
 
-// Blocks of 64 channels (6-pixel tiles) or of 32 (12-pixel tiles). Measured
-// (bench/README.md): 12-pixel tiles are faster for the 3x3 layers read in
-// place (fewer weight reads per output), 6-pixel ones for the 1x1 layers
-// and the stems, and wherever 12-pixel tiles would leave many slots of the
-// last tile empty (a 3x3 on 8 x 8 outputs).
-int choose_block_vecs(const PackedConv& c) {
-  const ConvShape& s = c.shape();
-  const bool spatial = s.kernel_h * s.kernel_w > 1 && !c.row_taps && !c.im2col;
-  if (!spatial) return kMaxBlockVecs;
-  const int pixels = s.out_h() * s.out_w();
-  const int waste12 = (pixels + 11) / 12 * 12 - pixels, waste6 = (pixels + 5) / 6 * 6 - pixels;
-  return waste12 <= waste6 + pixels / 16 ? 2 : kMaxBlockVecs;
-}
+// Blocks of 64 channels (6-pixel tiles). 32-channel blocks with 12-pixel
+// tiles were measured too, interleaved in one session (2026-12-14): equal or
+// up to 10% slower on every ResNet-18 3x3 layer at 96 and 256 inputs, so
+// every layer uses 64; run_blocks takes either.
+int choose_block_vecs(const PackedConv&) { return kMaxBlockVecs; }
 
 }  // namespace
 
