@@ -110,6 +110,29 @@ void gather_patch(const ConvShape& s, const std::uint8_t* in, int oh, int ow, st
   std::memset(r, zp, std::size_t(row + k_padded - r));
 }
 
+// Whether every tap of the tile's pixels lies inside the input, reading
+// tap_bytes from each (row taps read past the row into the next pixel):
+// then base[n] is pixel n's first input byte.
+template <int N>
+inline bool interior_tile(const ConvShape& s, const int (&ih0)[N], const int (&iw0)[N], bool row_taps,
+                          int tap_bytes, std::size_t (&base)[N]) {
+  const int span_h = s.dilation_h * (s.kernel_h - 1), span_w = s.dilation_w * (s.kernel_w - 1);
+  bool inside = true;
+  for (int n = 0; n < N; ++n) {
+    inside = inside && ih0[n] >= 0 && ih0[n] + span_h < s.in_h && iw0[n] >= 0 && iw0[n] + span_w < s.in_w;
+    base[n] = inside ? (std::size_t(ih0[n]) * s.in_w + std::size_t(iw0[n])) * s.in_c : 0;
+  }
+  if (!inside) return false;
+  // The furthest read: the last pixel's last tap (pixels only move forward).
+  std::size_t last = 0;
+  for (int n = 0; n < N; ++n) last = std::max(last, base[n]);
+  const std::size_t end = last + (std::size_t(span_h) * s.in_w + std::size_t(span_w)) * s.in_c;
+  // A tap reads tap_bytes from its start; a row tap starts at kw = 0.
+  const std::size_t reach = row_taps ? last + std::size_t(span_h) * s.in_w * s.in_c + std::size_t(tap_bytes)
+                                     : end + std::size_t(tap_bytes);
+  return reach <= s.input_size();
+}
+
 // One block of M vectors of output channels starting at oc0, over the pixels
 // [p_begin, p_end). In im2col mode `cols` holds those pixels' patches; in
 // row-tap mode it is room for one gathered row per tile pixel.
@@ -148,6 +171,7 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
       ih0[n] = (p / out_w) * s.stride_h - s.pad_top;
       iw0[n] = (p % out_w) * s.stride_w - s.pad_left;
     }
+    std::size_t base[N];
     __m512i acc[N][M];
 #pragma GCC unroll 12
     for (int n = 0; n < N; ++n)
@@ -160,6 +184,21 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
         x[n] = cols + std::size_t(p0 + std::min(n, count - 1) - p_begin) * c.k_padded;
       }
       dot_groups<N, M>(acc, x, w_block, groups_per_tap);
+    } else if (c.row_taps && interior_tile(s, ih0, iw0, c.row_taps, c.tap_bytes, base)) {
+      // Row taps with every row of every pixel inside the input: plain offsets
+      // from a base. (The same for the in-place 3x3 layers measured slower.)
+      const std::int8_t* w = w_block;
+      const std::size_t row = std::size_t(s.in_w) * s.in_c;
+      for (int kh = 0; kh < s.kernel_h; ++kh) {
+        const int kw_taps = c.row_taps ? 1 : s.kernel_w;
+        for (int kw = 0; kw < kw_taps; ++kw, w += tap_stride) {
+          const std::size_t tap = std::size_t(kh) * s.dilation_h * row + std::size_t(kw) * s.dilation_w * s.in_c;
+          const std::uint8_t* x[N];
+#pragma GCC unroll 12
+          for (int n = 0; n < N; ++n) x[n] = in + base[n] + tap;
+          dot_groups<N, M>(acc, x, w, groups_per_tap);
+        }
+      }
     } else if (c.row_taps) {
       const std::int8_t* w = w_block;
       const std::size_t row_bytes = std::size_t(s.kernel_w) * s.in_c;
