@@ -28,6 +28,10 @@ packages=(
   libopen3d-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # oneDNN's int8 convolution, the reference in bench/nn_kernels_bench
+  libdnnl-dev
+  # the NEON int8 kernels: cross compiler and qemu-user (scripts/test_aarch64.sh)
+  g++-aarch64-linux-gnu qemu-user
   # Python bindings (Debian's interpreter, /usr/bin/python3)
   pybind11-dev python3-dev python3-numpy python3-pytest
 )

@@ -10,7 +10,10 @@ add_library(sparseface_nn_kernels
   scalar/conv_scalar.cpp
   scalar/elementwise_scalar.cpp
 )
-target_include_directories(sparseface_nn_kernels PUBLIC ${PROJECT_SOURCE_DIR})
+# The repository root, so that headers are "nn/kernels/..." here and in the
+# standalone aarch64 build (cmake/aarch64_kernels).
+get_filename_component(SPARSEFACE_NN_ROOT "${CMAKE_CURRENT_SOURCE_DIR}/../.." ABSOLUTE)
+target_include_directories(sparseface_nn_kernels PUBLIC ${SPARSEFACE_NN_ROOT})
 target_link_libraries(sparseface_nn_kernels PUBLIC sparseface_common PRIVATE sparseface_warnings)
 
 # sparseface_nn_isa(<NAME> <flags> <sources...>): adds an ISA's sources with
@@ -28,7 +31,7 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   if(SPARSEFACE_NN_AVX512_FILES)
     # GCC 12's own avx512fintrin.h trips -Wmaybe-uninitialized (its
     # _mm512_undefined_* placeholders), a false positive in every file using it.
-    sparseface_nn_isa(AVX512_VNNI "-mavx512f;-mavx512bw;-mavx512vl;-mavx512vnni;-mavx512dq;-Wno-maybe-uninitialized"
+    sparseface_nn_isa(AVX512_VNNI "-mavx512f;-mavx512bw;-mavx512vl;-mavx512vnni;-Wno-maybe-uninitialized"
                       ${SPARSEFACE_NN_AVX512_FILES})
   endif()
   file(GLOB SPARSEFACE_NN_AVX2_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/avx2_vnni/*.cpp)
