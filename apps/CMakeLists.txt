@@ -7,12 +7,13 @@ add_library(sparseface_apps
   cmd_demo.cpp
   cmd_eval.cpp
   cmd_record.cpp
+  cmd_nn.cpp
   eval_sensor.cpp
   opencv_stereo.cpp
 )
 target_include_directories(sparseface_apps PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sparseface_apps
-  PUBLIC sparseface_synth sparseface_io sparseface_capture CLI11::CLI11
+  PUBLIC sparseface_synth sparseface_io sparseface_capture sparseface_nn CLI11::CLI11
   PRIVATE sparseface_warnings nlohmann_json::nlohmann_json Threads::Threads sparseface_opencv_stereo)
 
 add_executable(sparseface main.cpp)

@@ -6,6 +6,7 @@
 #include "apps/cmd_demo.h"
 #include "apps/cmd_eval.h"
 #include "apps/cmd_gen.h"
+#include "apps/cmd_nn.h"
 #include "apps/cmd_record.h"
 #include "apps/options.h"
 
@@ -18,6 +19,7 @@ int main(int argc, char** argv) {
   add_demo_command(app, exit_code);
   add_eval_command(app, exit_code);
   add_gen_command(app, exit_code);
+  add_nn_command(app, exit_code);
   add_record_command(app, exit_code);
   try {
     app.parse(argc, argv);

@@ -35,6 +35,7 @@ endif()
 if(TARGET apps_tests)
   add_dependencies(apps_tests sparseface)
   target_compile_definitions(apps_tests PRIVATE SPARSEFACE_EXE="$<TARGET_FILE:sparseface>")
+  target_link_libraries(apps_tests PRIVATE nlohmann_json::nlohmann_json)
 endif()
 # The nn tests fix up checksums of damaged model files with zlib themselves.
 if(TARGET nn_tests)

@@ -1,0 +1,110 @@
+// `sparseface nn quantize`: a model and calibration file in, a model with
+// its int8 section out and a per-layer report; bad input gives exit code 1
+// with the file named, a bad command line 2.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <string>
+
+#include "nn/model_file.h"
+#include "nn/nn_test_support.h"
+
+namespace sparseface {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CommandRun {
+  int exit_code;
+  std::string output;
+};
+
+CommandRun run_exe(const std::string& args, bool with_stderr = true) {
+  const std::string command = std::string(SPARSEFACE_EXE) + " " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
+  CommandRun r{-1, {}};
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return r;
+  char buffer[4096];
+  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) r.output += buffer;
+  const int status = pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+// The hand-made graph of every layer kind with its windowed average pool
+// made a max pool (windowed average pooling has no int8 kernel).
+nn::Model int8_runnable_model() {
+  nn::Model m = nn::test::every_layer_model(5);
+  m.layers[4].kind = nn::LayerKind::kMaxPool;
+  return m;
+}
+
+class NnQuantizeCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = sparseface::testing::scratch_dir("apps");
+    model_ = dir_ / "m.sfnn";
+    calibration_ = dir_ / "calib.f32";
+    const nn::Model m = int8_runnable_model();
+    ASSERT_TRUE(nn::write_model(model_, m));
+    std::mt19937 rng(9);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    std::vector<float> values(4 * m.tensors[0].elements());
+    for (float& v : values) v = u(rng);
+    std::ofstream f(calibration_, std::ios::binary);
+    f.write(reinterpret_cast<const char*>(values.data()), static_cast<std::streamsize>(values.size() * sizeof(float)));
+  }
+  fs::path dir_, model_, calibration_;
+};
+
+TEST_F(NnQuantizeCli, WritesTheInt8SectionAndReportsEveryLayer) {
+  const fs::path out = dir_ / "q.sfnn";
+  const CommandRun r = run_exe("nn quantize -m " + model_.string() + " -c " + calibration_.string() + " -o " +
+                               out.string() + " --isa scalar --json", false);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(r.output);
+  const nn::Model m = int8_runnable_model();
+  ASSERT_EQ(j["layers"].size(), m.layers.size());
+  ASSERT_EQ(j["output_cosines"].size(), 4u);
+  for (const auto& c : j["output_cosines"]) EXPECT_GT(c.get<double>(), 0.99);
+  Result<nn::Model> back = nn::read_model(out);
+  ASSERT_TRUE(back) << back.error().message;
+  ASSERT_TRUE(back->quant.has_value());
+  back->quant.reset();
+  EXPECT_EQ(*back, m);  // the fp32 part is untouched
+}
+
+TEST_F(NnQuantizeCli, TableByDefault) {
+  const CommandRun r = run_exe("nn quantize -m " + model_.string() + " -c " + calibration_.string() + " -o " +
+                               (dir_ / "q.sfnn").string() + " --method percentile --percentile 99.9");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("fully_connected"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("output cosine int8 vs fp32 over 4 inputs"), std::string::npos) << r.output;
+}
+
+TEST_F(NnQuantizeCli, BadInputIsExitCodeOneWithTheFileNamed) {
+  std::ofstream(dir_ / "short.f32", std::ios::binary) << "abc";
+  CommandRun r = run_exe("nn quantize -m " + model_.string() + " -c " + (dir_ / "short.f32").string() + " -o " +
+                         (dir_ / "q.sfnn").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("short.f32"), std::string::npos) << r.output;
+  std::ofstream(dir_ / "bad.sfnn", std::ios::binary) << "SPFNNET";
+  r = run_exe("nn quantize -m " + (dir_ / "bad.sfnn").string() + " -c " + calibration_.string() + " -o " +
+              (dir_ / "q.sfnn").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("bad.sfnn"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "q.sfnn"));
+}
+
+TEST_F(NnQuantizeCli, BadCommandLineIsExitCodeTwo) {
+  EXPECT_EQ(run_exe("nn quantize -m " + model_.string()).exit_code, 2);
+  EXPECT_EQ(run_exe("nn quantize -m a -c b -o c --method entropy").exit_code, 2);
+  EXPECT_EQ(run_exe("nn").exit_code, 2);
+}
+
+}  // namespace
+}  // namespace sparseface
