@@ -9,3 +9,10 @@ target_compile_definitions(synth_bench PRIVATE SPARSEFACE_DEFAULT_FACEMODEL="${S
 # Speckle decoding (capture/decode) of a simulated frame.
 add_executable(capture_bench capture_bench.cpp)
 target_link_libraries(capture_bench PRIVATE sparseface_capture sparseface_warnings benchmark::benchmark)
+
+# Whole networks on the nn runtime (issue 3): fp32 and int8 per kernel path.
+if(TARGET sparseface_nn)
+  add_executable(nn_bench nn_bench.cpp)
+  target_include_directories(nn_bench PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(nn_bench PRIVATE sparseface_nn sparseface_warnings benchmark::benchmark)
+endif()
