@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
+#include "apps/cmd_bench.h"
 #include "apps/cmd_demo.h"
 #include "apps/cmd_eval.h"
 #include "apps/cmd_gen.h"
@@ -16,6 +17,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "sparseface " SPARSEFACE_VERSION);
   app.require_subcommand(1);
   int exit_code = kExitOk;
+  add_bench_command(app, exit_code);
   add_demo_command(app, exit_code);
   add_eval_command(app, exit_code);
   add_gen_command(app, exit_code);

@@ -1,5 +1,5 @@
 // Whole networks at batch 1 on one thread: our fp32 path and our int8 path
-// on every available kernel path, for the networks of nn_networks.h. Each
+// on every available kernel path, for the networks of nn/random_resnet.h. Each
 // benchmark reports GMAC/s (multiply-accumulates of convs and fc layers per
 // second). Run with taskset -c 0; SPARSEFACE_NN_ISA does not matter here
 // (every available Isa is registered by name).
@@ -10,7 +10,7 @@
 #include <map>
 #include <memory>
 
-#include "bench/nn_networks.h"
+#include "nn/random_resnet.h"
 #include "nn/int8_network.h"
 #include "nn/network.h"
 
@@ -73,6 +73,7 @@ void BM_Int8(benchmark::State& state, ResNetSpec spec, Isa isa) {
 
 int main(int argc, char** argv) {
   using namespace sparseface;
+  using namespace sparseface::nn;
   using namespace sparseface::nn::bench;
   for (const ResNetSpec& spec : benchmark_networks()) {
     benchmark::RegisterBenchmark(("BM_Fp32/" + spec.name).c_str(), BM_Fp32, spec)->Unit(benchmark::kMillisecond);

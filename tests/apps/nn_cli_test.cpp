@@ -10,6 +10,7 @@
 #include <random>
 #include <string>
 
+#include "nn/kernels/isa.h"
 #include "nn/model_file.h"
 #include "nn/nn_test_support.h"
 
@@ -104,6 +105,25 @@ TEST_F(NnQuantizeCli, BadCommandLineIsExitCodeTwo) {
   EXPECT_EQ(run_exe("nn quantize -m " + model_.string()).exit_code, 2);
   EXPECT_EQ(run_exe("nn quantize -m a -c b -o c --method entropy").exit_code, 2);
   EXPECT_EQ(run_exe("nn").exit_code, 2);
+}
+
+}  // namespace
+}  // namespace sparseface
+
+namespace sparseface {
+namespace {
+
+// The figures' shape, not their values (speed is measured, never asserted).
+TEST(BenchNnCli, JsonHasARowPerPath) {
+  const CommandRun r = run_exe("bench nn --only drnet_half_6x64 --repeats 1 --json", false);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(r.output);
+  ASSERT_EQ(j["rows"].size(), 1 + available_isas().size());
+  for (const auto& row : j["rows"]) {
+    EXPECT_EQ(row["network"], "drnet_half_6x64");
+    EXPECT_NEAR(row["mmac"].get<double>(), 44.37, 0.01);  // train/nets.py's multiply_accumulates()
+    EXPECT_GT(row["ms"].get<double>(), 0.0);
+  }
 }
 
 }  // namespace

@@ -1,5 +1,7 @@
 // run() allocates nothing: every global operator new in this binary is
-// counted, and a run between two readings of the counter must not move it.
+// counted (plain and nothrow forms; the kernels' aligned buffers use
+// aligned_alloc at load only), and a run between two readings of the
+// counter must not move it.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -22,6 +24,12 @@ void* operator new(std::size_t n) {
   throw std::bad_alloc();
 }
 void* operator new[](std::size_t n) { return operator new(n); }
+// The nothrow forms too: whatever they return is freed by the deletes below.
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return std::malloc(n == 0 ? 1 : n);
+}
+void* operator new[](std::size_t n, const std::nothrow_t& tag) noexcept { return operator new(n, tag); }
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }

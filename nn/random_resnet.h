@@ -1,9 +1,10 @@
-// The networks the nn benchmarks time, built in C++ with seeded random
-// weights (timing does not depend on their values) and calibrated on one
-// seeded random input: train/nets.py's ResNet18 graph, as export_nn.py
-// writes it (batch norm folded, ReLU fused).
+// train/nets.py's ResNet18 graph as export_nn.py writes it (batch norm
+// folded, ReLU fused), built in C++ with seeded random weights: the networks
+// the benchmarks time (timing does not depend on the weights' values), with
+// no PyTorch needed.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <random>
 #include <string>
@@ -12,7 +13,7 @@
 #include "nn/model.h"
 #include "nn/quantize.h"
 
-namespace sparseface::nn::bench {
+namespace sparseface::nn {
 
 struct ResNetSpec {
   std::string name;
@@ -123,4 +124,4 @@ inline std::vector<ResNetSpec> benchmark_networks() {
   };
 }
 
-}  // namespace sparseface::nn::bench
+}  // namespace sparseface::nn
