@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -25,23 +26,39 @@ struct BenchArgs {
   std::string torch_script;  // empty: no PyTorch figures
 };
 
-struct Row {
-  std::string network, path;
-  double ms = 0, mmac = 0;
+struct Timing {
+  double ms = 0, cpu_ms = 0;
 };
 
-// Median wall time of `repeats` runs after 3 warm-up runs.
+struct Row {
+  std::string network, path;
+  Timing t;
+  double mmac = 0;
+};
+
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
+// Medians of wall time and of this thread's CPU time over `repeats` runs
+// after 3 warm-up runs. On a shared machine the CPU time leaves out the
+// time other processes held the core.
 template <typename Run>
-double median_ms(Run&& run, int repeats) {
+Timing median_ms(Run&& run, int repeats) {
   for (int i = 0; i < 3; ++i) run();
-  std::vector<double> times;
+  std::vector<double> wall, cpu;
   for (int i = 0; i < repeats; ++i) {
     const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = thread_cpu_ms();
     run();
-    times.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    cpu.push_back(thread_cpu_ms() - c0);
+    wall.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
   }
-  std::sort(times.begin(), times.end());
-  return times[times.size() / 2];
+  std::sort(wall.begin(), wall.end());
+  std::sort(cpu.begin(), cpu.end());
+  return {wall[wall.size() / 2], cpu[cpu.size() / 2]};
 }
 
 int run_bench(const BenchArgs& a) {
@@ -76,8 +93,9 @@ int run_bench(const BenchArgs& a) {
     }
     if (!a.json)
       for (std::size_t i = rows.size() - 1 - available_isas().size(); i < rows.size(); ++i)
-        std::printf("%-18s %-22s %9.3f ms %8.1f GMAC/s\n", rows[i].network.c_str(), rows[i].path.c_str(), rows[i].ms,
-                    rows[i].mmac / rows[i].ms);
+        std::printf("%-18s %-22s %9.3f ms %8.1f GMAC/s   cpu %9.3f ms %8.1f GMAC/s\n", rows[i].network.c_str(),
+                    rows[i].path.c_str(), rows[i].t.ms, rows[i].mmac / rows[i].t.ms, rows[i].t.cpu_ms,
+                    rows[i].mmac / rows[i].t.cpu_ms);
   }
   nlohmann::json torch_rows = nlohmann::json::array();
   if (!a.torch_script.empty()) {
@@ -94,18 +112,20 @@ int run_bench(const BenchArgs& a) {
     torch_rows = nlohmann::json::parse(out, nullptr, false)["rows"];
     if (!a.json)
       for (const auto& r : torch_rows)
-        std::printf("%-18s %-22s %9.3f ms %8.1f GMAC/s\n", r["network"].get<std::string>().c_str(),
-                    r["path"].get<std::string>().c_str(), r["ms"].get<double>(), r["gmac_per_s"].get<double>());
+        std::printf("%-18s %-22s %9.3f ms %8.1f GMAC/s   cpu %9.3f ms %8.1f GMAC/s\n",
+                    r["network"].get<std::string>().c_str(), r["path"].get<std::string>().c_str(),
+                    r["ms"].get<double>(), r["gmac_per_s"].get<double>(), r["cpu_ms"].get<double>(),
+                    r["mmac"].get<double>() / r["cpu_ms"].get<double>());
   }
   if (a.json) {
     nlohmann::json j;
     j["threads"] = 1;
     j["batch"] = 1;
     j["repeats"] = a.repeats;
-    j["statistic"] = "median wall ms";
+    j["statistic"] = "median ms (wall) and cpu_ms (the thread's CPU time); gmac_per_s from wall";
     for (const Row& r : rows)
-      j["rows"].push_back({{"network", r.network}, {"path", r.path}, {"ms", r.ms}, {"mmac", r.mmac},
-                           {"gmac_per_s", r.mmac / r.ms}});
+      j["rows"].push_back({{"network", r.network}, {"path", r.path}, {"ms", r.t.ms}, {"cpu_ms", r.t.cpu_ms},
+                           {"mmac", r.mmac}, {"gmac_per_s", r.mmac / r.t.ms}});
     for (const auto& r : torch_rows) j["rows"].push_back(r);
     std::cout << j.dump(2) << "\n";
   }
@@ -122,7 +142,7 @@ void add_bench_command(CLI::App& app, int& exit_code) {
       "nn",
       "Whole ResNet-18 networks (the paper's DRNet 6 x 256 x 256 and FRNet 1 x 256 x 256, the shipped half-width "
       "DRNet 6 x 64 x 64) with seeded random weights: our fp32 path and our int8 path on every available kernel "
-      "path; median wall time per inference. Pin it to one core (taskset -c 0).");
+      "path; median wall and thread CPU time per inference. Pin it to one core (taskset -c 0).");
   n->add_option("--repeats", args->repeats, "Timed runs per figure (after 3 warm-up runs)")
       ->capture_default_str()
       ->check(CLI::Range(1, 100000));

@@ -8,8 +8,8 @@ seeded at random (timing does not depend on them). Paths:
             ../shared/notes/pytorch.md)
   onednn    int8, FX graph-mode post-training static quantisation, engine onednn
   qnnpack   the same with engine qnnpack
-Prints one line per network and path (median ms over --repeats timed runs,
-GMAC/s), or JSON with --json.
+Prints one line per network and path (median wall ms and median thread CPU
+ms over --repeats timed runs, GMAC/s), or JSON with --json.
 
   taskset -c 0 /usr/bin/python3 bench/torch_nn_bench.py [--json] [--only drnet_half_6x64]
 """
@@ -38,12 +38,13 @@ def timed(fn, x, repeats, warmup=3):
     with torch.no_grad():
         for _ in range(warmup):
             fn(x)
-        times = []
+        wall, cpu = [], []
         for _ in range(repeats):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.thread_time()
             fn(x)
-            times.append(time.perf_counter() - t0)
-    return statistics.median(times) * 1e3
+            cpu.append(time.thread_time() - c0)
+            wall.append(time.perf_counter() - t0)
+    return statistics.median(wall) * 1e3, statistics.median(cpu) * 1e3
 
 
 def int8_module(net, engine, shape):
@@ -82,11 +83,12 @@ def main():
         for path, fn in paths.items():
             if path != "fp32":
                 torch.backends.quantized.engine = path
-            ms = timed(fn, x, args.repeats)
-            rows.append({"network": name, "path": "torch_" + path, "ms": ms, "mmac": macs / 1e6,
+            ms, cpu_ms = timed(fn, x, args.repeats)
+            rows.append({"network": name, "path": "torch_" + path, "ms": ms, "cpu_ms": cpu_ms, "mmac": macs / 1e6,
                          "gmac_per_s": macs / ms / 1e6})
             if not args.json:
-                print(f"{name:18s} torch_{path:8s} {ms:9.3f} ms {macs / ms / 1e6:8.1f} GMAC/s", flush=True)
+                print(f"{name:18s} torch_{path:8s} {ms:9.3f} ms {macs / ms / 1e6:8.1f} GMAC/s   "
+                      f"cpu {cpu_ms:9.3f} ms {macs / cpu_ms / 1e6:8.1f} GMAC/s", flush=True)
     if args.json:
         print(json.dumps({"torch": torch.__version__, "threads": 1, "rows": rows}, indent=2))
 

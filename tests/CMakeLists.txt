@@ -46,3 +46,7 @@ if(TARGET nn_tests)
   target_compile_definitions(nn_tests PRIVATE
     SPARSEFACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SPARSEFACE_TORCH_PYTHON="/usr/bin/python3")
 endif()
+# The exporter's refusals, in Python (train/export_nn.py needs Debian's torch).
+if(TARGET nn_tests)
+  add_test(NAME nn_export_refusals COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/nn/export_nn_refusals.py)
+endif()

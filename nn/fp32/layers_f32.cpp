@@ -17,9 +17,11 @@ ConvF32 make_conv_f32(const Layer& layer, const Model& model) {
   conv.direct = w.kernel_h == 1 && w.kernel_w == 1 && w.stride_h == 1 && w.stride_w == 1 && w.pad_top == 0 &&
                 w.pad_left == 0 && w.pad_bottom == 0 && w.pad_right == 0;
   const std::size_t k = std::size_t{w.kernel_h} * w.kernel_w * conv.in.c;
-  // An im2col block of about 128 KiB stays in L2 while every panel of B
-  // passes over it.
-  const std::size_t rows = std::max<std::size_t>(kGemmRows, (128u << 10) / (k * sizeof(float)) / kGemmRows * kGemmRows);
+  // An im2col block of about 256 KiB stays in L2 while every panel of B
+  // passes over it; at least 48 rows, so that deep layers (K = 4608) do not
+  // stream their whole weight matrix once per 6 output pixels.
+  const std::size_t rows =
+      std::max<std::size_t>(8 * kGemmRows, (256u << 10) / (k * sizeof(float)) / kGemmRows * kGemmRows);
   conv.block_rows = std::min<std::size_t>(rows, std::size_t{conv.out.h} * conv.out.w);
   conv.b = pack_gemm_b(std::span(model.weights).subspan(layer.weight_offset, layer.weight_count),
                        std::span(model.weights).subspan(layer.bias_offset, layer.bias_count), conv.out.c, k);
