@@ -13,9 +13,17 @@ namespace {
 
 Error invalid(const std::string& what) { return Error{ErrorCode::kInvalidArgument, "int8 network: " + what}; }
 
+// q = clamp(x / scale + zp, 0, 255) rounded half up: after the clamp the
+// value is not negative, so adding 0.5 and truncating rounds it, in a loop
+// the compiler vectorises (nearbyint would be a libm call per value on
+// baseline x86-64).
+std::uint8_t quantize_value(float x, float inverse_scale, float zero_point) {
+  const float v = std::clamp(x * inverse_scale + zero_point, 0.0f, 255.0f);
+  return static_cast<std::uint8_t>(static_cast<std::int32_t>(v + 0.5f));
+}
+
 std::uint8_t quantize_value(float x, const TensorQuant& q) {
-  const float v = std::nearbyint(x / q.scale) + static_cast<float>(q.zero_point);
-  return static_cast<std::uint8_t>(std::clamp(v, 0.0f, 255.0f));
+  return quantize_value(x, 1.0f / q.scale, static_cast<float>(q.zero_point));
 }
 
 float dequantize_value(std::uint8_t v, const TensorQuant& q) {
@@ -166,6 +174,7 @@ Result<Int8Network> Int8Network::create(const Model& model, Isa isa, NetworkOpti
     net.steps_.push_back(step);
   }
   net.scratch_.assign(std::max<std::size_t>(scratch, 1), std::byte{0});
+  net.input_planar_.assign(model.tensors[0].elements(), 0);
   for (std::uint32_t t : model.outputs) net.output_buffers_.emplace_back(model.tensors[t].elements(), 0.0f);
   return net;
 }
@@ -176,7 +185,8 @@ std::span<const std::uint8_t> Int8Network::tensor(std::size_t t) const {
 
 void Int8Network::set_tensor(std::size_t t, std::span<const float> hwc) {
   std::uint8_t* dst = arena_.data() + offsets_[t];
-  for (std::size_t i = 0; i < hwc.size(); ++i) dst[i] = quantize_value(hwc[i], quant_[t]);
+  const float inverse_scale = 1.0f / quant_[t].scale, zero_point = static_cast<float>(quant_[t].zero_point);
+  for (std::size_t i = 0; i < hwc.size(); ++i) dst[i] = quantize_value(hwc[i], inverse_scale, zero_point);
 }
 
 void Int8Network::dequantize_tensor(std::size_t t, std::span<float> hwc) const {
@@ -229,11 +239,18 @@ Result<std::span<const float>> Int8Network::run(std::span<const float> input) {
   if (input.size() != s.elements())
     return Error{ErrorCode::kInvalidArgument, "network input has " + std::to_string(input.size()) +
                                                   " values, the model takes " + std::to_string(s.elements())};
-  // Planar float -> H x W x C uint8.
+  // Planar float -> planar uint8 (contiguous, vectorised) -> H x W x C.
   const std::size_t pixels = std::size_t{s.h} * s.w;
+  const float inverse_scale = 1.0f / quant_[0].scale, zero_point = static_cast<float>(quant_[0].zero_point);
+  std::uint8_t* planar = input_planar_.data();
+  for (std::size_t i = 0; i < input.size(); ++i) planar[i] = quantize_value(input[i], inverse_scale, zero_point);
   std::uint8_t* in = arena_.data() + offsets_[0];
-  for (std::size_t c = 0; c < s.c; ++c)
-    for (std::size_t p = 0; p < pixels; ++p) in[p * s.c + c] = quantize_value(input[c * pixels + p], quant_[0]);
+  if (s.c == 1) {
+    std::memcpy(in, planar, pixels);
+  } else {
+    for (std::size_t p = 0; p < pixels; ++p)
+      for (std::size_t c = 0; c < s.c; ++c) in[p * s.c + c] = planar[c * pixels + p];
+  }
   for (std::size_t i = 0; i < steps_.size(); ++i) run_layer(i);
   for (std::size_t o = 0; o < outputs_.size(); ++o) {
     const std::uint32_t t = outputs_[o];

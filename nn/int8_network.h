@@ -4,7 +4,8 @@
 // layer's kernel is packed at load for one Isa; run() allocates nothing and
 // gives the same bytes on every Isa.
 //
-// The input is planar C x H x W float, quantised with tensor 0's parameters;
+// The input is planar C x H x W float, quantised with tensor 0's parameters
+// (q = clamp(x / scale + zp, 0, 255), rounded half up);
 // outputs come back planar float: dequantised, except an L2 normalisation's
 // output, which is computed in float from its dequantised input (an
 // embedding keeps its precision). Average pooling other than global has no
@@ -81,6 +82,7 @@ class Int8Network {
   std::vector<Step> steps_;
   std::vector<std::uint8_t> arena_;
   std::vector<std::byte> scratch_;
+  std::vector<std::uint8_t> input_planar_;  // the quantised input before its transpose
   // Per tensor: float values of L2 normalisations' outputs (empty otherwise).
   std::vector<std::vector<float>> float_results_;
   std::vector<std::vector<float>> output_buffers_;
