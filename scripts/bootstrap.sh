@@ -32,6 +32,8 @@ packages=(
   g++-aarch64-linux-gnu qemu-user
   # Python bindings (Debian's interpreter, /usr/bin/python3)
   pybind11-dev python3-dev python3-numpy python3-pytest
+  # the nn tests export networks with train/export_nn.py and compare against PyTorch
+  python3-torch
 )
 if [ "$want_train" = 1 ]; then
   packages+=(python3-torch python3-matplotlib)
