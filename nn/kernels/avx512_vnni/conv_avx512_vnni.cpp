@@ -26,6 +26,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <vector>
 
 #include "nn/kernels/avx512_vnni/requant_avx512.h"
 #include "nn/kernels/conv_packers.h"
@@ -34,10 +35,10 @@ namespace sparseface {
 namespace {
 
 constexpr int kLanes = 16;      // int32 lanes per zmm = output channels per zmm
-constexpr int kBlockVecs = 4;   // zmm per output-channel block
-constexpr int kBlock = kLanes * kBlockVecs;
+constexpr int kMaxBlockVecs = 4;  // zmm per output-channel block, at most
 constexpr int kGatherPixels = 24;  // im2col rows gathered at once: a multiple of every tile
 constexpr int kMaxTile = 12;       // pixels per tile, at most
+
 
 // Pixels per tile for M zmm of channels: about 24 accumulators, leaving
 // registers for M weights and a broadcast.
@@ -123,14 +124,12 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
   const std::size_t input_size = s.input_size();
 
   __m512i bias[M];
-  avx512::RequantLanes lanes[M];
+  avx512::FusedRequantLanes lanes[M];
   const std::int32_t* rq = c.requant_lanes.data();
   for (int m = 0; m < M; ++m) {
     const int oc = oc0 + m * kLanes;
     bias[m] = _mm512_load_si512(c.bias.data() + oc);
-    lanes[m].multiplier = _mm512_load_si512(rq + oc);
-    lanes[m].right = _mm512_load_si512(rq + c.oc_padded + oc);
-    lanes[m].left = _mm512_load_si512(rq + 2 * c.oc_padded + oc);
+    lanes[m] = avx512::load_fused_lanes(rq + std::size_t(oc / kLanes) * avx512::kFusedVectors * kLanes);
   }
   const avx512::RequantOutput qout{_mm512_set1_epi32(c.requant.output_zero_point),
                                    _mm512_set1_epi32(c.requant.output_min),
@@ -172,7 +171,8 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
             x[n] = zp_row;
             continue;
           }
-          const std::size_t offset = (std::size_t(ih) * s.in_w + iw0[n]) * s.in_c;
+          // May be "negative" at the left border: only used with in-range bytes.
+          const std::size_t offset = (std::size_t(ih) * s.in_w + std::size_t(std::ptrdiff_t(iw0[n]))) * s.in_c;
           if (iw0[n] >= 0 && iw0[n] + s.kernel_w <= s.in_w && offset + c.tap_bytes <= input_size) {
             x[n] = in + offset;
             continue;
@@ -180,14 +180,28 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
           // A border row, gathered. No library calls in this function: a call
           // would make the compiler keep the accumulators in memory.
           std::uint8_t* slot = const_cast<std::uint8_t*>(cols) + std::size_t(n) * c.tap_bytes;
-          const std::uint8_t zp = std::uint8_t(c.input_zero_point);
-          for (int kw = 0; kw < s.kernel_w; ++kw) {
-            const int iw = iw0[n] + kw;
-            std::uint8_t* d = slot + std::size_t(kw) * s.in_c;
-            const std::uint8_t* src = in + (std::size_t(ih) * s.in_w + iw) * s.in_c;
-            for (int ch = 0; ch < s.in_c; ++ch) d[ch] = unsigned(iw) < unsigned(s.in_w) ? src[ch] : zp;
+          const int kw_lo = std::max(0, -iw0[n]), kw_hi = std::min(s.kernel_w, s.in_w - iw0[n]);
+          if (c.tap_bytes <= 64) {
+            // One masked load: the bytes of taps inside the input, zp_in
+            // elsewhere (masked-off bytes are never read).
+            const unsigned lo = unsigned(kw_lo * s.in_c), hi = unsigned(std::max(kw_hi, kw_lo) * s.in_c);
+            const __mmask64 valid = ((hi >= 64 ? ~__mmask64{0} : (__mmask64{1} << hi) - 1)) &
+                                    ~((__mmask64{1} << lo) - 1);
+            const auto row_start = reinterpret_cast<std::uintptr_t>(in) + offset;
+            const __m512i bytes = _mm512_mask_loadu_epi8(_mm512_set1_epi8(char(c.input_zero_point)), valid,
+                                                         reinterpret_cast<const void*>(row_start));
+            _mm512_mask_storeu_epi8(slot, (c.tap_bytes >= 64 ? ~__mmask64{0} : (__mmask64{1} << c.tap_bytes) - 1),
+                                    bytes);
+          } else {
+            const std::uint8_t zp = std::uint8_t(c.input_zero_point);
+            for (int kw = 0; kw < s.kernel_w; ++kw) {
+              std::uint8_t* d = slot + std::size_t(kw) * s.in_c;
+              const bool inside = kw >= kw_lo && kw < kw_hi;
+              const std::uint8_t* src = in + (std::size_t(ih) * s.in_w + (iw0[n] + kw)) * s.in_c;
+              for (int ch = 0; ch < s.in_c; ++ch) d[ch] = inside ? src[ch] : zp;
+            }
+            for (std::size_t b = row_bytes; b < std::size_t(c.tap_bytes); ++b) slot[b] = zp;
           }
-          for (std::size_t b = row_bytes; b < std::size_t(c.tap_bytes); ++b) slot[b] = zp;
           x[n] = slot;
         }
         dot_groups<N, M>(acc, x, w, groups_per_tap);
@@ -214,7 +228,7 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
       if (n >= count) break;
       std::uint8_t* o = out + std::size_t(p0 + n) * s.out_c + oc0;
       for (int m = 0; m < M; ++m) {
-        const __m512i v = avx512::requantize<kLeftShifts>(acc[n][m], lanes[m], qout);
+        const __m512i v = avx512::requantize_fused<kLeftShifts>(acc[n][m], lanes[m], qout);
         _mm_mask_storeu_epi8(o + m * kLanes, store_mask[m], _mm512_cvtepi32_epi8(v));
       }
     }
@@ -226,9 +240,10 @@ template <bool kLeftShifts>
 void run_blocks(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, const std::uint8_t* zp_row,
                 const std::uint8_t* cols, int p_begin, int p_end) {
   const int out_c = c.shape().out_c;
-  for (int oc0 = 0; oc0 < out_c; oc0 += kBlock) {
-    const int vecs = std::min(kBlockVecs, (out_c - oc0 + kLanes - 1) / kLanes);
-    const std::int8_t* w = c.weights.data() + std::size_t(oc0 / kBlock) * c.k_padded * kBlock;
+  const int block = c.block_vecs * kLanes;
+  for (int oc0 = 0; oc0 < out_c; oc0 += block) {
+    const int vecs = std::min(c.block_vecs, (out_c - oc0 + kLanes - 1) / kLanes);
+    const std::int8_t* w = c.weights.data() + std::size_t(oc0 / block) * c.k_padded * block;
     switch (vecs) {
       case 1: conv_block<1, kLeftShifts>(c, in, out, zp_row, cols, oc0, w, p_begin, p_end); break;
       case 2: conv_block<2, kLeftShifts>(c, in, out, zp_row, cols, oc0, w, p_begin, p_end); break;
@@ -268,6 +283,12 @@ void conv_u8_avx512_vnni(const PackedConv& c, const std::uint8_t* in, std::uint8
   else run<false>(c, in, out, scratch);
 }
 
+// Blocks of 64 channels (6-pixel tiles). 32-channel blocks with 12-pixel
+// tiles were measured too, interleaved in one session (2026-12-14): equal or
+// up to 10% slower on every ResNet-18 3x3 layer at 96 and 256 inputs, so
+// every layer uses 64; run_blocks takes either.
+int choose_block_vecs(const PackedConv&) { return kMaxBlockVecs; }
+
 }  // namespace
 
 void pack_conv_avx512_vnni(PackedConv& c, std::span<const std::int8_t> weights_ohwi,
@@ -296,16 +317,18 @@ void pack_conv_avx512_vnni(PackedConv& c, std::span<const std::int8_t> weights_o
                      : c.row_taps ? std::size_t(1 + kMaxTile) * c.tap_bytes
                                   : std::size_t(s.in_c);
 
-  // Blocks of 64 channels; the last holds only the zmm it needs.
+  // The last block holds only the zmm it needs.
+  c.block_vecs = choose_block_vecs(c);
+  const int block = c.block_vecs * kLanes;
   std::size_t total = 0;
-  for (int oc0 = 0; oc0 < s.out_c; oc0 += kBlock) {
-    const int vecs = std::min(kBlockVecs, (s.out_c - oc0 + kLanes - 1) / kLanes);
+  for (int oc0 = 0; oc0 < s.out_c; oc0 += block) {
+    const int vecs = std::min(c.block_vecs, (s.out_c - oc0 + kLanes - 1) / kLanes);
     total += std::size_t(c.k_padded) * vecs * kLanes;
   }
   c.weights = AlignedBuffer<std::int8_t>(total);
   std::int8_t* dst = c.weights.data();
-  for (int oc0 = 0; oc0 < s.out_c; oc0 += kBlock) {
-    const int vecs = std::min(kBlockVecs, (s.out_c - oc0 + kLanes - 1) / kLanes);
+  for (int oc0 = 0; oc0 < s.out_c; oc0 += block) {
+    const int vecs = std::min(c.block_vecs, (s.out_c - oc0 + kLanes - 1) / kLanes);
     for (int g = 0; g < c.k_padded / 4; ++g)
       for (int m = 0; m < vecs; ++m)
         for (int lane = 0; lane < kLanes; ++lane)
@@ -317,16 +340,20 @@ void pack_conv_avx512_vnni(PackedConv& c, std::span<const std::int8_t> weights_o
   }
 
   c.bias = AlignedBuffer<std::int32_t>(std::size_t(c.oc_padded));
-  c.requant_lanes = AlignedBuffer<std::int32_t>(3 * std::size_t(c.oc_padded));
+  c.requant_lanes = AlignedBuffer<std::int32_t>(std::size_t(avx512::kFusedVectors) * c.oc_padded);
+  std::vector<std::int32_t> multipliers(std::size_t(c.oc_padded), 0), shifts(std::size_t(c.oc_padded), 0);
   c.left_shifts = false;
   for (int oc = 0; oc < s.out_c; ++oc) {
     c.bias[std::size_t(oc)] =
         bias[std::size_t(oc)] - c.input_zero_point * weight_sum(weights_ohwi, std::size_t(k), oc);
     const QuantizedMultiplier q = c.requant.channels[std::size_t(oc)];
-    c.requant_lanes[std::size_t(oc)] = q.multiplier;
-    c.requant_lanes[std::size_t(c.oc_padded + oc)] = q.shift < 0 ? -q.shift : 0;
-    c.requant_lanes[std::size_t(2 * c.oc_padded + oc)] = q.shift > 0 ? q.shift : 0;
+    multipliers[std::size_t(oc)] = q.multiplier;
+    shifts[std::size_t(oc)] = q.shift;
     c.left_shifts = c.left_shifts || q.shift > 0;
+  }
+  for (int oc = 0; oc < c.oc_padded; oc += kLanes) {
+    avx512::fill_fused_lanes(multipliers.data() + oc, shifts.data() + oc,
+                             c.requant_lanes.data() + std::size_t(oc / kLanes) * avx512::kFusedVectors * kLanes);
   }
   c.kernel = &conv_u8_avx512_vnni;
 }
