@@ -7,6 +7,8 @@ add_library(sparseface_apps
   cmd_demo.cpp
   cmd_eval.cpp
   cmd_record.cpp
+  cmd_nn.cpp
+  cmd_bench.cpp
   eval_sensor.cpp
   eval_registration.cpp
   cdf_plot.cpp
@@ -17,7 +19,7 @@ add_library(sparseface_apps
 )
 target_include_directories(sparseface_apps PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sparseface_apps
-  PUBLIC sparseface_synth sparseface_io sparseface_capture sparseface_pipeline CLI11::CLI11
+  PUBLIC sparseface_synth sparseface_io sparseface_capture sparseface_nn sparseface_pipeline CLI11::CLI11
   PRIVATE sparseface_warnings nlohmann_json::nlohmann_json Threads::Threads sparseface_opencv_stereo)
 
 # The default DRNet model is the one committed in this source tree (models/).

@@ -35,6 +35,7 @@ endif()
 if(TARGET apps_tests)
   add_dependencies(apps_tests sparseface)
   target_compile_definitions(apps_tests PRIVATE SPARSEFACE_EXE="$<TARGET_FILE:sparseface>")
+  target_link_libraries(apps_tests PRIVATE nlohmann_json::nlohmann_json)
 endif()
 # The pipeline tests make their bursts with the synthesiser (ground truth).
 # The DRNet model tests read the committed model from models/.
@@ -59,7 +60,7 @@ if(TARGET nn_tests)
   target_compile_definitions(nn_tests PRIVATE
     SPARSEFACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SPARSEFACE_TORCH_PYTHON="/usr/bin/python3")
 endif()
-# The registration evaluation's tests parse its JSON.
-if(TARGET apps_tests)
-  target_link_libraries(apps_tests PRIVATE nlohmann_json::nlohmann_json)
+# The exporter's refusals, in Python (train/export_nn.py needs Debian's torch).
+if(TARGET nn_tests)
+  add_test(NAME nn_export_refusals COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/nn/export_nn_refusals.py)
 endif()
