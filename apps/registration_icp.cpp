@@ -31,9 +31,10 @@ class IcpMethod final : public RegistrationMethod {
 
 class RefinedMethod final : public RegistrationMethod {
  public:
-  RefinedMethod(std::unique_ptr<RegistrationMethod> first, std::uint32_t iterations)
+  RefinedMethod(std::unique_ptr<RegistrationMethod> first, std::uint32_t iterations, CorrespondenceSearch search)
       : first_(std::move(first)), name_(std::string(first_->name()) + "+icp") {
     options_.criteria.max_iterations = iterations;
+    options_.search = search;
   }
 
   std::string_view name() const override { return name_; }
@@ -67,8 +68,8 @@ std::unique_ptr<RegistrationMethod> make_icp_plane_method() {
 }
 
 std::unique_ptr<RegistrationMethod> make_icp_refined_method(std::unique_ptr<RegistrationMethod> first,
-                                                            std::uint32_t iterations) {
-  return std::make_unique<RefinedMethod>(std::move(first), iterations);
+                                                            std::uint32_t iterations, CorrespondenceSearch search) {
+  return std::make_unique<RefinedMethod>(std::move(first), iterations, search);
 }
 
 }  // namespace sparseface::apps

@@ -18,7 +18,8 @@ std::unique_ptr<RegistrationMethod> make_icp_point_refined() {
 constexpr RegistrationMethodEntry kMethods[] = {
     {"icp-point", "ICP point-to-point (ours), the protocol's baseline settings", make_icp_point_method},
     {"icp-plane", "ICP point-to-plane (ours), the protocol's baseline settings", make_icp_plane_method},
-    {"icp-point+icp", "ICP point-to-point, then 5 point-to-plane iterations (ours)", make_icp_point_refined},
+    {"icp-point+icp", "ICP point-to-point, then 5 point-to-plane iterations on the cell grid (ours)",
+     make_icp_point_refined},
 #ifdef SPARSEFACE_HAVE_OPEN3D
     {"open3d-point", "Open3D 0.16 RegistrationICP point-to-point, the protocol's baseline settings",
      make_open3d_point_method},
