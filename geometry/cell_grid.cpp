@@ -12,8 +12,10 @@ void CellGrid::build(std::span<const Eigen::Vector3f> points, float cell_size) {
   inverse_cell_ = 1.0f / cell_size;
   int min_c = std::numeric_limits<int>::max(), min_r = min_c, max_c = std::numeric_limits<int>::min(), max_r = max_c;
   auto cell_of = [&](const Eigen::Vector3f& p, int& c, int& r) {
-    c = static_cast<int>(std::floor(p.x() / p.z() * inverse_cell_));
-    r = static_cast<int>(std::floor(p.y() / p.z() * inverse_cell_));
+    // The same arithmetic as nearest(), so a point and a query at its place agree on the cell.
+    const float scale = inverse_cell_ / p.z();
+    c = static_cast<int>(std::floor(p.x() * scale));
+    r = static_cast<int>(std::floor(p.y() * scale));
   };
   for (const Eigen::Vector3f& p : points) {
     if (!(p.z() > 0.0f)) continue;
@@ -51,22 +53,26 @@ void CellGrid::build(std::span<const Eigen::Vector3f> points, float cell_size) {
 
 std::optional<Neighbor> CellGrid::nearest(const Eigen::Vector3f& query, int radius) const {
   if (cols_ == 0 || !(query.z() > 0.0f)) return std::nullopt;
-  const int c = static_cast<int>(std::floor(query.x() / query.z() * inverse_cell_)) - col0_;
-  const int r = static_cast<int>(std::floor(query.y() / query.z() * inverse_cell_)) - row0_;
+  const float scale = inverse_cell_ / query.z();
+  const int c = static_cast<int>(std::floor(query.x() * scale)) - col0_;
+  const int r = static_cast<int>(std::floor(query.y() * scale)) - row0_;
   const int c0 = std::max(c - radius, 0), c1 = std::min(c + radius, cols_ - 1);
   const int r0 = std::max(r - radius, 0), r1 = std::min(r + radius, rows_ - 1);
   if (c0 > c1 || r0 > r1) return std::nullopt;  // the window misses the grid
-  Neighbor best{0, std::numeric_limits<float>::infinity()};
+  float best = std::numeric_limits<float>::infinity();
+  std::uint32_t best_k = 0;
   for (int row = r0; row <= r1; ++row) {
     const std::size_t base = static_cast<std::size_t>(row) * cols_;
     for (std::uint32_t k = start_[base + c0]; k < start_[base + c1 + 1]; ++k) {
-      const std::uint32_t i = index_[k];
-      const float d = (points_[i] - query).squaredNorm();
-      if (d < best.distance_sq) best = {i, d};
+      const float d = (points_[index_[k]] - query).squaredNorm();
+      if (d < best) {
+        best = d;
+        best_k = k;
+      }
     }
   }
-  if (best.distance_sq == std::numeric_limits<float>::infinity()) return std::nullopt;
-  return best;
+  if (best == std::numeric_limits<float>::infinity()) return std::nullopt;
+  return Neighbor{index_[best_k], best};
 }
 
 }  // namespace sparseface
