@@ -11,6 +11,7 @@
 #include <string>
 
 #include "apps/eval_registration.h"
+#include "apps/registration_icp.h"
 #include "common/test_model.h"
 
 namespace sparseface {
@@ -96,6 +97,24 @@ TEST(EvalRegistration, FiguresAreTheProtocolsErrorsOfTheAnswers) {
   // JSON says null where there is no figure.
   const auto j = nlohmann::json::parse(apps::format_json(*report));
   EXPECT_TRUE(j["methods"][1]["rotation_deg"]["mean"].is_null());
+}
+
+TEST(EvalRegistration, IcpRefinementImprovesAPointToPointStart) {
+  // Point-to-point ICP leaves about a degree; a few grid point-to-plane
+  // iterations from there reach point-to-plane's accuracy.
+  std::vector<std::unique_ptr<RegistrationMethod>> methods;
+  methods.push_back(apps::make_icp_point_method());
+  methods.push_back(apps::make_icp_refined_method(apps::make_icp_point_method(), 5));
+  methods.push_back(apps::make_icp_plane_method());
+  apps::RegistrationEvalOptions o;
+  o.pairs = 6;
+  o.quiet = true;
+  auto report = apps::evaluate_registration(testing::face_model(), o, methods);
+  ASSERT_TRUE(report.ok()) << report.error().message;
+  EXPECT_EQ(report->methods[1].method, "icp-point+icp");
+  EXPECT_LT(report->methods[1].rotation_mean, 0.5 * report->methods[0].rotation_mean);
+  EXPECT_LT(report->methods[1].rotation_mean, 1.5 * report->methods[2].rotation_mean);
+  EXPECT_EQ(report->methods[1].failures, 0u);
 }
 
 TEST(EvalRegistrationCli, JsonHasEveryMethodAndIcpPlaneIsAccurate) {
