@@ -142,28 +142,27 @@ Result<IcpResult> IcpAligner::align(std::span<const Eigen::Vector3f> source, con
   return result;
 }
 
-Result<IcpResult> IcpAligner::align(const SparseFrame& source, const IcpTarget& target,
-                                    const TransformationEstimator& estimator, const IcpOptions& options,
-                                    const RigidTransform& initial) {
+Status IcpAligner::load_frame(const SparseFrame& source) {
   if (const FrameCheck fc = check(source); fc != FrameCheck::kOk) {
     return Error{ErrorCode::kInvalidArgument, std::string("ICP source frame rejected: ") + to_string(fc)};
   }
-  frame_points_.resize(source.count);
+  frame_points_.resize(source.count);  // within the capacity reserved at construction
   for (std::uint32_t i = 0; i < source.count; ++i) {
     frame_points_[i] = {source.xyz[i][0], source.xyz[i][1], source.xyz[i][2]};
   }
+  return ok_status();
+}
+
+Result<IcpResult> IcpAligner::align(const SparseFrame& source, const IcpTarget& target,
+                                    const TransformationEstimator& estimator, const IcpOptions& options,
+                                    const RigidTransform& initial) {
+  if (Status s = load_frame(source); !s) return s.error();
   return align(std::span<const Eigen::Vector3f>(frame_points_), target, estimator, options, initial);
 }
 
 Result<IcpResult> IcpAligner::align(const SparseFrame& source, const IcpTarget& target,
                                     const TransformationEstimator& estimator, const IcpOptions& options) {
-  if (const FrameCheck fc = check(source); fc != FrameCheck::kOk) {
-    return Error{ErrorCode::kInvalidArgument, std::string("ICP source frame rejected: ") + to_string(fc)};
-  }
-  frame_points_.resize(source.count);
-  for (std::uint32_t i = 0; i < source.count; ++i) {
-    frame_points_[i] = {source.xyz[i][0], source.xyz[i][1], source.xyz[i][2]};
-  }
+  if (Status s = load_frame(source); !s) return s.error();
   const RigidTransform initial = centroid_initial_guess(frame_points_, target);
   return align(std::span<const Eigen::Vector3f>(frame_points_), target, estimator, options, initial);
 }

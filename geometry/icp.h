@@ -84,6 +84,7 @@ class IcpAligner {
     double fitness = 0.0;
     double rmse = 0.0;
   };
+  Status load_frame(const SparseFrame& source);
   void move_source(const RigidTransform& t);
   Evaluation find_correspondences(const IcpTarget& target, const IcpOptions& options, float max_distance_sq);
   std::span<const IcpCorrespondence> trimmed(double trim_share);
