@@ -114,6 +114,23 @@ Result<Int8Network> Int8Network::create(const Model& model, Isa isa, NetworkOpti
     const TensorQuant& qout = qp.tensors[layer.output];
     Step step{layer.kind, net.offsets_[layer.inputs[0]], layer.inputs.size() > 1 ? net.offsets_[layer.inputs[1]] : 0,
               net.offsets_[layer.output], 0};
+    const bool is_output =
+        std::find(model.outputs.begin(), model.outputs.end(), layer.output) != model.outputs.end();
+    if (layer.kind == LayerKind::kFullyConnected && is_output) {
+      FloatHead head;
+      const auto w = std::span(model.weights).subspan(layer.weight_offset, layer.weight_count);
+      const auto b = std::span(model.weights).subspan(layer.bias_offset, layer.bias_count);
+      head.weights.assign(w.begin(), w.end());
+      head.bias.assign(b.begin(), b.end());
+      if (head.weights.size() != std::size_t{out.c} * in.elements() || head.bias.size() != out.c)
+        return invalid(where + "weights do not match the layer's shape");
+      step.float_head = true;
+      step.index = net.float_heads_.size();
+      net.float_heads_.push_back(std::move(head));
+      net.float_results_[layer.output].assign(out.elements(), 0.0f);
+      net.steps_.push_back(step);
+      continue;
+    }
     switch (layer.kind) {
       case LayerKind::kConv2d:
       case LayerKind::kFullyConnected: {
@@ -204,6 +221,20 @@ void Int8Network::run_layer(std::size_t i) {
   const std::uint8_t* x = arena + step.in0;
   std::uint8_t* y = arena + step.out;
   const Layer& layer = layers_[i];
+  if (step.float_head) {
+    const FloatHead& head = float_heads_[step.index];
+    const TensorQuant& qin = quant_[layer.inputs[0]];
+    const std::size_t n = tensors_[layer.inputs[0]].elements();
+    std::vector<float>& f = float_results_[layer.output];
+    for (std::size_t o = 0; o < f.size(); ++o) {
+      float acc = head.bias[o];
+      const float* w = head.weights.data() + o * n;
+      for (std::size_t k = 0; k < n; ++k) acc += w[k] * dequantize_value(x[k], qin);
+      f[o] = layer.relu ? std::max(acc, 0.0f) : acc;
+      y[o] = quantize_value(f[o], quant_[layer.output]);
+    }
+    return;
+  }
   switch (step.kind) {
     case LayerKind::kConv2d:
     case LayerKind::kFullyConnected: conv_u8(convs_[step.index], x, y, scratch_.data()); break;

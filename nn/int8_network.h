@@ -67,7 +67,18 @@ class Int8Network {
     LayerKind kind;
     std::size_t in0 = 0, in1 = 0, out = 0;  // byte offsets into the arena
     std::size_t index = 0;                  // into convs_, adds_, pools_, avgpools_, or layers_ (L2)
+    bool float_head = false;                // a fully connected network output, computed in float
   };
+  // A fully connected layer whose output is a network output: its few
+  // multiply-accumulates run in float on the dequantised input, because a
+  // uint8 output tensor would share one scale across unrelated outputs (a
+  // registration head's quaternion, near 1, and its translation, tens of
+  // mm, would get steps of about 0.3 each).
+  struct FloatHead {
+    std::vector<float> weights;  // O x I
+    std::vector<float> bias;     // O
+  };
+  std::vector<FloatHead> float_heads_;
 
   Isa isa_ = Isa::scalar;
   std::vector<TensorShape> tensors_;
