@@ -54,6 +54,9 @@ struct RegistrationArgs {
   bool list_methods = false;
   std::string drnet_model = default_drnet_model().string();
   std::optional<std::uint64_t> first_identity;
+  std::optional<std::uint32_t> refine_iterations;
+  std::optional<float> refine_distance_mm;
+  std::string refine_search;
 };
 
 int run_registration(RegistrationArgs& a) {
@@ -62,7 +65,9 @@ int run_registration(RegistrationArgs& a) {
     return kExitOk;
   }
   if (a.first_identity) a.eval.first_identity = a.first_identity;
-  auto methods = make_registration_methods(a.methods, MethodContext{a.drnet_model});
+  MethodContext context{a.drnet_model, a.refine_iterations, a.refine_distance_mm, {}};
+  if (!a.refine_search.empty()) context.refine_grid = a.refine_search == "grid";
+  auto methods = make_registration_methods(a.methods, context);
   if (!methods) {
     std::cerr << "sparseface eval registration: " << methods.error().message << "\n";
     return kExitUsage;
@@ -121,6 +126,10 @@ void add_eval_command(CLI::App& app, int& exit_code) {
   r->add_flag("--list-methods", reg->list_methods, "List the methods this build has and exit");
   r->add_option("--drnet-model", reg->drnet_model, "DRNet model file (nn/ format with an int8 section)")
       ->capture_default_str();
+  r->add_option("--refine-iterations", reg->refine_iterations, "DRNet methods' ICP refinement: most iterations");
+  r->add_option("--refine-distance", reg->refine_distance_mm, "DRNet methods' ICP refinement: correspondence reach, mm");
+  r->add_option("--refine-search", reg->refine_search, "DRNet methods' ICP refinement: kdtree | grid")
+      ->check(CLI::IsMember({"kdtree", "grid"}));
   r->add_option("--first-identity", reg->first_identity,
                 "Pairs from this identity seed on instead of the set's test seeds (validation: 100000..199999)");
   r->add_option("--png", reg->eval.png_dir, "Write the error distributions (CDF curves) as a PNG here");

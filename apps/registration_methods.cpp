@@ -27,7 +27,7 @@ Result<std::unique_ptr<RegistrationMethod>> plain(const MethodContext&) {
 constexpr RegistrationMethodEntry kMethods[] = {
     {"drnet", "DRNet, one pass (the paper's Ours), fp32", make_drnet_method<1, false, false>},
     {"drnet2", "DRNet, two passes (the paper's Ours*), fp32", make_drnet_method<2, false, false>},
-    {"drnet2+icp", "DRNet, two passes, then up to 8 point-to-plane ICP iterations (shipped), fp32",
+    {"drnet2+icp", "DRNet, two passes, then up to 4 point-to-plane ICP iterations, fp32",
      make_drnet_method<2, true, false>},
     {"drnet-int8", "DRNet, one pass, int8", make_drnet_method<1, false, true>},
     {"drnet2-int8", "DRNet, two passes, int8", make_drnet_method<2, false, true>},

@@ -4,7 +4,9 @@
 // one line in the table in registration_methods.cpp.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <memory>
 #include <span>
 #include <string>
@@ -32,6 +34,11 @@ class RegistrationMethod {
 // What a method may need from the command line: the trained networks.
 struct MethodContext {
   std::filesystem::path drnet_model;  // nn/ model file with an int8 section (models/drnet/)
+  // The DRNet methods' ICP refinement, when not the pipeline's defaults
+  // (pipeline/frame_registration.h), for tuning on validation seeds.
+  std::optional<std::uint32_t> refine_iterations;
+  std::optional<float> refine_distance_mm;
+  std::optional<bool> refine_grid;  // cell-grid correspondences instead of the KD-tree
 };
 
 // The default DRNet model: SPARSEFACE_DRNET_MODEL, else the one committed
@@ -51,6 +58,6 @@ std::span<const RegistrationMethodEntry> registration_methods();
 // The named methods (every method when `names` is empty), or
 // kInvalidArgument naming the unknown one and the known ones.
 Result<std::vector<std::unique_ptr<RegistrationMethod>>> make_registration_methods(
-    const std::vector<std::string>& names, const MethodContext& context = {default_drnet_model()});
+    const std::vector<std::string>& names, const MethodContext& context = {default_drnet_model(), {}, {}, {}});
 
 }  // namespace sparseface::apps

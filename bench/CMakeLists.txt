@@ -38,3 +38,11 @@ endif()
 add_executable(icp_bench icp_bench.cpp)
 target_link_libraries(icp_bench PRIVATE sparseface_synth sparseface_warnings benchmark::benchmark)
 target_compile_definitions(icp_bench PRIVATE SPARSEFACE_DEFAULT_FACEMODEL="${SPARSEFACE_DEFAULT_FACEMODEL}")
+
+# Registration per frame and per burst (pipeline/): DRNet passes, ICP
+# refinement, quality check, fusion; the budget is DESIGN.md's 1.5 ms a frame.
+add_executable(registration_bench registration_bench.cpp)
+target_link_libraries(registration_bench PRIVATE sparseface_pipeline sparseface_synth sparseface_warnings
+  benchmark::benchmark)
+target_compile_definitions(registration_bench PRIVATE SPARSEFACE_DEFAULT_FACEMODEL="${SPARSEFACE_DEFAULT_FACEMODEL}"
+  SPARSEFACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -20,12 +20,21 @@ namespace sparseface {
 
 struct RefineOptions {
   bool enabled = true;
-  // A few point-to-plane iterations from DRNet's estimate: it leaves a few
-  // degrees at most, so correspondences farther than 10 mm are wrong ones.
+  // A few point-to-plane iterations from DRNet's two passes, which leave
+  // about 1 degree and 1.5 mm. A short reach keeps only correspondences on
+  // the same patch of skin: on 200 difficult validation pairs (identities
+  // 100,000..) the refined mean error was 0.52 deg / 0.56 mm with a 20 mm
+  // reach, 0.21 / 0.27 with 5 mm, 0.14 / 0.18 with 3 mm, 0.13 / 0.17 with
+  // 2.5 mm and 0.12 / 0.15 with 2 mm; 2.5 mm keeps a margin for a worse
+  // first estimate. More iterations changed nothing (4, 8 and 20 iterations
+  // gave the same errors to 0.01 deg). The image-cell
+  // grid finds the correspondences (the start is close), about 3x cheaper
+  // than the KD-tree per iteration with the same errors.
   IcpOptions icp = [] {
     IcpOptions o;
-    o.criteria.max_correspondence_distance_mm = 10.0f;
-    o.criteria.max_iterations = 8;
+    o.criteria.max_correspondence_distance_mm = 2.5f;
+    o.criteria.max_iterations = 4;
+    o.search = CorrespondenceSearch::kProjectiveGrid;
     o.criteria.relative_fitness = 1e-4;
     o.criteria.relative_rmse = 1e-4;
     o.kernel = RobustKernel::tukey(6.0);
