@@ -1,13 +1,19 @@
 #include "apps/cmd_demo.h"
 
+#include <chrono>
+#include <cstdio>
 #include <iostream>
+#include <optional>
 #include <memory>
 
 #include "apps/options.h"
 #include "apps/previews.h"
+#include "apps/registration_methods.h"
 #include "geometry/frame_points.h"
 #include "io/dataset_file.h"
 #include "io/ply.h"
+#include "pipeline/burst_registration.h"
+#include "pipeline/nn_pose_network.h"
 #include "synth/recognition_sets.h"
 #include "synth/registration_sets.h"
 
@@ -21,6 +27,7 @@ struct DemoArgs {
   std::string out = "out/demo";
   std::uint64_t first_identity = 0;
   std::uint32_t identities = 3;
+  std::string drnet_model = default_drnet_model().string();
 };
 
 // One colour per frame of a sequence.
@@ -65,6 +72,14 @@ int run_demo(const DemoArgs& a) {
   std::cout << "sparseface demo: " << a.identities << " synthetic identities from the ICT face model, written to "
             << a.out << "/\n";
   Writer w(a.out);
+  std::optional<BurstRegistration> burst;
+  if (auto net = open_pose_network(a.drnet_model, NetworkPrecision::kInt8); net) {
+    auto b = BurstRegistration::create(std::move(net).value());
+    if (b) burst.emplace(std::move(b).value());
+  } else {
+    std::cout << "(no DRNet model at " << a.drnet_model << ": " << net.error().message
+              << "; skipping the registered burst)\n";
+  }
   for (std::uint64_t s = a.first_identity; s < a.first_identity + a.identities; ++s) {
     const std::string id = "identity_" + std::to_string(s);
     std::cout << id << " (identity seed " << s << "):\n";
@@ -101,6 +116,34 @@ int run_demo(const DemoArgs& a) {
            [&](const auto& p) { return write_ply(p, captured, colors); });
     w.file(id + "_sequence_registered.ply", "the same frames moved to the reference pose by their ground truth",
            [&](const auto& p) { return write_ply(p, registered, colors); });
+    if (burst) {
+      // The pipeline's own registration (int8 DRNet, two passes, ICP
+      // refinement, quality check), fusion and denoising of the same burst.
+      FusedCloud fused;
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto r = burst->run(sequence->frames, fused);
+      const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      if (!r) {
+        std::cerr << "sparseface demo: registration: " << r.error().message << "\n";
+        return kExitFailure;
+      }
+      std::printf("  DRNet burst registration (%.1f ms): %s, %u of %zu frames trusted\n", ms, to_string(r->verdict),
+                  r->trusted, sequence->frames.size() - 1);
+      for (std::size_t k = 1; k < sequence->frames.size(); ++k) {
+        const RigidTransform truth = to_reference * sequence->poses[k].transform().inverse();
+        const FrameRegistrationResult& f = r->registration[k];
+        std::printf("    frame %zu: error %.2f deg, %.2f mm at the nose tip; quality %.2f%s\n", k,
+                    angle_between(truth.rotation, f.transform.rotation) * 180.0 / 3.14159265358979323846,
+                    (truth.apply(kPosePivot) - f.transform.apply(kPosePivot)).norm(), f.quality.score,
+                    f.quality.trusted ? "" : " (not trusted)");
+      }
+      std::vector<Rgb8> fused_colors;
+      for (std::uint8_t k : fused.frame) fused_colors.push_back(frame_color(k));
+      w.file(id + "_sequence_drnet_fused.ply",
+             "the burst registered by DRNet, fused and denoised (" + std::to_string(fused.points.size()) +
+                 " points, " + std::to_string(fused.denoised) + " depths replaced)",
+             [&](const auto& p) { return write_ply(p, fused.points, fused_colors); });
+    }
 
     const Eigen::Vector3f center = PointCloud{frame_points(reference)}.centroid().cast<float>();
     const MapGeometry geometry = a.maps.geometry(center);
@@ -148,6 +191,7 @@ void add_demo_command(CLI::App& app, int& exit_code) {
   args->maps.add(*demo);
   demo->add_option("-o,--out", args->out, "Output directory")->capture_default_str();
   demo->add_option("--first-identity", args->first_identity, "First identity seed")->capture_default_str();
+  demo->add_option("--drnet-model", args->drnet_model, "DRNet model for the registered burst")->capture_default_str();
   demo->add_option("--identities", args->identities, "How many identities")->capture_default_str()->check(
       CLI::Range(1u, 100u));
   demo->callback([args, &exit_code] { exit_code = run_demo(*args); });

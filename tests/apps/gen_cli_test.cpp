@@ -101,7 +101,8 @@ TEST(DemoCli, WritesWhatItSays) {
   const CommandRun r = run("demo --identities 1 -o " + dir.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   for (const char* name : {"identity_0_dense.ply", "identity_0_frame0.ply", "identity_0_sequence.ply",
-                           "identity_0_frame0_coordinates.png", "identity_0_sequence.sfd"}) {
+                           "identity_0_frame0_coordinates.png", "identity_0_sequence.sfd",
+                           "identity_0_sequence_drnet_fused.ply"}) {
     EXPECT_TRUE(fs::exists(dir / name)) << name;
     EXPECT_NE(r.output.find(name), std::string::npos) << name;
   }
