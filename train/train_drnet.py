@@ -12,7 +12,7 @@ on the axis-angle vector in radians, or the L1 norm of the quaternion
 difference, each scaled by the same alpha schedule).
 
 The schedule is set in wall-clock time (--hours) because this machine's speed
-varies: the learning rate follows a cosine from --lr to 1% of it over the
+varies (or in steps, --steps, for runs that must match each other): the learning rate follows a cosine from --lr to 1% of it over the
 budget. Validation (--val, validation seeds only) runs every --val-every
 steps; the checkpoint with the lowest validation score (mean rotation error in
 degrees + mean translation error in mm over all validation samples) is kept
@@ -121,6 +121,8 @@ def main():
     ap.add_argument("--alpha-end", type=float, default=10000.0)
     ap.add_argument("--alpha-switch", type=float, default=1e-4, help="raise alpha once mean ||dq||^2 is below this")
     ap.add_argument("--hours", type=float, default=1.5, help="wall-clock training budget")
+    ap.add_argument("--steps", type=int, default=0,
+                    help="a budget in steps instead of time (the same schedule for runs that share a machine)")
     ap.add_argument("--val-every", type=int, default=500)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--seed", type=int, default=0)
@@ -164,12 +166,13 @@ def main():
         random.shuffle(order)
         for s, i in order:
             elapsed = time.time() - t0
-            if elapsed >= budget:
+            progress = state["step"] / args.steps if args.steps else elapsed / budget
+            if progress >= 1.0:
                 break
             perm = torch.randint(0, train[s][1].shape[0], (args.batch,))
             maps, truth = train[s][1][perm].float(), train[s][2][perm]
             for g in opt.param_groups:
-                g["lr"] = args.lr * (0.01 + 0.99 * 0.5 * (1 + math.cos(math.pi * elapsed / budget)))
+                g["lr"] = args.lr * (0.01 + 0.99 * 0.5 * (1 + math.cos(math.pi * progress)))
             t_term, r_term, sq = loss_terms(model(maps), truth, args.loss)
             loss = (t_term + state["alpha"] * r_term).mean()
             opt.zero_grad(set_to_none=True)
@@ -185,7 +188,7 @@ def main():
                 tm, rm = np.mean(losses, axis=0)
                 rate = 50 * args.batch / (time.time() - tick)
                 tick, losses = time.time(), []
-                print(f"step {state['step']}  {elapsed / 60:.1f}/{budget / 60:.0f} min  t {tm:.2f} mm  "
+                print(f"step {state['step']}  {elapsed / 60:.1f} min ({100 * progress:.0f}%)  t {tm:.2f} mm  "
                       f"q {rm:.4f}  alpha {state['alpha']:.0f}  {rate:.0f} samples/s  "
                       f"{sum(t[1].shape[0] for t in train)} samples", file=sys.stderr, flush=True)
             if state["step"] % args.val_every == 0:
@@ -203,7 +206,7 @@ def main():
                     torch.save(ck, os.path.join(args.out, "best.pt"))
             if fresh_ready(args.data, loaded) and random.random() < 0.002:
                 break  # pick up new shards soon after they appear
-        if time.time() - t0 >= budget:
+        if (state["step"] >= args.steps) if args.steps else (time.time() - t0 >= budget):
             break
     state["elapsed"] = time.time() - t0
     report = validate(model, val)
