@@ -10,22 +10,13 @@
 
 #include "geometry/frame_points.h"
 #include "geometry/icp.h"
+#include "bench/bench_face_model.h"
 #include "synth/registration_sets.h"
 
 namespace sparseface {
 namespace {
 
-const FaceModel& model() {
-  static const FaceModel m = [] {
-    auto loaded = load_face_model(resolve_facemodel_dir(std::nullopt));
-    if (!loaded) {
-      std::cerr << loaded.error().message << "\n";
-      std::exit(1);
-    }
-    return std::move(loaded).value();
-  }();
-  return m;
-}
+const FaceModel& model() { return bench_face_model(); }
 
 // 16 validation pairs (standard construction), made once; benchmarks cycle through them.
 const std::vector<PairRecord>& pairs() {

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <vector>
 
+#include "bench/bench_face_model.h"
 #include "pipeline/burst_registration.h"
 #include "pipeline/frame_registration.h"
 #include "pipeline/nn_pose_network.h"
@@ -22,14 +23,7 @@ std::filesystem::path model_path() {
   return std::filesystem::path(SPARSEFACE_SOURCE_DIR) / "models/drnet/drnet.sfnn";
 }
 
-const FaceModel& face_model() {
-  static const FaceModel model = [] {
-    auto m = load_face_model(resolve_facemodel_dir(std::filesystem::path(SPARSEFACE_DEFAULT_FACEMODEL)));
-    if (!m) std::abort();
-    return std::move(m).value();
-  }();
-  return model;
-}
+const FaceModel& face_model() { return bench_face_model(); }
 
 const std::vector<PairRecord>& pairs() {
   static const std::vector<PairRecord> p = [] {

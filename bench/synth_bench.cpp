@@ -7,22 +7,13 @@
 
 #include "geometry/coordinate_map.h"
 #include "geometry/frame_points.h"
+#include "bench/bench_face_model.h"
 #include "synth/registration_sets.h"
 
 namespace sparseface {
 namespace {
 
-const FaceModel& model() {
-  static const FaceModel m = [] {
-    auto loaded = load_face_model(resolve_facemodel_dir(std::nullopt));
-    if (!loaded) {
-      std::cerr << loaded.error().message << "\n";
-      std::exit(1);
-    }
-    return std::move(loaded).value();
-  }();
-  return m;
-}
+const FaceModel& model() { return bench_face_model(); }
 
 // Identity seeds cycle over validation identities so that no single face is favoured.
 std::uint64_t seed(std::int64_t i) { return 100'000 + static_cast<std::uint64_t>(i % 64); }

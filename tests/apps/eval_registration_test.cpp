@@ -2,6 +2,8 @@
 // answers are known, and the command's output, JSON, PNG and exit codes.
 #include <gtest/gtest.h>
 
+#include "common/run_command.h"
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -17,25 +19,14 @@
 namespace sparseface {
 namespace {
 
+using testing::CommandRun;
+CommandRun run_stdout(const std::string& args) {
+  return testing::run_sparseface(args, testing::Streams::kStdoutOnly);
+}
+
 namespace fs = std::filesystem;
 using apps::RegistrationMethod;
 
-struct CommandRun {
-  int exit_code;
-  std::string out;  // stdout only (progress goes to stderr)
-};
-
-CommandRun run_stdout(const std::string& args) {
-  const std::string command = std::string(SPARSEFACE_EXE) + " " + args + " 2>/dev/null";
-  CommandRun r{-1, {}};
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return r;
-  char buffer[4096];
-  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) r.out += buffer;
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
 
 // Always answers the same transform (the identity: "no motion").
 class FixedMethod final : public RegistrationMethod {
@@ -119,8 +110,8 @@ TEST(EvalRegistration, IcpRefinementImprovesAPointToPointStart) {
 
 TEST(EvalRegistrationCli, JsonHasEveryMethodAndIcpPlaneIsAccurate) {
   const CommandRun r = run_stdout("eval registration --set standard --pairs 3 --methods icp-plane,icp-point --json -q");
-  ASSERT_EQ(r.exit_code, 0) << r.out;
-  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto j = nlohmann::json::parse(r.output);
   EXPECT_EQ(j["set"], "standard");
   EXPECT_EQ(j["pairs"], 3);
   ASSERT_EQ(j["methods"].size(), 2u);
@@ -135,9 +126,9 @@ TEST(EvalRegistrationCli, TableAndPng) {
   fs::remove_all(dir);
   const CommandRun r =
       run_stdout("eval registration --set difficult --pairs 2 --first-pair 5 --methods icp-plane -q --png " + dir.string());
-  ASSERT_EQ(r.exit_code, 0) << r.out;
-  EXPECT_NE(r.out.find("difficult set, 2 pairs (identities 1010005..1010006)"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("icp-plane"), std::string::npos);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("difficult set, 2 pairs (identities 1010005..1010006)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("icp-plane"), std::string::npos);
   const fs::path png = dir / "registration_difficult_cdf.png";
   ASSERT_TRUE(fs::exists(png));
   std::ifstream f(png, std::ios::binary);
@@ -152,7 +143,7 @@ TEST(EvalRegistrationCli, BadOptionsAreRefused) {
   EXPECT_EQ(run_stdout("eval registration --pairs 1 --facemodel /nonexistent/model -q").exit_code, 3);
   const CommandRun list = run_stdout("eval registration --list-methods");
   EXPECT_EQ(list.exit_code, 0);
-  EXPECT_NE(list.out.find("icp-plane"), std::string::npos);
+  EXPECT_NE(list.output.find("icp-plane"), std::string::npos);
 }
 
 }  // namespace

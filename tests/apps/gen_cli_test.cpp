@@ -2,6 +2,8 @@
 // and thread counts, and bad input gives a clear message and a usable exit code.
 #include <gtest/gtest.h>
 
+#include "common/run_command.h"
+
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -14,24 +16,11 @@
 namespace sparseface {
 namespace {
 
+using testing::CommandRun;
+CommandRun run(const std::string& args) { return testing::run_sparseface(args); }
+
 namespace fs = std::filesystem;
 
-struct CommandRun {
-  int exit_code;
-  std::string output;  // stdout and stderr
-};
-
-CommandRun run(const std::string& args) {
-  const std::string command = std::string(SPARSEFACE_EXE) + " " + args + " 2>&1";
-  CommandRun r{-1, {}};
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return r;
-  char buffer[4096];
-  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) r.output += buffer;
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
 
 std::string slurp(const fs::path& p) {
   std::ifstream f(p, std::ios::binary);

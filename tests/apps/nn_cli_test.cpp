@@ -2,6 +2,8 @@
 // its int8 section out and a per-layer report; bad input gives exit code 1
 // with the file named, a bad command line 2.
 #include <gtest/gtest.h>
+
+#include "common/run_command.h"
 #include <sys/wait.h>
 
 #include <cstdio>
@@ -17,24 +19,13 @@
 namespace sparseface {
 namespace {
 
+using testing::CommandRun;
+CommandRun run_exe(const std::string& args, bool with_stderr = true) {
+  return testing::run_sparseface(args, with_stderr ? testing::Streams::kStdoutAndStderr : testing::Streams::kStdoutOnly);
+}
+
 namespace fs = std::filesystem;
 
-struct CommandRun {
-  int exit_code;
-  std::string output;
-};
-
-CommandRun run_exe(const std::string& args, bool with_stderr = true) {
-  const std::string command = std::string(SPARSEFACE_EXE) + " " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
-  CommandRun r{-1, {}};
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return r;
-  char buffer[4096];
-  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) r.output += buffer;
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
 
 // The hand-made graph of every layer kind with its windowed average pool
 // made a max pool (windowed average pooling has no int8 kernel).

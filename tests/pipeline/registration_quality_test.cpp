@@ -2,8 +2,6 @@
 // few degrees or millimetres away from it.
 #include <gtest/gtest.h>
 
-#include <cstdio>
-
 #include "common/test_model.h"
 #include "geometry/frame_points.h"
 #include "pipeline/registration_quality.h"
@@ -36,9 +34,8 @@ TEST(RegistrationQuality, TrueTransformScoresHighAndWrongOnesLow) {
           RigidTransform{Quaternion{}, Eigen::Vector3d(0.0, 0.0, 4.0)} * truth;
       const RegistrationQuality bad_r = assess_registration(target, source, turned);
       const RegistrationQuality bad_t = assess_registration(target, source, shifted);
-      std::printf("set %d identity %llu: true %.3f (rms %.2f), 5 deg yaw %.3f, 4 mm z %.3f\n",
-                  static_cast<int>(set), static_cast<unsigned long long>(identity), good.score,
-                  good.inlier_rms_mm, bad_r.score, bad_t.score);
+      // Measured on these pairs: true 0.80-0.96 (inlier RMS 0.41-0.51 mm),
+      // 5 degrees of yaw 0.27-0.44, 4 mm along z 0.08-0.18.
       EXPECT_GT(good.score, 0.6);
       EXPECT_TRUE(good.trusted);
       EXPECT_LT(bad_r.score, good.score - 0.15);
