@@ -18,6 +18,7 @@
 
 #include <Eigen/Core>
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "common/result.h"
@@ -51,6 +52,9 @@ class DrnetRegistration {
   Result<DrnetEstimate> register_source(const SparseFrame& source);
 
   const Eigen::Vector3d& target_centroid() const { return centroid_; }
+  // The last source's points as register_source read them (for the ICP
+  // refinement and the quality check, so the frame is copied once).
+  std::span<const Eigen::Vector3f> source_points() const { return source_points_; }
   const DrnetOptions& options() const { return options_; }
 
  private:

@@ -1,13 +1,9 @@
 #include "pipeline/frame_registration.h"
 
-#include "geometry/frame_points.h"
-
 namespace sparseface {
 
 FrameRegistration::FrameRegistration(DrnetRegistration drnet, FrameRegistrationOptions options)
-    : drnet_(std::move(drnet)), options_(options) {
-  points_.reserve(kSparseFrameCapacity);
-}
+    : drnet_(std::move(drnet)), options_(options) {}
 
 Result<FrameRegistration> FrameRegistration::create(std::unique_ptr<PoseNetwork> network,
                                                     FrameRegistrationOptions options) {
@@ -28,10 +24,9 @@ Result<FrameRegistrationResult> FrameRegistration::register_frame(const SparseFr
   if (!estimate) return estimate.error();
   r.drnet = *estimate;
   r.transform = estimate->transform;
-  frame_points(frame, points_);
+  const std::span<const Eigen::Vector3f> points = drnet_.source_points();
   if (options_.refine.enabled) {
-    auto icp = aligner_.align(std::span<const Eigen::Vector3f>(points_), target_, estimator_, options_.refine.icp,
-                              r.transform);
+    auto icp = aligner_.align(points, target_, estimator_, options_.refine.icp, r.transform);
     // ICP that finds nothing to hold on to keeps DRNet's answer; the quality
     // check below judges whichever transform is kept.
     if (icp) {
@@ -40,7 +35,7 @@ Result<FrameRegistrationResult> FrameRegistration::register_frame(const SparseFr
       r.transform = icp->transform;
     }
   }
-  r.quality = assess_registration(target_, points_, r.transform, options_.quality);
+  r.quality = assess_registration(target_, points, r.transform, options_.quality);
   return r;
 }
 

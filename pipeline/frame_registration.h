@@ -75,7 +75,6 @@ class FrameRegistration {
   IcpTarget target_;
   IcpAligner aligner_;
   PointToPlaneEstimator estimator_;
-  std::vector<Eigen::Vector3f> points_;
 };
 
 }  // namespace sparseface
