@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numeric>
 
+#include "capture/decode/local_surface_fit.h"
+
 namespace sparseface {
 
 SpeckleDecoder::SpeckleDecoder(ReferencePattern reference, const SpeckleDecoderOptions& options)
@@ -72,7 +74,12 @@ SpeckleDecoder::SpeckleDecoder(ReferencePattern reference, const SpeckleDecoderO
   bin_width_ = std::max(1.0f, (max_disparity_ - min_disparity_) / static_cast<float>(kBins - 3));
   tiles_x_ = (width + kTile - 1) / kTile;
   tiles_y_ = (height + kTile - 1) / kTile;
-  refine_tiles_ = static_cast<std::uint32_t>(std::clamp(std::ceil(2.0f * options_.refine_radius_px / kTile), 1.0f, 4.0f));
+  // The refinement's neighbours: the tiles within its taper radius (3 x 3 at
+  // 6 px). Farther ones would weigh little and cost most of the refinement's
+  // time (a quadratic's 28 products each), and at 500 mm they let 3x more of
+  // the bias of a curved surface through (measured: 0.42% outliers with 5 x 5
+  // tiles against 0.17% with 3 x 3, at max_sigma_z_mm 2).
+  refine_tiles_ = static_cast<std::uint32_t>(std::clamp(std::ceil(options_.refine_radius_px / kTile), 1.0f, 4.0f));
   const std::size_t tiles = static_cast<std::size_t>(tiles_x_ + 2) * (tiles_y_ + 2);
 
   // Scratch.
@@ -96,6 +103,7 @@ SpeckleDecoder::SpeckleDecoder(ReferencePattern reference, const SpeckleDecoderO
   final_.resize(kMaxDots);
   agree_.resize(kMaxDots);
   voters_.resize(kMaxDots);
+  outcome_.resize(kMaxDots);
   owner_.resize(std::max<std::size_t>(n_ref, 1));
 }
 
@@ -289,11 +297,13 @@ Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStat
   }
   for (std::size_t i = 0; i < n; ++i) {
     final_[i] = -1;
+    outcome_[i] = DotOutcome::kInconsistent;
     agree_[i] = 0;
     voters_[i] = 0;
     const std::uint32_t c0 = cand_begin_[i], c1 = cand_begin_[i + 1];
     if (c0 == c1) {
       ++st.out_of_range;
+      outcome_[i] = DotOutcome::kOutOfRange;
       continue;
     }
     const std::uint32_t t = tile_[i];
@@ -326,8 +336,10 @@ Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStat
       voters_[i] = static_cast<std::uint16_t>(std::min<std::uint32_t>(voters, 0xffffu));
     } else if (enough) {
       ++st.ambiguous;
+      outcome_[i] = DotOutcome::kAmbiguous;
     } else {
       ++st.inconsistent;
+      outcome_[i] = DotOutcome::kInconsistent;
     }
   }
   // Leave the histograms empty for the next frame (touched bins only).
@@ -350,33 +362,21 @@ Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStat
       final_[static_cast<std::size_t>(o)] = -1;
       owner_[j] = static_cast<std::int32_t>(i);
       ++st.ambiguous;
+      outcome_[static_cast<std::size_t>(o)] = DotOutcome::kAmbiguous;
     } else {
       final_[i] = -1;
       ++st.ambiguous;
+      outcome_[i] = DotOutcome::kAmbiguous;
     }
   }
 
-  // 5. Precision and refinement. A dot's disparity variance is its
-  // centroid's (c / SNR)^2 plus the reference's; where the depth that gives is
-  // worse than refine_sigma_z_mm, the disparity is fused (inverse variance)
-  // with a weighted plane fitted to the decoded neighbours in the 5 x 5 tiles
-  // around it that agree within 2 bins (the plane's variance inflated by its
-  // residual chi^2, so that curvature is not mistaken for noise; a dot more
-  // than 3 sigma from its plane keeps its own value). Points whose depth
-  // sigma stays above max_sigma_z_mm are not output (counted inconsistent).
-  const float ref_var = options_.reference_sigma_px * options_.reference_sigma_px;
-  const float inv_fb = inv_fb_;
+  // Counting sort of the decoded dots by tile (tile_count_ is then each
+  // tile's start): the neighbour lists of steps 4b and 5.
   std::uint32_t* const tile_count = tile_count_.data();
   std::uint32_t* const tile_items = tile_items_.data();
   for (std::size_t i = 0; i < n; ++i) {
-    if (final_[i] < 0) continue;
-    const auto c = static_cast<std::size_t>(final_[i]);
-    disp_[i] = cand_disp_[c];
-    const float snr = dots[i].noise > 0.0f ? std::max(dots[i].amplitude / dots[i].noise, 1.0f) : 1e3f;
-    var_[i] = (c_noise / snr) * (c_noise / snr) + ref_var;
-    ++tile_count[tile_[i] + 1];
+    if (final_[i] >= 0) ++tile_count[tile_[i] + 1];
   }
-  // Counting sort of the decoded dots by tile (tile_count_ is then each tile's start).
   const std::size_t n_tiles = static_cast<std::size_t>(tiles_x_ + 2) * (tiles_y_ + 2);
   std::partial_sum(tile_count, tile_count + n_tiles + 1, tile_count);
   for (std::size_t i = 0; i < n; ++i) {
@@ -384,6 +384,74 @@ Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStat
   }
   for (std::size_t t = n_tiles; t > 0; --t) tile_count[t] = tile_count[t - 1];
   tile_count[0] = 0;
+
+  // 4b. Growth at the edges of the decoded surface: a dot at the face's
+  // silhouette or beside a depth step has too few voters on its side for
+  // step 4 (about 7 a frame at 250 mm, most of the bright dots missed there).
+  // It takes the candidate that min_grow decoded neighbours in the 3 x 3
+  // tiles agree with, closely (grow_tolerance_px plus grow_slope per px of
+  // distance: a surface's disparity changes by about 1 px over 12 px where it
+  // is turned 45 degrees at 300 mm), when no other candidate of it has any
+  // such neighbour and its reference dot is free. One pass: grown dots do not
+  // seed further growth, so nothing spreads far from what step 4 decoded.
+  if (options_.min_grow > 0) {
+    const float tol0 = options_.grow_tolerance_px, slope = options_.grow_slope;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (final_[i] >= 0 || outcome_[i] != DotOutcome::kInconsistent) continue;
+      const std::uint32_t c0 = cand_begin_[i], c1 = cand_begin_[i + 1];
+      const std::uint32_t t0 = tile_[i];
+      std::int32_t best = -1;
+      std::uint32_t best_agree = 0, others = 0, neighbours = 0;
+      for (std::uint32_t c = c0; c < c1; ++c) {
+        const bool free = owner_[cand_ref_[c]] < 0;
+        const float dc = cand_disp_[c];
+        std::uint32_t agree = 0;
+        neighbours = 0;
+        for (std::int32_t r = -1; r <= 1; ++r) {
+          const std::size_t row = static_cast<std::size_t>(static_cast<std::int64_t>(t0) + r * static_cast<std::int64_t>(stride));
+          for (std::uint32_t q = tile_count[row - 1]; q < tile_count[row + 2]; ++q) {
+            const std::uint32_t k = tile_items[q];
+            const float du = dots[k].u - dots[i].u, dv = dots[k].v - dots[i].v;
+            const float tol = tol0 + slope * std::sqrt(du * du + dv * dv);
+            agree += std::fabs(cand_disp_[static_cast<std::size_t>(final_[k])] - dc) <= tol ? 1u : 0u;
+            ++neighbours;
+          }
+        }
+        if (agree == 0) continue;
+        if (free && agree > best_agree && best < 0) {
+          best = static_cast<std::int32_t>(c);
+          best_agree = agree;
+        } else {
+          ++others;  // a second candidate with support (or the first one's reference dot is taken): ambiguous
+        }
+      }
+      if (best < 0 || others > 0 || best_agree < options_.min_grow) continue;
+      final_[i] = best;
+      owner_[cand_ref_[static_cast<std::size_t>(best)]] = static_cast<std::int32_t>(i);
+      agree_[i] = static_cast<std::uint16_t>(best_agree);
+      voters_[i] = static_cast<std::uint16_t>(std::min<std::uint32_t>(neighbours, 0xffffu));
+      --st.inconsistent;
+      ++st.grown;
+    }
+  }
+
+  // 5. Precision and refinement. A dot's disparity variance is its
+  // centroid's (c / SNR)^2 plus the reference's; where the depth that gives is
+  // worse than refine_sigma_z_mm, the disparity is fused (inverse variance)
+  // with a weighted quadratic fitted to the decoded neighbours in the 5 x 5
+  // tiles around it that agree within 2 bins (capture/decode/local_surface_fit.h;
+  // its variance inflated by its residual chi^2; a dot more than 3 sigma from
+  // the surface keeps its own value). Points whose depth sigma stays above
+  // max_sigma_z_mm are not output (counted inconsistent, outcome uncertain).
+  const float ref_var = options_.reference_sigma_px * options_.reference_sigma_px;
+  const float inv_fb = inv_fb_;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (final_[i] < 0) continue;
+    const auto c = static_cast<std::size_t>(final_[i]);
+    disp_[i] = cand_disp_[c];
+    const float snr = dots[i].noise > 0.0f ? std::max(dots[i].amplitude / dots[i].noise, 1.0f) : 1e3f;
+    var_[i] = (c_noise / snr) * (c_noise / snr) + ref_var;
+  }
   const float refine_var_z = options_.refine_sigma_z_mm * options_.refine_sigma_z_mm;
   const float max_var_z = options_.max_sigma_z_mm * options_.max_sigma_z_mm;
   const float agree_px = 2.0f * bin_width_;
@@ -397,9 +465,7 @@ Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStat
     const float dz_dd = inv_fb / (inv_z * inv_z);
     if (var_[i] * dz_dd * dz_dd <= refine_var_z) continue;
     const float u = dots[i].u, v = dots[i].v, d = disp_[i];
-    // Weighted normal equations of d = a + b du + c dv.
-    float s0 = 0, su = 0, sv = 0, suu = 0, suv = 0, svv = 0, sd = 0, sud = 0, svd = 0, sdd = 0;
-    std::uint32_t m = 0;
+    LocalSurfaceFit fit(options_.refine_radius_px);
     const std::uint32_t t0 = tile_[i];
     const std::uint32_t tx = t0 % stride, ty0 = t0 / stride;
     const std::uint32_t reach = refine_tiles_;
@@ -410,42 +476,19 @@ Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStat
       const std::uint32_t q0 = tile_count[ty * stride + tx_lo], q1 = tile_count[ty * stride + tx_hi + 1];
       for (std::uint32_t q = q0; q < q1; ++q) {
         const std::uint32_t k = tile_items[q];
-        const float dk = disp_[k];
-        const float du = dots[k].u - u, dv = dots[k].v - v, dd = dk - d;
-        // Inverse variance, tapered with distance (a curved surface bends away from the plane).
+        const float du = dots[k].u - u, dv = dots[k].v - v, dd = disp_[k] - d;
+        if (k == i || !(std::fabs(dd) <= agree_px)) continue;
+        // Inverse variance, tapered with distance (the quadratic is a local model).
         const float taper = 1.0f / (1.0f + (du * du + dv * dv) * inv_taper2);
-        const float w = (k != i && std::fabs(dd) <= agree_px) ? taper / var_[k] : 0.0f;
-        s0 += w;
-        su += w * du;
-        sv += w * dv;
-        suu += w * du * du;
-        suv += w * du * dv;
-        svv += w * dv * dv;
-        sd += w * dd;
-        sud += w * du * dd;
-        svd += w * dv * dd;
-        sdd += w * dd * dd;
-        m += w > 0.0f ? 1u : 0u;
+        fit.add(du, dv, dd, var_[k], taper);
       }
     }
-    if (m < 4) continue;
-    // Inverse of the 3 x 3 normal matrix (symmetric), by cofactors.
-    const float c00 = suu * svv - suv * suv, c01 = suv * sv - su * svv, c02 = su * suv - suu * sv;
-    const float det = s0 * c00 + su * c01 + sv * c02;
-    if (!(det > 1e-12f * s0 * suu * svv)) continue;
-    const float inv_det = 1.0f / det;
-    const float c11 = s0 * svv - sv * sv, c12 = sv * su - s0 * suv, c22 = s0 * suu - su * su;
-    // Plane coefficients (relative to dot i's disparity), its intercept is the prediction.
-    const float a = (c00 * sd + c01 * sud + c02 * svd) * inv_det;
-    const float b = (c01 * sd + c11 * sud + c12 * svd) * inv_det;
-    const float cc = (c02 * sd + c12 * sud + c22 * svd) * inv_det;
-    const float pred_var0 = c00 * inv_det;
-    // Weighted residual chi^2 of the neighbours around the plane.
-    const float chi2 = sdd - a * sd - b * sud - cc * svd;
-    const float dof = static_cast<float>(m - 3);
-    const float pred_var = pred_var0 * std::max(1.0f, chi2 / dof);
+    const LocalSurfaceFit::Prediction prediction = fit.predict();
+    if (!prediction.ok) continue;
+    const float a = prediction.value;  // the surface's offset from d at the dot
+    const float pred_var = prediction.variance;
     const float own = var_[i];
-    if (a * a > 9.0f * (own + pred_var)) continue;  // a is the offset of the plane from d
+    if (a * a > 9.0f * (own + pred_var)) continue;  // a is the offset of the surface from d
     const float wsum = 1.0f / own + 1.0f / pred_var;
     refined_[i] = d + (a / pred_var) / wsum;
     refined_var_[i] = 1.0f / wsum;
@@ -453,6 +496,7 @@ Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStat
 
   // 6. Points.
   const float full_votes = options_.full_confidence_votes;
+  const float max_own_var_z = options_.max_own_sigma_z_mm * options_.max_own_sigma_z_mm;
   std::uint32_t count = 0;
   for (std::size_t i = 0; i < n; ++i) {
     if (final_[i] < 0) continue;
@@ -462,12 +506,15 @@ Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStat
     const float z = 1.0f / inv_z;
     if (!(z >= min_depth_ * 0.999f && z <= max_depth_ * 1.001f)) {
       ++st.out_of_range;
+      outcome_[i] = DotOutcome::kOutOfRange;
       continue;
     }
     const float dz_dd = z * z * inv_fb;
     const float var_z = refined_var_[i] * dz_dd * dz_dd;
-    if (var_z > max_var_z || count >= kSparseFrameCapacity) {
+    const float own_var_z = var_[i] * dz_dd * dz_dd;
+    if (var_z > max_var_z || own_var_z > max_own_var_z || count >= kSparseFrameCapacity) {
       ++st.inconsistent;  // too uncertain (or no room): counted, not decoded
+      outcome_[i] = DotOutcome::kUncertain;
       continue;
     }
     out.xyz[count][0] = (dots[i].u - cx_) / f_ * z;
@@ -480,6 +527,7 @@ Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStat
     const float precision = std::clamp(1.0f - std::sqrt(var_z / max_var_z), 0.0f, 1.0f);
     const float conf = 255.0f * vote_factor * share * (0.25f + 0.75f * precision);
     out.confidence[count] = static_cast<std::uint8_t>(std::clamp(conf + 0.5f, 1.0f, 255.0f));
+    outcome_[i] = DotOutcome::kDecoded;
     ++count;
   }
   std::fill(tile_count, tile_count + n_tiles + 1, 0u);

@@ -14,12 +14,20 @@ namespace {
 
 constexpr double kReferenceDistance = 300.0;  // mm: peak_electrons_300mm is the signal there
 
-// A point-like spot on a Lambertian surface: 1/d^2 from the projector,
-// 1/d^2 back to the camera, and the cosine of the incidence; `gain` is the
-// signal of a frontal spot at 300 mm from both.
-double dot_signal(double gain, double cos_incidence, double projector_distance, double camera_distance) {
-  const double rp = kReferenceDistance / projector_distance, rc = kReferenceDistance / camera_distance;
-  return gain * cos_incidence * rp * rp * rc * rc;
+// A DoE dot is a narrow beam of fixed power: however far the surface, the
+// whole beam lands on it (the spot grows with distance, its irradiance falls,
+// its power does not), so nothing is lost on the way out. A Lambertian surface
+// sends that power back as cos(emission) / pi per steradian, and the camera's
+// aperture takes a solid angle ~ 1/d^2 of it: the extended-target range
+// equation, signal ~ cos / d_camera^2. The emission and incidence angles
+// differ by at most the baseline's parallax (~5 degrees at 300 mm), so the
+// cosine of the incidence stands for both. `gain` is the signal of a frontal
+// spot at 300 mm. (An earlier version also divided by d_projector^2, as for a
+// point source lighting a surface; that is the flood illuminator's law, not a
+// dot projector's, and made dots at 500 mm 2.8x too dim.)
+double dot_signal(double gain, double cos_incidence, double camera_distance) {
+  const double rc = kReferenceDistance / camera_distance;
+  return gain * cos_incidence * rc * rc;
 }
 constexpr double kOcclusionTolerance = 0.5;   // mm: the camera's first hit may be this much nearer than P
 constexpr int kSpotRadius = 3;                // 7 x 7 pixel footprint
@@ -116,7 +124,7 @@ Status StructuredLightSimulator::render(const RenderMesh& scene, ProtocolRng& rn
     if (blocker && blocker->distance < camera_distance - kOcclusionTolerance) continue;
 
     dot.visible = true;
-    dot.signal_electrons = static_cast<float>(dot_signal(gain, cos_incidence, hit->distance, camera_distance));
+    dot.signal_electrons = static_cast<float>(dot_signal(gain, cos_incidence, camera_distance));
   }
 
   expose(dots, pixels, rng, out);
@@ -152,7 +160,7 @@ Status StructuredLightSimulator::render_plane(double distance_mm, ProtocolRng& r
     dot.visible = true;
     const double projector_distance = z * std::sqrt(d.x() * d.x() + d.y() * d.y() + 1.0);
     const double cos_incidence = z / projector_distance;
-    dot.signal_electrons = static_cast<float>(dot_signal(gain, cos_incidence, projector_distance, p.norm()));
+    dot.signal_electrons = static_cast<float>(dot_signal(gain, cos_incidence, p.norm()));
   }
 
   expose(dots, pixels, rng, out);

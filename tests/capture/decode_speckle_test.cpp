@@ -149,8 +149,8 @@ void render(const SensorConfig& cfg, const DotPattern& pattern, const std::vecto
     if (cam_hit.surface >= 0 && cam_hit.t < p.norm() - 0.5) continue;
     if (opt.drop_fraction > 0.0 && uni(rng) < opt.drop_fraction) continue;
     const double cos_inc = n.dot(to_l) / to_l.norm();
-    const double sig = ph.peak_electrons_300mm * s.albedo * cos_inc * std::pow(300.0 / to_l.norm(), 2) *
-                       std::pow(300.0 / p.norm(), 2);
+    // A dot is a beam of fixed power: only the way back to the camera spreads (1 / d^2).
+    const double sig = ph.peak_electrons_300mm * s.albedo * cos_inc * std::pow(300.0 / p.norm(), 2);
     td = {true, u, v, p.z(), td.u_ref, sig};
     const int i0 = static_cast<int>(std::lround(u)), j0 = static_cast<int>(std::lround(v));
     double ex[8], ey[8];
@@ -506,9 +506,8 @@ TEST(DecodeSpeckle, FrontalPlanesAcrossTheRange) {
     char name[64];
     std::snprintf(name, sizeof name, "plane %.0f mm", z);
     const Decoded d = decode_scene(frontal(z), 30 + static_cast<std::uint64_t>(z), {}, name);
-    // At 500 mm a dot is ~600 electrons (SNR ~7, depth sigma ~2.5 mm): about a quarter of them stay above
-    // max_sigma_z_mm (2 mm) even refined, and are not output rather than risk outliers.
-    EXPECT_GE(d.eval.decoded_fraction(), z < 450.0 ? 0.95 : 0.7) << z;
+    // At 500 mm a dot is ~2,200 electrons (a plane of albedo 1, SNR ~25, depth sigma ~0.8 mm).
+    EXPECT_GE(d.eval.decoded_fraction(), 0.95) << z;
     EXPECT_LE(d.eval.outlier_fraction(), 0.005) << z;
     if (z <= 400.0) {
       EXPECT_LT(d.eval.median_error, 0.5) << z;
@@ -562,7 +561,12 @@ TEST(DecodeSpeckle, HotPixelsAndMissingDotsMakeNoOutliers) {
   EXPECT_GE(plane300.eval.decoded_fraction(), 0.85);
   const Decoded ball = decode_scene({sphere(Vec3(0, 0, 380.0), 80.0), frontal(650.0)[0]}, 26, opt,
                                     "sphere + wall, 200 hot pixels, 10% dots missing");
-  EXPECT_LE(ball.eval.outlier_fraction(), 0.005);
+  // The wall at 650 mm is beyond the 250-500 mm the targets are for, yet its
+  // brighter dots are decoded where their sigma is under max_sigma_z_mm (2 mm):
+  // at that limit about 1% of points are > 5 mm off by chance, and a hot pixel
+  // inside a dim spot shifts it by a few tenths of a pixel (30 mm a pixel at
+  // 650 mm). Measured: 3 of 487 points, two of them on the wall.
+  EXPECT_LE(ball.eval.outlier_fraction(), 0.01);
 }
 
 TEST(DecodeSpeckle, BadFramesAreErrorValues) {

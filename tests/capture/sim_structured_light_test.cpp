@@ -497,7 +497,7 @@ double mean_central_signal(const SimTruth& truth, const DotPattern& pattern, dou
   return n > 0 ? sum / n : 0.0;
 }
 
-TEST(SimPhotometry, SignalFallsWithTheFourthPowerOfDistance) {
+TEST(SimPhotometry, SignalFallsWithTheSquareOfDistance) {
   const SensorConfig config = noise_free();
   const StructuredLightSimulator sim(config, make_dot_pattern(config));
   auto frame = new_frame();
@@ -508,7 +508,7 @@ TEST(SimPhotometry, SignalFallsWithTheFourthPowerOfDistance) {
   const double plane_ratio = mean_central_signal(far, sim.pattern(), 0.1) / mean_central_signal(near, sim.pattern(), 0.1);
   // A frontal target at 300 mm on the axis: the configured peak signal.
   EXPECT_NEAR(mean_central_signal(near, sim.pattern(), 0.1), config.photometry.peak_electrons_300mm, 0.03 * 6000.0);
-  EXPECT_NEAR(plane_ratio, std::pow(0.6, 4), 0.02 * std::pow(0.6, 4));
+  EXPECT_NEAR(plane_ratio, std::pow(0.6, 2), 0.02 * std::pow(0.6, 2));
 
   // The face moved from 300 to 500 mm: dots around the nose tip (within
   // 15 mm of the axis through it), whose depth goes from ~300 to ~500 mm.
@@ -528,9 +528,9 @@ TEST(SimPhotometry, SignalFallsWithTheFourthPowerOfDistance) {
   ASSERT_TRUE(sim.render(face_mesh(1'000'005), rng, *frame, &face_near).ok());
   ASSERT_TRUE(sim.render(face_mesh(1'000'005, 0.0, 200.0), rng, *frame, &face_far).ok());
   const double face_ratio = nose_signal(face_far) / nose_signal(face_near);
-  std::printf("[ SimPhotometry ] mean spot signal 500 mm / 300 mm: plane %.4f, face (nose) %.4f, (300/500)^4 = %.4f\n",
-              plane_ratio, face_ratio, std::pow(0.6, 4));
-  EXPECT_NEAR(face_ratio, std::pow(0.6, 4), 0.1 * std::pow(0.6, 4));
+  std::printf("[ SimPhotometry ] mean spot signal 500 mm / 300 mm: plane %.4f, face (nose) %.4f, (300/500)^2 = %.4f\n",
+              plane_ratio, face_ratio, std::pow(0.6, 2));
+  EXPECT_NEAR(face_ratio, std::pow(0.6, 2), 0.1 * std::pow(0.6, 2));
 }
 
 TEST(SimPhotometry, SignalFollowsTheCosineOfIncidence) {
@@ -555,8 +555,8 @@ TEST(SimPhotometry, SignalFollowsTheCosineOfIncidence) {
       const Eigen::Vector3d p = d.point.cast<double>();
       const Eigen::Vector3d to_l = projector - p;
       const double cos_inc = normal.dot(to_l.normalized());
-      const double expected = ph.peak_electrons_300mm * ph.albedo * cos_inc * std::pow(300.0 / to_l.norm(), 2) *
-                              std::pow(300.0 / p.norm(), 2);
+      // The beam's power is the same at any distance: only the way back to the camera spreads.
+      const double expected = ph.peak_electrons_300mm * ph.albedo * cos_inc * std::pow(300.0 / p.norm(), 2);
       EXPECT_NEAR(d.signal_electrons, expected, 1e-4 * expected);
       if ((p - Eigen::Vector3d(0, 0, 400)).norm() < 20.0) {
         sum += double{d.signal_electrons};
