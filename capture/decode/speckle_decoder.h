@@ -85,11 +85,12 @@ struct SpeckleDecoderOptions {
   float grow_slope = 0.08f;             // ... plus this per px of their distance
   float refine_sigma_z_mm = 0.6f;       // refine dots whose depth sigma exceeds this
   float refine_radius_px = 6.0f;        // the refinement's weights fall as 1 / (1 + (r / this)^2)
-  // Output no point whose depth sigma (after refinement) exceeds this. The
-  // sigmas are conservative (a point at the limit is rarely 5 mm off), so the
-  // limit sits where validation frames (identities 100,000 on) at 500 mm keep
-  // >= 95% of the dots with < 0.5% of them outliers: 2 / 3 / 3.25 / 3.5 mm gave
-  // 89.6 / 95.5 / 96.2 / 96.8% decoded and 0.17 / 0.34 / 0.38 / 0.42% outliers.
+  // Output no point whose depth sigma (after refinement) exceeds this: at
+  // 2 mm a point at the limit is > 5 mm off 1.2% of the time. Looser limits
+  // keep more far dots but not reliably: on validation faces at 500 mm
+  // (identities 100,000 on) 2.5 / 3.25 mm kept 94.1 / 96.2% (2 mm: 90.6%) with
+  // 0.24 / 0.38% outliers, but on a wall at 650 mm behind a sphere 3.25 mm gave
+  // 3.3% outliers (2 mm: none).
   float max_sigma_z_mm = 2.0f;
   // ... and none whose own measurement's sigma exceeds this, however well
   // its neighbours predict it: the centroid's sigma model (1 / SNR) holds
