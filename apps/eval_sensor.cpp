@@ -13,6 +13,7 @@
 #include "capture/decode/speckle_decoder.h"
 #include "capture/dot_pattern.h"
 #include "capture/sim/ray_caster.h"
+#include "capture/sim/sensor_scene.h"
 #include "capture/sim/structured_light_simulator.h"
 #include "geometry/coordinate_map.h"
 #include "geometry/frame_points.h"
@@ -61,22 +62,6 @@ MethodFigures summarise(const std::string& method, const Tally& t, std::uint64_t
   f.median_ms = quantile(t.ms, 0.5);
   f.p99_ms = quantile(t.ms, 0.99);
   return f;
-}
-
-// The face of test identity s at distance d: its registration-set expression
-// (P = 1) and a head pose within the unlock protocol's genuine range (P = 2:
-// roll U[-5, 5], pitch U[-15, 15], yaw U[-20, 20]), nose tip pivot moved to (0, 0, d).
-RenderMesh make_scene(const FaceSynthesizer& synth, std::uint64_t s, double distance_mm) {
-  RenderMesh mesh = synth.prepare(registration_scan_spec(synth, s, 0)).mesh;
-  ProtocolRng rng(scan_seed(s, 0, static_cast<std::uint32_t>(Purpose::kPoses)));
-  HeadPose pose;
-  pose.euler.roll = rng.uniform(-5.0, 5.0);
-  pose.euler.pitch = rng.uniform(-15.0, 15.0);
-  pose.euler.yaw = rng.uniform(-20.0, 20.0);
-  pose.translation = Eigen::Vector3d(0.0, 0.0, distance_mm - 300.0);
-  const RigidTransform t = pose.transform();
-  for (Eigen::Vector3f& v : mesh.vertices) v = t.apply(v.cast<double>()).cast<float>();
-  return mesh;
 }
 
 Eigen::Vector3d back_project(const SensorConfig& c, double u, double v, double disparity) {
@@ -156,7 +141,7 @@ Result<SensorEvalReport> evaluate_sensor(const FaceModel& model, const SensorEva
     std::uint64_t visible = 0;
     for (std::uint32_t i = 0; i < o.frames; ++i) {
       const std::uint64_t s = o.first_identity + i;
-      const RenderMesh scene = make_scene(synth, s, distance);
+      const RenderMesh scene = sensor_scene(synth, s, distance);
       ProtocolRng noise(scan_seed(s, 0, static_cast<std::uint32_t>(Purpose::kSensorNoise)));
       if (Status st = sim.render(scene, noise, *frame, &truth); !st) return st.error();
       frame->sequence_number = i;

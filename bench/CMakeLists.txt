@@ -8,6 +8,7 @@ target_compile_definitions(synth_bench PRIVATE SPARSEFACE_DEFAULT_FACEMODEL="${S
 
 # Speckle decoding (capture/decode) of a simulated frame.
 add_executable(capture_bench capture_bench.cpp)
+target_include_directories(capture_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(capture_bench PRIVATE sparseface_capture sparseface_warnings benchmark::benchmark)
 
 # Whole networks on the nn runtime (issue 3): fp32 and int8 per kernel path.

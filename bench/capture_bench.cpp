@@ -1,66 +1,118 @@
-// Speckle decoding of one simulated VGA IR frame on one core: a face at
-// 300 mm (test identity 4,000,000 at the eval's pose), the design budget is
-// 0.5 ms (p99; `sparseface eval sensor` reports the p99 over 100 frames per
-// distance). The frame is rendered once; only decode() is timed.
+// Speckle decoding on one core (the design budget: 0.5 ms a frame, 99th
+// percentile). BM_DecodeFrames decodes 100 different simulated VGA 10-bit
+// frames in turn, the scenes of PROTOCOLS.md's sensor protocol (test
+// identities 4,000,000 to 4,000,099, their eval poses) at the distance in the
+// argument, and reports the median and 99th percentile of the time per frame
+// (p50_us, p99_us) over all iterations. The 100 frames (61 MB) do not fit in
+// the caches, so each arrives cold, as a frame the camera's DMA just wrote
+// would; the decoder's own tables stay warm, as in a capture thread that does
+// nothing else. BM_DecodeSameFrame decodes one frame again and again (all
+// warm: the lower bound); BM_DetectDots is detection alone.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <iostream>
+#include <map>
 #include <memory>
+#include <vector>
 
+#include "bench/bench_face_model.h"
 #include "capture/decode/dot_detector.h"
 #include "capture/decode/speckle_decoder.h"
 #include "capture/dot_pattern.h"
+#include "capture/sim/sensor_scene.h"
 #include "capture/sim/structured_light_simulator.h"
 #include "synth/registration_sets.h"
 
 namespace sparseface {
 namespace {
 
+constexpr std::uint64_t kFirstIdentity = 4'000'000;
+constexpr std::uint32_t kFrames = 100;
+
 struct Fixture {
   SensorConfig config;
   std::unique_ptr<StructuredLightSimulator> sim;
   std::unique_ptr<SpeckleDecoder> decoder;
-  std::unique_ptr<IrFrame> frame = std::make_unique<IrFrame>();
+  std::vector<std::unique_ptr<IrFrame>> frames;
 
   explicit Fixture(double distance_mm) {
-    auto model = load_face_model(resolve_facemodel_dir(std::nullopt));
-    if (!model) {
-      std::cerr << model.error().message << "\n";
-      std::exit(1);
-    }
+    const FaceModel& model = bench_face_model();
     sim = std::make_unique<StructuredLightSimulator>(config, make_dot_pattern(config));
     std::vector<IrFrame> plane(8);
     ProtocolRng calibration(scan_seed(0, 0, static_cast<std::uint32_t>(Purpose::kSensorNoise)));
     for (IrFrame& f : plane) (void)sim->render_plane(config.reference_distance_mm, calibration, f);
     decoder = std::make_unique<SpeckleDecoder>(calibrate_reference(plane, config).value());
 
-    const FaceSynthesizer synth(*model);
-    RenderMesh scene = synth.prepare(registration_scan_spec(synth, 4'000'000, 0)).mesh;
-    for (Eigen::Vector3f& v : scene.vertices) v.z() += static_cast<float>(distance_mm - 300.0);
-    ProtocolRng noise(scan_seed(4'000'000, 0, static_cast<std::uint32_t>(Purpose::kSensorNoise)));
-    (void)sim->render(scene, noise, *frame);
+    const FaceSynthesizer synth(model);
+    for (std::uint32_t i = 0; i < kFrames; ++i) {
+      const std::uint64_t s = kFirstIdentity + i;
+      ProtocolRng noise(scan_seed(s, 0, static_cast<std::uint32_t>(Purpose::kSensorNoise)));
+      auto frame = std::make_unique<IrFrame>();
+      if (Status st = sim->render(sensor_scene(synth, s, distance_mm), noise, *frame); !st) {
+        std::cerr << st.error().message << "\n";
+        std::exit(1);
+      }
+      frames.push_back(std::move(frame));
+    }
   }
 };
 
-void BM_DecodeFrame(benchmark::State& state) {
-  static Fixture fixture(static_cast<double>(state.range(0)));
+Fixture& fixture(double distance_mm) {
+  static std::map<double, std::unique_ptr<Fixture>> fixtures;
+  auto& f = fixtures[distance_mm];
+  if (!f) f = std::make_unique<Fixture>(distance_mm);
+  return *f;
+}
+
+void BM_DecodeFrames(benchmark::State& state) {
+  Fixture& f = fixture(static_cast<double>(state.range(0)));
+  SparseFrame out{};
+  std::vector<double> us;
+  us.reserve(1 << 16);
+  std::size_t next = 0;
+  double points = 0.0;
+  for (auto _ : state) {
+    const IrFrame& frame = *f.frames[next];
+    next = next + 1 == f.frames.size() ? 0 : next + 1;
+    const auto t0 = std::chrono::steady_clock::now();
+    if (!f.decoder->decode(frame, out)) state.SkipWithError("decode failed");
+    const auto t1 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(out.count);
+    us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+    points += out.count;
+  }
+  if (us.empty()) return;
+  std::sort(us.begin(), us.end());
+  const auto at = [&us](double q) { return us[std::min(us.size() - 1, static_cast<std::size_t>(q * static_cast<double>(us.size())))]; };
+  state.counters["p50_us"] = at(0.50);
+  state.counters["p99_us"] = at(0.99);
+  state.counters["max_us"] = us.back();
+  state.counters["points"] = points / static_cast<double>(us.size());
+}
+BENCHMARK(BM_DecodeFrames)->Arg(250)->Arg(300)->Arg(400)->Arg(500)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
+
+void BM_DecodeSameFrame(benchmark::State& state) {
+  Fixture& f = fixture(static_cast<double>(state.range(0)));
   SparseFrame out{};
   for (auto _ : state) {
-    if (!fixture.decoder->decode(*fixture.frame, out)) state.SkipWithError("decode failed");
+    if (!f.decoder->decode(*f.frames[0], out)) state.SkipWithError("decode failed");
     benchmark::DoNotOptimize(out.count);
   }
   state.counters["points"] = out.count;
 }
-BENCHMARK(BM_DecodeFrame)->Arg(300)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_DecodeSameFrame)->Arg(300)->Unit(benchmark::kMicrosecond);
 
 void BM_DetectDots(benchmark::State& state) {
-  static Fixture fixture(300.0);
-  DotDetector detector(fixture.config);
+  Fixture& f = fixture(300.0);
+  DotDetector detector(f.config);
   std::vector<DetectedDot> dots(16384);
-  std::size_t n = 0;
+  std::size_t n = 0, next = 0;
   for (auto _ : state) {
-    n = detector.detect(*fixture.frame, dots);
+    n = detector.detect(*f.frames[next], dots);
+    next = next + 1 == f.frames.size() ? 0 : next + 1;
     benchmark::DoNotOptimize(n);
   }
   state.counters["dots"] = static_cast<double>(n);

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "common/target_clones.h"
+
 namespace sparseface {
 namespace {
 
@@ -118,7 +120,7 @@ std::size_t DotDetector::detect(const IrFrame& frame, std::span<DetectedDot> out
   return detect_pixels(frame.pixels, frame.width, frame.height, frame.bits_per_pixel, 1.0, 1.0, out);
 }
 
-std::size_t DotDetector::detect_pixels(const std::uint16_t* pixels, std::uint32_t width, std::uint32_t height,
+SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uint16_t* pixels, std::uint32_t width, std::uint32_t height,
                                        std::uint32_t bits_per_pixel, double value_scale, double frames_averaged,
                                        std::span<DetectedDot> out) {
   counters_ = {};

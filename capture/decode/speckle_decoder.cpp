@@ -5,6 +5,7 @@
 #include <numeric>
 
 #include "capture/decode/local_surface_fit.h"
+#include "common/target_clones.h"
 
 namespace sparseface {
 
@@ -107,7 +108,7 @@ SpeckleDecoder::SpeckleDecoder(ReferencePattern reference, const SpeckleDecoderO
   owner_.resize(std::max<std::size_t>(n_ref, 1));
 }
 
-Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStats* stats) {
+SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStats* stats) {
   DecodeStats st;
   out.count = 0;
   out.frame_flags = 0;

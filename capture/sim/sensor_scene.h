@@ -1,0 +1,17 @@
+// The scenes of PROTOCOLS.md's sensor protocol: test identity s (or any
+// other seed) with its registration-set expression (P = 1) and a head pose in
+// the unlock protocol's genuine range (P = 2: roll U[-5, 5], pitch U[-15, 15],
+// yaw U[-20, 20] degrees), its nose-tip pivot moved to (0, 0, distance).
+// `sparseface eval sensor`, bench/capture_bench and the decoded-frame
+// registration pairs all render these, so their figures are of one scene set.
+#pragma once
+
+#include <cstdint>
+
+#include "synth/synthesizer.h"
+
+namespace sparseface {
+
+RenderMesh sensor_scene(const FaceSynthesizer& synth, std::uint64_t seed, double distance_mm);
+
+}  // namespace sparseface
