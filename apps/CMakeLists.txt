@@ -10,6 +10,7 @@ add_library(sparseface_apps
   cmd_nn.cpp
   cmd_bench.cpp
   eval_sensor.cpp
+  missed_dots.cpp
   eval_registration.cpp
   cdf_plot.cpp
   registration_methods.cpp

@@ -57,6 +57,8 @@ struct RegistrationArgs {
   std::optional<std::uint32_t> refine_iterations;
   std::optional<float> refine_distance_mm;
   std::string refine_search;
+  std::string frames = "sampled";
+  std::string sensor_config;
 };
 
 int run_registration(RegistrationArgs& a) {
@@ -65,6 +67,15 @@ int run_registration(RegistrationArgs& a) {
     return kExitOk;
   }
   if (a.first_identity) a.eval.first_identity = a.first_identity;
+  a.eval.decoded_frames = a.frames == "decoded";
+  if (!a.sensor_config.empty()) {
+    auto config = load_sensor_config(a.sensor_config);
+    if (!config) {
+      std::cerr << "sparseface eval registration: " << config.error().message << "\n";
+      return kExitFailure;
+    }
+    a.eval.sensor = *config;
+  }
   MethodContext context{a.drnet_model, a.refine_iterations, a.refine_distance_mm, {}};
   if (!a.refine_search.empty()) context.refine_grid = a.refine_search == "grid";
   auto methods = make_registration_methods(a.methods, context);
@@ -132,6 +143,12 @@ void add_eval_command(CLI::App& app, int& exit_code) {
       ->check(CLI::IsMember({"kdtree", "grid"}));
   r->add_option("--first-identity", reg->first_identity,
                 "Pairs from this identity seed on instead of the set's test seeds (validation: 100000..199999)");
+  r->add_option("--frame-source", reg->frames,
+                "sampled: the protocol's frames (the paper's); decoded: IR frames of the same faces and poses from "
+                "the structured-light simulator, decoded by the speckle decoder")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"sampled", "decoded"}));
+  r->add_option("--sensor-config", reg->sensor_config, "Sensor TOML for --frame-source decoded (default: built-in, see config/sensor.toml)");
   r->add_option("--png", reg->eval.png_dir, "Write the error distributions (CDF curves) as a PNG here");
   r->add_flag("--json", reg->json, "Print the figures as JSON");
   r->add_flag("-q,--quiet", reg->eval.quiet, "No progress on stderr");

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "apps/cdf_plot.h"
+#include "capture/sim/decoded_pairs.h"
 #include "apps/options.h"
 #include "io/png.h"
 
@@ -56,11 +57,21 @@ Result<RegistrationEvalReport> evaluate_registration(const FaceModel& model, con
   report.methods.resize(methods.size());
   for (std::size_t m = 0; m < methods.size(); ++m) report.methods[m].method = std::string(methods[m]->name());
   std::vector<double> truth_angles;
+  report.decoded_frames = o.decoded_frames;
+  std::unique_ptr<DecodedPairMaker> decoded;
+  if (o.decoded_frames) {
+    auto maker = DecodedPairMaker::create(o.sensor);
+    if (!maker) return maker.error();
+    decoded = std::move(maker).value();
+  }
+  std::uint64_t points = 0;
 
   Progress progress("eval registration " + std::string(to_string(o.set)), o.pairs, o.quiet);
   for (std::uint32_t k = 0; k < o.pairs; ++k) {
-    auto pair = make_registration_pair(synth, o.set, report.first_identity + k, o.protocol);
+    auto pair = decoded ? decoded->make(synth, o.set, report.first_identity + k, o.protocol)
+                        : make_registration_pair(synth, o.set, report.first_identity + k, o.protocol);
     if (!pair) return pair.error();
+    points += pair->source.count + pair->target.count;
     truth_angles.push_back(degrees(pair->truth.rotation.angle()));
     for (std::size_t m = 0; m < methods.size(); ++m) {
       RegistrationFigures& f = report.methods[m];
@@ -85,6 +96,7 @@ Result<RegistrationEvalReport> evaluate_registration(const FaceModel& model, con
   progress.finish();
 
   report.truth_angle_median_deg = quantile(truth_angles, 0.5);
+  report.points_per_frame = static_cast<double>(points) / (2.0 * o.pairs);
   for (std::size_t m = 0; m < methods.size(); ++m) {
     RegistrationFigures& f = report.methods[m];
     f.rotation_mean = mean(f.rotation_errors_deg);
@@ -112,7 +124,8 @@ std::string format_table(const RegistrationEvalReport& r) {
   char line[320];
   out << "registration, " << to_string(r.set) << " set, " << r.pairs << " pairs (identities " << r.first_identity
       << ".." << r.first_identity + r.pairs - 1 << "), median relative rotation ";
-  std::snprintf(line, sizeof line, "%.1f deg\n", r.truth_angle_median_deg);
+  std::snprintf(line, sizeof line, "%.1f deg; %s frames, %.0f points a frame\n", r.truth_angle_median_deg,
+                r.decoded_frames ? "decoded" : "sampled", r.points_per_frame);
   out << line;
   out << "method                 rotation error (deg)         translation error (mm)       failures        time/pair\n"
          "                       mean    median  p95          mean    median  p95          (>5 deg|>5 mm)  mean / median ms\n";
@@ -135,6 +148,8 @@ std::string format_json(const RegistrationEvalReport& r) {
   j["pairs"] = r.pairs;
   j["first_identity"] = r.first_identity;
   j["truth_angle_median_deg"] = number(r.truth_angle_median_deg);
+  j["frames"] = r.decoded_frames ? "decoded" : "sampled";
+  j["points_per_frame"] = number(r.points_per_frame);
   j["failure_thresholds"] = {{"rotation_deg", kFailureRotationDeg}, {"translation_mm", kFailureTranslationMm}};
   j["methods"] = nlohmann::json::array();
   for (const RegistrationFigures& f : r.methods) {

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "apps/registration_methods.h"
+#include "capture/sensor_config.h"
 #include "synth/face_model.h"
 #include "synth/registration_sets.h"
 #include "synth/synthesizer.h"
@@ -23,6 +24,11 @@ struct RegistrationEvalOptions {
   std::optional<std::uint64_t> first_identity;
   SynthOptions synth;
   RegistrationProtocol protocol;
+  // The frames: the protocol's sampled ones, or IR frames of the same faces
+  // and poses from the structured-light simulator, decoded
+  // (capture/sim/decoded_pairs.h) with this sensor.
+  bool decoded_frames = false;
+  SensorConfig sensor;
   std::string png_dir;           // empty: no plot
   bool quiet = false;
 };
@@ -48,6 +54,8 @@ struct RegistrationEvalReport {
   std::uint32_t pairs = 0;
   std::uint64_t first_identity = 0;
   double truth_angle_median_deg = 0;  // median relative rotation of the pairs
+  bool decoded_frames = false;
+  double points_per_frame = 0;        // mean over sources and targets
   std::vector<RegistrationFigures> methods;
 };
 

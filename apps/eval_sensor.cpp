@@ -139,6 +139,7 @@ Result<SensorEvalReport> evaluate_sensor(const FaceModel& model, const SensorEva
   for (double distance : o.distances_mm) {
     Tally ours, tally_sgbm, tally_bm;
     std::uint64_t visible = 0;
+    MissedDots missed;
     for (std::uint32_t i = 0; i < o.frames; ++i) {
       const std::uint64_t s = o.first_identity + i;
       const RenderMesh scene = sensor_scene(synth, s, distance);
@@ -152,6 +153,7 @@ Result<SensorEvalReport> evaluate_sensor(const FaceModel& model, const SensorEva
       const Status decode_status = decoder.decode(*frame, *decoded);
       const auto t1 = Clock::now();
       if (!decode_status) return decode_status.error();
+      count_missed_dots(truth, *decoded, decoder.last_dots(), decoder.last_outcomes(), c.camera, missed);
       ours.ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
       for (std::uint32_t k = 0; k < decoded->count; ++k) {
         ours.add_point(caster, Eigen::Vector3d(decoded->xyz[k][0], decoded->xyz[k][1], decoded->xyz[k][2]));
@@ -181,6 +183,8 @@ Result<SensorEvalReport> evaluate_sensor(const FaceModel& model, const SensorEva
     DistanceFigures figures;
     figures.distance_mm = distance;
     figures.visible_dots_mean = static_cast<double>(visible) / o.frames;
+    figures.visible = visible;
+    figures.missed = missed;
     figures.methods.push_back(summarise("sparseface", ours, visible));
     if (sgbm) figures.methods.push_back(summarise(to_string(StereoMatcher::kSgbm), tally_sgbm, visible));
     if (bm) figures.methods.push_back(summarise(to_string(StereoMatcher::kBm), tally_bm, visible));
@@ -204,6 +208,17 @@ std::string format_table(const SensorEvalReport& r) {
       out << line;
     }
   }
+  out << "visible dots sparseface missed, per distance: undetected (dim < 400 e- | brighter), then detected but "
+         "ambiguous | out of range | inconsistent | uncertain\n";
+  for (const DistanceFigures& d : r.distances) {
+    const MissedDots& m = d.missed;
+    const double v = d.visible ? 100.0 / static_cast<double>(d.visible) : 0.0;
+    std::snprintf(line, sizeof line, "%5.0f mm  %.2f%% missed: undetected %.2f%% | %.2f%%, ambiguous %.2f%%, out of range "
+                  "%.2f%%, inconsistent %.2f%%, uncertain %.2f%%\n",
+                  d.distance_mm, v * m.total(), v * m.undetected_dim, v * m.undetected_bright, v * m.ambiguous,
+                  v * m.out_of_range, v * m.inconsistent, v * m.uncertain);
+    out << line;
+  }
   return out.str();
 }
 
@@ -221,6 +236,14 @@ std::string format_json(const SensorEvalReport& r, const SensorConfig& c) {
                  {"bits_per_pixel", c.photometry.bits_per_pixel}};
   for (const DistanceFigures& d : r.distances) {
     nlohmann::json jd{{"distance_mm", d.distance_mm}, {"visible_dots_mean", d.visible_dots_mean}};
+    const MissedDots& missed = d.missed;
+    jd["missed_visible_dots"] = {{"visible", d.visible},
+                                 {"undetected_dim", missed.undetected_dim},
+                                 {"undetected_bright", missed.undetected_bright},
+                                 {"ambiguous", missed.ambiguous},
+                                 {"out_of_range", missed.out_of_range},
+                                 {"inconsistent", missed.inconsistent},
+                                 {"uncertain", missed.uncertain}};
     for (const MethodFigures& m : d.methods) {
       jd["methods"][m.method] = {{"median_abs_error_mm", m.median_abs_error_mm},
                                  {"p95_abs_error_mm", m.p95_abs_error_mm},

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "apps/missed_dots.h"
 #include "apps/options.h"
 #include "capture/sensor_config.h"
 
@@ -34,6 +35,8 @@ struct MethodFigures {
 struct DistanceFigures {
   double distance_mm = 0;
   double visible_dots_mean = 0;
+  std::uint64_t visible = 0;
+  MissedDots missed;  // ours: visible dots with no decoded point, and why
   std::vector<MethodFigures> methods;
 };
 

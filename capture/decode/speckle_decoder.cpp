@@ -395,6 +395,11 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
   // is turned 45 degrees at 300 mm), when no other candidate of it has any
   // such neighbour and its reference dot is free. One pass: grown dots do not
   // seed further growth, so nothing spreads far from what step 4 decoded.
+  // One agreeing neighbour is enough (min_grow 1): a wrong candidate that
+  // agrees with the surface beside it lands on that surface, within a few
+  // tenths of a millimetre of depth. On validation faces (identities 100,000
+  // on) growth cut the bright dots missed at 250 mm from 0.76% to 0.29% (min_grow
+  // 2) and 0.17% (min_grow 1), the outliers staying at 0.05-0.06%.
   if (options_.min_grow > 0) {
     const float tol0 = options_.grow_tolerance_px, slope = options_.grow_slope;
     for (std::size_t i = 0; i < n; ++i) {

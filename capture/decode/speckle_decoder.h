@@ -80,7 +80,7 @@ struct SpeckleDecoderOptions {
   std::uint32_t min_agree = 3;
   float centroid_noise_factor = 1.0f;   // a centroid's sigma is this / SNR px (SNR: peak / noise; measured)
   float reference_sigma_px = 0.03f;     // the calibrated reference's sigma
-  std::uint32_t min_grow = 2;           // step 4b: decoded neighbours that must agree (0: no growth)
+  std::uint32_t min_grow = 1;           // step 4b: decoded neighbours that must agree (0: no growth)
   float grow_tolerance_px = 0.5f;       // their disparity within this of the candidate's ...
   float grow_slope = 0.08f;             // ... plus this per px of their distance
   float refine_sigma_z_mm = 0.6f;       // refine dots whose depth sigma exceeds this
