@@ -398,7 +398,7 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
   // One agreeing neighbour is enough (min_grow 1): a wrong candidate that
   // agrees with the surface beside it lands on that surface, within a few
   // tenths of a millimetre of depth. On validation faces (identities 100,000
-  // on) growth cut the bright dots missed at 250 mm from 0.76% to 0.29% (min_grow
+  // on) growth cut the detected dots left inconsistent at 250 mm from ~0.5% to 0.29% (min_grow
   // 2) and 0.17% (min_grow 1), the outliers staying at 0.05-0.06%.
   if (options_.min_grow > 0) {
     const float tol0 = options_.grow_tolerance_px, slope = options_.grow_slope;
