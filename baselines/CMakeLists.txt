@@ -10,3 +10,19 @@ if(SPARSEFACE_OPEN3D)
     message(STATUS "Open3D not found: the registration evaluation runs without its reference (scripts/bootstrap.sh installs libopen3d-dev)")
   endif()
 endif()
+
+# oneDNN's int8 executor (baselines/onednn), the whole-network reference for
+# the int8 runtime. Found by hand: Debian's dnnl-config.cmake insists on
+# OpenCL (its GPU runtime), which the CPU path never uses.
+option(SPARSEFACE_ONEDNN "Build oneDNN's int8 executor as the int8 runtime's reference (Debian's libdnnl-dev)" ON)
+if(SPARSEFACE_ONEDNN AND TARGET sparseface_nn)
+  find_library(SPARSEFACE_DNNL_LIBRARY dnnl)
+  find_path(SPARSEFACE_DNNL_INCLUDE_DIR oneapi/dnnl/dnnl.hpp)
+  find_package(OpenMP QUIET)
+  if(SPARSEFACE_DNNL_LIBRARY AND SPARSEFACE_DNNL_INCLUDE_DIR AND OpenMP_CXX_FOUND)
+    add_subdirectory(onednn)
+  else()
+    message(STATUS "oneDNN not found: sparseface bench nn runs without its oneDNN rows "
+                   "(scripts/bootstrap.sh installs libdnnl-dev)")
+  endif()
+endif()
