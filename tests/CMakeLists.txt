@@ -27,6 +27,13 @@ file(GLOB nn_kernel_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/nn/ker
 if(nn_kernel_sources AND TARGET sparseface_nn_kernels)
   sparseface_test(nn_kernels_tests SOURCES ${nn_kernel_sources} LIBS sparseface_nn_kernels)
 endif()
+# oneDNN's int8 executor against ours (baselines/onednn): its own binary,
+# built only when libdnnl was found; it reads the shipped DRNet from models/.
+file(GLOB onednn_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/baselines/onednn/*_test.cpp)
+if(onednn_sources AND TARGET sparseface_onednn)
+  sparseface_test(onednn_tests SOURCES ${onednn_sources} LIBS sparseface_onednn)
+  target_compile_definitions(onednn_tests PRIVATE SPARSEFACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
 # The io tests read back PNG and damage files with libpng and zlib themselves.
 if(TARGET io_tests)
   target_link_libraries(io_tests PRIVATE PNG::PNG ZLIB::ZLIB)
