@@ -9,6 +9,7 @@ add_library(sparseface_apps
   cmd_record.cpp
   cmd_nn.cpp
   cmd_bench.cpp
+  bench_nn_layers.cpp
   eval_sensor.cpp
   eval_registration.cpp
   cdf_plot.cpp
@@ -34,4 +35,9 @@ target_link_libraries(sparseface PRIVATE sparseface_apps sparseface_warnings)
 if(TARGET sparseface_baselines)
   target_sources(sparseface_apps PRIVATE registration_open3d.cpp)
   target_link_libraries(sparseface_apps PRIVATE sparseface_baselines)
+endif()
+
+# oneDNN's int8 executor joins sparseface bench nn when baselines/onednn was built.
+if(TARGET sparseface_onednn)
+  target_link_libraries(sparseface_apps PRIVATE sparseface_onednn)
 endif()

@@ -1,20 +1,29 @@
 #include "apps/cmd_bench.h"
 
 #include <algorithm>
-#include <chrono>
-#include <ctime>
 #include <cstdio>
+#include <fstream>
+#include <functional>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <string>
 #include <vector>
 
+#include "apps/bench_nn_layers.h"
+#include "apps/bench_timing.h"
 #include "apps/options.h"
 #include "nn/int8_network.h"
 #include "nn/network.h"
 #include "nn/quantize.h"
 #include "nn/random_resnet.h"
+
+#if defined(SPARSEFACE_HAVE_ONEDNN)
+#include "baselines/onednn/onednn_network.h"
+#include "baselines/onednn/onednn_threads.h"
+#endif
 
 namespace sparseface::apps {
 namespace {
@@ -23,46 +32,61 @@ struct BenchArgs {
   int repeats = 20;
   std::string only;
   bool json = false;
+  bool layers = false;
   std::string torch_script;  // empty: no PyTorch figures
-};
-
-struct Timing {
-  double ms = 0, cpu_ms = 0;
 };
 
 struct Row {
   std::string network, path;
   Timing t;
   double mmac = 0;
+  nlohmann::json implementations;  // oneDNN rows: the kernels it chose, per primitive
 };
 
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+void print_row(const Row& r) {
+  std::printf("%-18s %-24s %9.3f ms %8.1f GMAC/s   cpu %9.3f ms %8.1f GMAC/s\n", r.network.c_str(), r.path.c_str(),
+              r.t.ms, r.mmac / r.t.ms, r.t.cpu_ms, r.mmac / r.t.cpu_ms);
 }
 
-// Medians of wall time and of this thread's CPU time over `repeats` runs
-// after 3 warm-up runs. On a shared machine the CPU time leaves out the
-// time other processes held the core.
-template <typename Run>
-Timing median_ms(Run&& run, int repeats) {
-  for (int i = 0; i < 3; ++i) run();
-  std::vector<double> wall, cpu;
-  for (int i = 0; i < repeats; ++i) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const double c0 = thread_cpu_ms();
-    run();
-    cpu.push_back(thread_cpu_ms() - c0);
-    wall.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-  }
-  std::sort(wall.begin(), wall.end());
-  std::sort(cpu.begin(), cpu.end());
-  return {wall[wall.size() / 2], cpu[cpu.size() / 2]};
+// The CPU, for the record: figures from different machines do not compare.
+std::string cpu_model() {
+  std::ifstream info("/proc/cpuinfo");
+  for (std::string line; std::getline(info, line);)
+    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
+  return "unknown";
 }
+
+#if defined(SPARSEFACE_HAVE_ONEDNN)
+// Per primitive kind, the implementations oneDNN chose (DNNL_VERBOSE's names).
+nlohmann::json implementations(const OnednnNetwork& net) {
+  std::map<std::string, std::set<std::string>> kinds;
+  for (const OnednnStep& s : net.steps()) kinds[s.primitive].insert(s.implementation);
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [kind, names] : kinds) j[kind] = std::vector<std::string>(names.begin(), names.end());
+  return j;
+}
+
+StepExecutor step_executor(OnednnNetwork& net, std::span<const float> input) {
+  StepExecutor e;
+  for (const OnednnStep& s : net.steps()) {
+    e.step_layers.push_back(s.layers);
+    e.step_names.push_back(s.primitive + " " + s.implementation);
+  }
+  e.run_step = [&net](std::size_t i) { net.run_step(i); };
+  e.run = [&net, input] { (void)net.run(input); };
+  return e;
+}
+#endif
 
 int run_bench(const BenchArgs& a) {
   std::vector<Row> rows;
+  nlohmann::json onednn_info = nullptr;
+#if !defined(SPARSEFACE_HAVE_ONEDNN)
+  if (a.layers) std::cerr << "sparseface bench nn: --layers compares with oneDNN, and this build has no libdnnl\n";
+#endif
+#if defined(SPARSEFACE_HAVE_ONEDNN)
+  const std::size_t threads_before = process_thread_count();
+#endif
   for (const nn::ResNetSpec& spec : nn::benchmark_networks()) {
     if (!a.only.empty() && spec.name != a.only) continue;
     nn::Model model = nn::resnet18(spec);
@@ -74,29 +98,82 @@ int run_bench(const BenchArgs& a) {
     }
     model.quant = *q;
     const double mmac = static_cast<double>(nn::multiply_accumulates(model)) / 1e6;
+    const std::size_t first_row = rows.size();
     Result<nn::Network> fp32 = nn::Network::create(model);
     if (!fp32) {
       std::cerr << "sparseface bench nn: " << fp32.error().message << "\n";
       return kExitFailure;
     }
-    rows.push_back({spec.name, "ours_fp32", median_ms([&] { (void)fp32->run(input); }, a.repeats), mmac});
+    rows.push_back({spec.name, "ours_fp32", median_ms([&] { (void)fp32->run(input); }, a.repeats), mmac, nullptr});
+    // Our int8 SIMD paths and oneDNN's int8 are compared with each other:
+    // interleaved rounds. The scalar reference is slow by design: fewer
+    // runs, on its own.
+    std::vector<nn::Int8Network> int8;
     for (Isa isa : available_isas()) {
-      Result<nn::Int8Network> int8 = nn::Int8Network::create(model, isa);
-      if (!int8) {
-        std::cerr << "sparseface bench nn: " << int8.error().message << "\n";
+      Result<nn::Int8Network> net = nn::Int8Network::create(model, isa);
+      if (!net) {
+        std::cerr << "sparseface bench nn: " << net.error().message << "\n";
         return kExitFailure;
       }
-      // The scalar reference is slow by design: fewer runs.
-      const int repeats = isa == Isa::scalar ? std::max(1, a.repeats / 10) : a.repeats;
-      rows.push_back({spec.name, std::string("ours_int8_") + to_string(isa),
-                      median_ms([&] { (void)int8->run(input); }, repeats), mmac});
+      int8.push_back(std::move(net).value());
+    }
+    std::vector<std::function<void()>> compared;
+    std::vector<Row> compared_rows;
+    for (nn::Int8Network& net : int8) {
+      const std::string path = std::string("ours_int8_") + to_string(net.isa());
+      if (net.isa() == Isa::scalar) {
+        rows.push_back({spec.name, path, median_ms([&] { (void)net.run(input); }, std::max(1, a.repeats / 10)), mmac,
+                        nullptr});
+        continue;
+      }
+      compared.emplace_back([&net, &input] { (void)net.run(input); });
+      compared_rows.push_back({spec.name, path, {}, mmac, nullptr});
+    }
+#if defined(SPARSEFACE_HAVE_ONEDNN)
+    // oneDNN at its best (residual adds as sum post-ops), and with one
+    // binary add per residual add, as our runtime runs them.
+    std::vector<OnednnNetwork> onednn;
+    for (bool fuse : {true, false}) {
+      Result<OnednnNetwork> net = OnednnNetwork::create(model, OnednnOptions{.fuse_residual_add = fuse});
+      if (!net) {
+        std::cerr << "sparseface bench nn: " << net.error().message << "\n";
+        return kExitFailure;
+      }
+      onednn.push_back(std::move(net).value());
+    }
+    for (std::size_t k = 0; k < onednn.size(); ++k) {
+      OnednnNetwork& net = onednn[k];
+      compared.emplace_back([&net, &input] { (void)net.run(input); });
+      compared_rows.push_back(
+          {spec.name, k == 0 ? "onednn_int8" : "onednn_int8_binary_add", {}, mmac, implementations(net)});
+    }
+#endif
+    const std::vector<Timing> times = interleaved_medians(compared, a.repeats);
+    for (std::size_t k = 0; k < compared_rows.size(); ++k) {
+      compared_rows[k].t = times[k];
+      rows.push_back(compared_rows[k]);
     }
     if (!a.json)
-      for (std::size_t i = rows.size() - 1 - available_isas().size(); i < rows.size(); ++i)
-        std::printf("%-18s %-22s %9.3f ms %8.1f GMAC/s   cpu %9.3f ms %8.1f GMAC/s\n", rows[i].network.c_str(),
-                    rows[i].path.c_str(), rows[i].t.ms, rows[i].mmac / rows[i].t.ms, rows[i].t.cpu_ms,
-                    rows[i].mmac / rows[i].t.cpu_ms);
+      for (std::size_t i = first_row; i < rows.size(); ++i) print_row(rows[i]);
+#if defined(SPARSEFACE_HAVE_ONEDNN)
+    if (a.layers) {
+      // Against our fastest path (the last available one).
+      const StepExecutor other = step_executor(onednn[0], input);
+      print_layer_times(spec.name + ", ours int8 " + to_string(int8.back().isa()),
+                        time_layers(model, int8.back(), input, other, a.repeats));
+    }
+#endif
   }
+#if defined(SPARSEFACE_HAVE_ONEDNN)
+  // One OpenMP thread, on the calling thread: no thread was started.
+  onednn_info = {{"version", onednn_version()},
+                 {"openmp_max_threads", onednn_max_threads()},
+                 {"process_threads_before", threads_before},
+                 {"process_threads_after", process_thread_count()}};
+  if (!a.json)
+    std::printf("oneDNN %s, %d OpenMP thread(s); process threads %zu before, %zu after\n", onednn_version().c_str(),
+                onednn_max_threads(), threads_before, process_thread_count());
+#endif
   nlohmann::json torch_rows = nlohmann::json::array();
   if (!a.torch_script.empty()) {
     const std::string cmd = "/usr/bin/python3 " + a.torch_script + " --json --repeats " + std::to_string(a.repeats) +
@@ -112,7 +189,7 @@ int run_bench(const BenchArgs& a) {
     torch_rows = nlohmann::json::parse(out, nullptr, false)["rows"];
     if (!a.json)
       for (const auto& r : torch_rows)
-        std::printf("%-18s %-22s %9.3f ms %8.1f GMAC/s   cpu %9.3f ms %8.1f GMAC/s\n",
+        std::printf("%-18s %-24s %9.3f ms %8.1f GMAC/s   cpu %9.3f ms %8.1f GMAC/s\n",
                     r["network"].get<std::string>().c_str(), r["path"].get<std::string>().c_str(),
                     r["ms"].get<double>(), r["gmac_per_s"].get<double>(), r["cpu_ms"].get<double>(),
                     r["mmac"].get<double>() / r["cpu_ms"].get<double>());
@@ -122,10 +199,20 @@ int run_bench(const BenchArgs& a) {
     j["threads"] = 1;
     j["batch"] = 1;
     j["repeats"] = a.repeats;
-    j["statistic"] = "median ms (wall) and cpu_ms (the thread's CPU time); gmac_per_s from wall";
-    for (const Row& r : rows)
-      j["rows"].push_back({{"network", r.network}, {"path", r.path}, {"ms", r.t.ms}, {"cpu_ms", r.t.cpu_ms},
-                           {"mmac", r.mmac}, {"gmac_per_s", r.mmac / r.t.ms}});
+    j["cpu"] = cpu_model();
+    std::vector<std::string> isas;
+    for (Isa isa : available_isas()) isas.emplace_back(to_string(isa));
+    j["isas"] = isas;
+    j["onednn"] = onednn_info;
+    j["statistic"] =
+        "median ms (wall) and cpu_ms (the thread's CPU time); gmac_per_s from wall; our SIMD int8 paths and oneDNN's "
+        "rows in interleaved rounds";
+    for (const Row& r : rows) {
+      nlohmann::json row = {{"network", r.network}, {"path", r.path}, {"ms", r.t.ms}, {"cpu_ms", r.t.cpu_ms},
+                            {"mmac", r.mmac},       {"gmac_per_s", r.mmac / r.t.ms}};
+      if (!r.implementations.is_null()) row["implementations"] = r.implementations;
+      j["rows"].push_back(row);
+    }
     for (const auto& r : torch_rows) j["rows"].push_back(r);
     std::cout << j.dump(2) << "\n";
   }
@@ -141,8 +228,9 @@ void add_bench_command(CLI::App& app, int& exit_code) {
   CLI::App* n = bench->add_subcommand(
       "nn",
       "Whole ResNet-18 networks (the paper's DRNet 6 x 256 x 256 and FRNet 1 x 256 x 256, the shipped half-width "
-      "DRNet 6 x 64 x 64) with seeded random weights: our fp32 path and our int8 path on every available kernel "
-      "path; median wall and thread CPU time per inference. Pin it to one core (taskset -c 0).");
+      "DRNet 6 x 64 x 64) with seeded random weights: our fp32 path, our int8 path on every available kernel "
+      "path and, when built with libdnnl, oneDNN's int8 path on the same graph, weights and scales; median wall and "
+      "thread CPU time per inference. Pin it to one core (taskset -c 0).");
   n->add_option("--repeats", args->repeats, "Timed runs per figure (after 3 warm-up runs)")
       ->capture_default_str()
       ->check(CLI::Range(1, 100000));
@@ -150,6 +238,8 @@ void add_bench_command(CLI::App& app, int& exit_code) {
   n->add_option("--torch", args->torch_script,
                 "Also run this PyTorch script (bench/torch_nn_bench.py) with /usr/bin/python3 and add its rows");
   n->add_flag("--json", args->json, "Print the figures as JSON");
+  n->add_flag("--layers", args->layers,
+              "Also print per-layer times of our fastest int8 path against oneDNN's (needs libdnnl; not in the JSON)");
   n->callback([args, &exit_code] { exit_code = run_bench(*args); });
 }
 

@@ -109,11 +109,20 @@ TEST(BenchNnCli, JsonHasARowPerPath) {
   const CommandRun r = run_exe("bench nn --only drnet_half_6x64 --repeats 1 --json", false);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const nlohmann::json j = nlohmann::json::parse(r.output);
-  ASSERT_EQ(j["rows"].size(), 1 + available_isas().size());
+  // fp32, int8 per kernel path, and oneDNN's two int8 rows when it was built.
+  const bool onednn = !j["onednn"].is_null();
+  ASSERT_EQ(j["rows"].size(), 1 + available_isas().size() + (onednn ? 2 : 0));
   for (const auto& row : j["rows"]) {
     EXPECT_EQ(row["network"], "drnet_half_6x64");
     EXPECT_NEAR(row["mmac"].get<double>(), 44.37, 0.01);  // train/nets.py's multiply_accumulates()
     EXPECT_GT(row["ms"].get<double>(), 0.0);
+    if (row["path"].get<std::string>().rfind("onednn", 0) == 0) {
+      EXPECT_TRUE(row["implementations"].is_object());
+    }
+  }
+  if (onednn) {
+    EXPECT_EQ(j["onednn"]["openmp_max_threads"], 1);
+    EXPECT_EQ(j["onednn"]["process_threads_after"], j["onednn"]["process_threads_before"]);
   }
 }
 
