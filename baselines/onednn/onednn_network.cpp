@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <limits>
 #include <optional>
 #include <unordered_map>
 
@@ -480,12 +481,16 @@ Status Executor::float_head(std::size_t i) {
   return ok_status();
 }
 
-// x / max(||x||, eps) in float, as F.normalize and our runtime: the lp-norm
-// reduction's norm_lp_max is (max(sum x^2, eps'))^(1/2), so eps' = eps^2.
+// x / max(||x||, eps) in float, as F.normalize and our runtime. oneDNN
+// 2.6's lp-norm reductions have reference kernels only (37 us for 512
+// values), so the norm is a sum of squares on its jit kernels: x * x
+// (binary), summed over 1 x C (reduction) with sqrt and max(., eps) as
+// post-ops, then x / norm (binary). All on flat 1 x C views.
 Status Executor::l2_normalize(std::size_t i) {
   const nn::Layer& layer = model_->layers[i];
   const std::uint32_t x = layer.inputs[0];
-  const nn::TensorShape& in = shapes[x];
+  const memory::desc flat({1, static_cast<memory::dim>(shapes[x].c)}, dt::f32, tag::nc);
+  const memory::desc scalar({1, 1}, dt::f32, tag::nc);
   memory input;
   const bool float_input = values_[x].defined && values_[x].is_float;
   if (!float_input) {
@@ -496,31 +501,46 @@ Status Executor::l2_normalize(std::size_t i) {
     deq.info.layers = {i};
     steps_.push_back(std::move(deq));
   }
-  const memory::desc norm_md({1, 1, 1, 1}, dt::f32, tag::nchw);
-  const dnnl::reduction::desc rdesc(dnnl::algorithm::reduction_norm_lp_max, float_md(in), norm_md, 2.0f,
-                                    layer.eps * layer.eps);
-  const dnnl::reduction::primitive_desc rpd(rdesc, base_attr(), engine_);
-  const memory norm(norm_md, engine_);
+  auto read_x = [&](Step& step, int arg) {
+    if (float_input)
+      use(step, arg, flat, x);
+    else
+      step.args[arg] = memory(flat, engine_, input.get_data_handle());
+  };
+
+  const dnnl::binary::primitive_desc spd(dnnl::binary::desc(dnnl::algorithm::binary_mul, flat, flat, flat),
+                                         base_attr(), engine_);
+  const memory squares(flat, engine_);
+  Step square;
+  square.primitive = dnnl::binary(spd);
+  read_x(square, DNNL_ARG_SRC_0);
+  read_x(square, DNNL_ARG_SRC_1);
+  square.args[DNNL_ARG_DST] = squares;
+  push(std::move(square), "binary mul", spd, {i});
+
+  dnnl::primitive_attr rattr = base_attr();
+  dnnl::post_ops ops;
+  ops.append_eltwise(1.0f, dnnl::algorithm::eltwise_sqrt, 0.0f, 0.0f);
+  ops.append_eltwise(1.0f, dnnl::algorithm::eltwise_clip, layer.eps, std::numeric_limits<float>::max());
+  rattr.set_post_ops(ops);
+  const dnnl::reduction::primitive_desc rpd(dnnl::reduction::desc(dnnl::algorithm::reduction_sum, flat, scalar, 0.0f,
+                                                                  0.0f),
+                                            rattr, engine_);
+  const memory norm(scalar, engine_);
   Step reduce;
   reduce.primitive = dnnl::reduction(rpd);
-  if (float_input)
-    use(reduce, DNNL_ARG_SRC, float_md(in), x);
-  else
-    reduce.args[DNNL_ARG_SRC] = input;
+  reduce.args[DNNL_ARG_SRC] = squares;
   reduce.args[DNNL_ARG_DST] = norm;
-  push(std::move(reduce), "reduction norm_lp_max", rpd, {i});
+  push(std::move(reduce), "reduction sum", rpd, {i});
 
-  const dnnl::binary::desc ddesc(dnnl::algorithm::binary_div, float_md(in), norm_md, float_md(shapes[layer.output]));
-  const dnnl::binary::primitive_desc dpd(ddesc, base_attr(), engine_);
+  const dnnl::binary::primitive_desc dpd(dnnl::binary::desc(dnnl::algorithm::binary_div, flat, scalar, flat),
+                                         base_attr(), engine_);
   Step divide;
   divide.primitive = dnnl::binary(dpd);
-  if (float_input)
-    use(divide, DNNL_ARG_SRC_0, float_md(in), x);
-  else
-    divide.args[DNNL_ARG_SRC_0] = input;
+  read_x(divide, DNNL_ARG_SRC_0);
   divide.args[DNNL_ARG_SRC_1] = norm;
   define(layer.output, true, float_md(shapes[layer.output]));
-  use(divide, DNNL_ARG_DST, float_md(shapes[layer.output]), layer.output);
+  use(divide, DNNL_ARG_DST, flat, layer.output);
   push(std::move(divide), "binary div", dpd, {i});
   return ok_status();
 }
@@ -589,6 +609,9 @@ Status Executor::build(const nn::Model& model, const OnednnOptions& options) {
     Status s = ok_status();
     switch (layer.kind) {
       case nn::LayerKind::kConv2d: s = conv(i); break;
+      // Inside the network an int8 1 x 1 convolution: oneDNN's int8 inner
+      // product (gemm_s8u8s32) took 64 us for 512 -> 512 in the network
+      // against 23-27 us for the convolution (on a Zen 3 core).
       case nn::LayerKind::kFullyConnected: s = is_output(layer.output) ? float_head(i) : conv(i); break;
       case nn::LayerKind::kAdd: s = add(i); break;
       case nn::LayerKind::kMaxPool: s = pool(i); break;

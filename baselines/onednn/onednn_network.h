@@ -19,8 +19,9 @@
 // - a fully connected network output: as in our runtime, in float on the
 //   dequantised input with the fp32 weights (a reorder, an f32 inner
 //   product);
-// - L2 normalisation: in float as ours (dequantising reorder, an lp-norm
-//   reduction, a binary division).
+// - L2 normalisation: in float as ours (dequantising reorder, squares, a
+//   sum reduction with sqrt and max(., eps) post-ops, a division: oneDNN's
+//   lp-norm reductions have reference kernels only).
 //
 // Activations use format `any`, so each producer picks its layout; only the
 // network input (quantised from planar float) and the outputs (dequantised
