@@ -48,7 +48,7 @@ std::vector<LayerTime> time_layers(const nn::Model& model, nn::Int8Network& ours
                                    const StepExecutor& other, int repeats) {
   const std::size_t layers = model.layers.size(), steps = other.step_layers.size();
   std::vector<std::vector<double>> ours_us(layers), other_us(steps);
-  std::vector<double> whole_us;
+  std::vector<double> io_us;  // per round: a whole run minus its layers run alone
   // The first round warms up and is not kept.
   for (int r = 0; r <= repeats; ++r) {
     const double whole = wall_us([&] { (void)ours.run(input); });
@@ -57,18 +57,20 @@ std::vector<LayerTime> time_layers(const nn::Model& model, nn::Int8Network& ours
     other.run();  // loads the input for the steps
     for (std::size_t s = 0; s < steps; ++s) theirs[s] = wall_us([&] { other.run_step(s); });
     if (r == 0) continue;
-    whole_us.push_back(whole);
-    for (std::size_t i = 0; i < layers; ++i) ours_us[i].push_back(mine[i]);
+    double layers_us = 0.0;
+    for (std::size_t i = 0; i < layers; ++i) {
+      ours_us[i].push_back(mine[i]);
+      layers_us += mine[i];
+    }
+    io_us.push_back(whole - layers_us);
     for (std::size_t s = 0; s < steps; ++s) other_us[s].push_back(theirs[s]);
   }
   std::vector<LayerTime> rows;
-  double layers_total = 0.0;
-  for (std::size_t i = 0; i < layers; ++i) {
+  for (std::size_t i = 0; i < layers; ++i)
     rows.push_back({describe(model, i), layer_mmac(model, i), median(ours_us[i]), 0.0, ""});
-    layers_total += rows.back().ours_us;
-  }
-  // Our input quantisation and output dequantisation happen inside run() only.
-  LayerTime io{"input+output", 0.0, median(whole_us) - layers_total, 0.0, ""};
+  // Our input quantisation and output dequantisation happen inside run()
+  // only: the median over rounds of the whole run minus that round's layers.
+  LayerTime io{"input+output", 0.0, median(io_us), 0.0, ""};
   for (std::size_t s = 0; s < steps; ++s) {
     const std::vector<std::size_t>& covers = other.step_layers[s];
     LayerTime& row = covers.empty() ? io : rows[covers[0]];

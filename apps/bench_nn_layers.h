@@ -29,7 +29,7 @@ struct StepExecutor {
 struct LayerTime {
   std::string what;     // "12 conv2d 3x3/1 64->64 16x16", or "input+output"
   double mmac = 0;      // multiply-accumulates of the layer
-  double ours_us = 0;   // median wall time of run_layer (input+output: a whole run minus the layers)
+  double ours_us = 0;   // median wall time of run_layer (input+output: of a whole run minus its layers)
   double other_us = 0;  // its steps' medians summed (0 for a layer fused into another's step)
   std::string other;    // the other's primitives for this layer, or "fused into layer j"
 };
