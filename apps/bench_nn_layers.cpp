@@ -91,8 +91,13 @@ void print_layer_times(const std::string& network, const std::vector<LayerTime>&
   double ours = 0, other = 0, mmac = 0;
   for (const LayerTime& r : rows) {
     const auto rate = [&](double us) { return r.mmac > 0 && us > 0 ? r.mmac / us * 1e3 : 0.0; };
-    std::printf("%-38s %8.2f %9.1f %7.1f %9.1f %7.1f %6.2f  %s\n", r.what.c_str(), r.mmac, r.ours_us, rate(r.ours_us),
-                r.other_us, rate(r.other_us), r.other_us > 0 ? r.ours_us / r.other_us : 0.0, r.other.c_str());
+    // Our input+output is a difference of whole runs and layers: below the
+    // run-to-run noise (slow paths) it comes out negative, shown as "-".
+    char ours_us[32] = "-";
+    if (r.ours_us >= 0) std::snprintf(ours_us, sizeof ours_us, "%.1f", r.ours_us);
+    std::printf("%-38s %8.2f %9s %7.1f %9.1f %7.1f %6.2f  %s\n", r.what.c_str(), r.mmac, ours_us, rate(r.ours_us),
+                r.other_us, rate(r.other_us), r.other_us > 0 && r.ours_us >= 0 ? r.ours_us / r.other_us : 0.0,
+                r.other.c_str());
     ours += r.ours_us;
     other += r.other_us;
     mmac += r.mmac;
