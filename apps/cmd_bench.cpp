@@ -49,11 +49,22 @@ void print_row(const Row& r) {
 }
 
 // The CPU, for the record: figures from different machines do not compare.
+// A VM's model name can be as vague as "AMD EPYC", so family and model too
+// (AMD family 25 is Zen 3/4, 26 Zen 5).
 std::string cpu_model() {
   std::ifstream info("/proc/cpuinfo");
-  for (std::string line; std::getline(info, line);)
-    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
-  return "unknown";
+  std::string name, family, model;
+  auto value = [](const std::string& line) { return line.substr(line.find(':') + 2); };
+  for (std::string line; (name.empty() || family.empty() || model.empty()) && std::getline(info, line);) {
+    if (line.rfind("model name", 0) == 0)
+      name = value(line);
+    else if (line.rfind("cpu family", 0) == 0)
+      family = value(line);
+    else if (line.rfind("model\t", 0) == 0)
+      model = value(line);
+  }
+  if (name.empty()) return "unknown";
+  return name + " (family " + family + ", model " + model + ")";
 }
 
 #if defined(SPARSEFACE_HAVE_ONEDNN)
