@@ -79,7 +79,7 @@ struct Fusion {
 class Executor {
  public:
   Status build(const nn::Model& model, const OnednnOptions& options);
-  void bind();
+  Status bind();
   Result<std::span<const float>> run(std::span<const float> input);
   void run_step(std::size_t i);
 
@@ -632,7 +632,7 @@ Status Executor::build(const nn::Model& model, const OnednnOptions& options) {
 // One arena for the activations, planned as our runtime plans its own, on a
 // copy of the graph in which every layer reads and writes storages: a fused
 // add's output and a flatten's share their input's bytes (size 0 of their own).
-void Executor::bind() {
+Status Executor::bind() {
   nn::Model plan;
   plan.tensors = shapes;
   std::vector<std::size_t> bytes(shapes.size(), 0);
@@ -657,10 +657,16 @@ void Executor::bind() {
   for (const Step& s : steps_) scratch = std::max(scratch, s.scratchpad.get_size());
   scratchpad_ = AlignedBuffer<std::uint8_t>(scratch);
   for (Step& s : steps_) {
-    for (const TensorArg& a : s.tensors)
+    for (const TensorArg& a : s.tensors) {
+      // Every view of a storage is its producer's layout or a flat view of
+      // the same bytes; a larger one would be a mapping bug, not a run error.
+      if (a.md.get_size() > bytes[a.storage])
+        return invalid(s.info.primitive + " reads or writes past tensor " + std::to_string(a.storage) + "'s bytes");
       s.args[a.arg] = memory(a.md, engine_, arena_.data() + arena.offsets[a.storage]);
+    }
     if (s.scratchpad.get_size() > 0) s.args[DNNL_ARG_SCRATCHPAD] = memory(s.scratchpad, engine_, scratchpad_.data());
   }
+  return ok_status();
 }
 
 void Executor::run_once(std::span<Step> some) {
@@ -705,7 +711,7 @@ Result<OnednnNetwork> OnednnNetwork::create(const nn::Model& model, OnednnOption
   try {
     auto state = std::make_unique<State>();
     if (Status s = state->executor.build(model, options); !s) return s.error();
-    state->executor.bind();
+    if (Status s = state->executor.bind(); !s) return s.error();
     return OnednnNetwork(std::move(state));
   } catch (const dnnl::error& e) {
     return invalid(std::string("oneDNN refused a primitive: ") + e.what());

@@ -21,6 +21,7 @@
 #include "nn/network.h"
 #include "nn/quantize.h"
 #include "nn/random_resnet.h"
+#include "nn/nn_test_support.h"
 
 namespace sparseface {
 namespace {
@@ -215,6 +216,49 @@ TEST(OnednnNetwork, MatchesInt8NetworkOnShippedDrnet) {
   ASSERT_TRUE(m) << m.error().message;
   ASSERT_TRUE(m->quant.has_value());
   expect_agreement(*m, {}, 14);
+}
+
+// tests/nn's every-layer graph (odd sizes, a stride-2 conv on 3 channels,
+// asymmetric pooling padding, an int8 fc with a zero point, L2) with its
+// average pooling made a max pooling (which oneDNN's mapping refuses, as our
+// runtime does), and the residual add's output as a second, u8 output. The
+// add cannot be fused (its convolution reads the residual itself), so it
+// runs as a binary add.
+nn::Model every_layer_model_without_avg_pool() {
+  nn::Model m = nn::test::every_layer_model();
+  for (nn::Layer& l : m.layers)
+    if (l.kind == nn::LayerKind::kAvgPool) l.kind = nn::LayerKind::kMaxPool;
+  m.outputs = {10, 4};
+  std::vector<float> calibration;
+  for (std::uint32_t k = 0; k < 8; ++k) {
+    const std::vector<float> one = nn::random_input(m.tensors[0], 30 + k);
+    calibration.insert(calibration.end(), one.begin(), one.end());
+  }
+  Result<nn::QuantParams> q = nn::calibrate(m, calibration, nn::CalibrationOptions{});
+  EXPECT_TRUE(q) << q.error().message;
+  m.quant = *q;
+  return m;
+}
+
+TEST(OnednnNetwork, MatchesInt8NetworkOnEveryLayerKindAndSeveralOutputs) {
+  const nn::Model m = every_layer_model_without_avg_pool();
+  expect_agreement(m, {}, 15);
+  expect_each_layer_agrees(m, 16);
+  Result<OnednnNetwork> net = OnednnNetwork::create(m);
+  ASSERT_TRUE(net) << net.error().message;
+  EXPECT_TRUE(std::any_of(net->steps().begin(), net->steps().end(),
+                          [](const OnednnStep& s) { return s.primitive == "binary add"; }));
+}
+
+TEST(OnednnNetwork, RefusesWindowedAveragePooling) {
+  nn::Model m = nn::test::every_layer_model();
+  Result<nn::QuantParams> q = nn::calibrate(m, nn::random_input(m.tensors[0], 40), nn::CalibrationOptions{});
+  ASSERT_TRUE(q) << q.error().message;
+  m.quant = *q;
+  Result<OnednnNetwork> net = OnednnNetwork::create(m);
+  ASSERT_FALSE(net);
+  EXPECT_EQ(net.error().code, ErrorCode::kInvalidArgument);
+  EXPECT_NE(net.error().message.find("average pooling"), std::string::npos) << net.error().message;
 }
 
 // Every residual add of a ResNet-18 becomes its convolution's sum post-op,
