@@ -20,15 +20,21 @@ struct SensorArgs {
   bool no_opencv = false;
 };
 
-int run_sensor(SensorArgs& a) {
-  if (!a.config_path.empty()) {
-    auto config = load_sensor_config(a.config_path);
-    if (!config) {
-      std::cerr << "sparseface eval sensor: " << config.error().message << "\n";
-      return kExitFailure;
-    }
-    a.eval.config = *config;
+// A --config / --sensor-config file over the built-in sensor defaults; an
+// empty path keeps them. False (and a message naming `tool`) on a bad file.
+bool apply_sensor_config(const std::string& path, const char* tool, SensorConfig& config) {
+  if (path.empty()) return true;
+  auto loaded = load_sensor_config(path);
+  if (!loaded) {
+    std::cerr << tool << ": " << loaded.error().message << "\n";
+    return false;
   }
+  config = *loaded;
+  return true;
+}
+
+int run_sensor(SensorArgs& a) {
+  if (!apply_sensor_config(a.config_path, "sparseface eval sensor", a.eval.config)) return kExitFailure;
   a.eval.compare_opencv = !a.no_opencv;
   auto model = a.model.load();
   if (!model) return kExitNoModel;
@@ -68,14 +74,7 @@ int run_registration(RegistrationArgs& a) {
   }
   if (a.first_identity) a.eval.first_identity = a.first_identity;
   a.eval.decoded_frames = a.frames == "decoded";
-  if (!a.sensor_config.empty()) {
-    auto config = load_sensor_config(a.sensor_config);
-    if (!config) {
-      std::cerr << "sparseface eval registration: " << config.error().message << "\n";
-      return kExitFailure;
-    }
-    a.eval.sensor = *config;
-  }
+  if (!apply_sensor_config(a.sensor_config, "sparseface eval registration", a.eval.sensor)) return kExitFailure;
   MethodContext context{a.drnet_model, a.refine_iterations, a.refine_distance_mm, {}};
   if (!a.refine_search.empty()) context.refine_grid = a.refine_search == "grid";
   auto methods = make_registration_methods(a.methods, context);

@@ -121,6 +121,24 @@ TEST(EvalRegistrationCli, JsonHasEveryMethodAndIcpPlaneIsAccurate) {
   EXPECT_GT(j["methods"][0]["time_per_pair_ms"]["mean"].get<double>(), 0.0);
 }
 
+TEST(EvalRegistrationCli, DecodedFramesComeFromTheSpeckleDecoder) {
+  // Validation identities: the decoded frames of the same faces and poses, registered as accurately.
+  const CommandRun r = run_stdout(
+      "eval registration --set standard --pairs 3 --first-identity 100000 --frame-source decoded --methods icp-plane "
+      "--json -q");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto j = nlohmann::json::parse(r.output);
+  EXPECT_EQ(j["frames"], "decoded");
+  // A decoded face at ~300 mm has about a thousand points (the sampled frames: about as many).
+  EXPECT_GT(j["points_per_frame"].get<double>(), 700.0);
+  EXPECT_LT(j["points_per_frame"].get<double>(), 1400.0);
+  EXPECT_LT(j["methods"][0]["rotation_deg"]["mean"].get<double>(), 1.0);
+  EXPECT_EQ(j["methods"][0]["failures"], 0);
+  const CommandRun bad = run_stdout("eval registration --pairs 1 --frame-source decoded --sensor-config /nonexistent -q");
+  EXPECT_EQ(bad.exit_code, 1) << bad.output;
+  EXPECT_EQ(run_stdout("eval registration --pairs 1 --frame-source painted").exit_code, 2);
+}
+
 TEST(EvalRegistrationCli, TableAndPng) {
   const fs::path dir = fs::path(SPARSEFACE_TEST_TMP) / "eval_registration_png";
   fs::remove_all(dir);
