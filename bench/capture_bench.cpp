@@ -3,12 +3,14 @@
 // frames in turn, the scenes of PROTOCOLS.md's sensor protocol (test
 // identities 4,000,000 to 4,000,099, their eval poses) at the distance in the
 // argument, and reports the median and 99th percentile of the time per frame
-// (p50_us, p99_us) over all iterations. The 100 frames (61 MB) do not fit in
+// over all iterations, wall clock (p50_us, p99_us) and this thread's CPU time
+// (cpu_p50_us, cpu_p99_us). The 100 frames (61 MB) do not fit in
 // the caches, so each arrives cold, as a frame the camera's DMA just wrote
 // would; the decoder's own tables stay warm, as in a capture thread that does
 // nothing else. BM_DecodeSameFrame decodes one frame again and again (all
 // warm: the lower bound); BM_DetectDots is detection alone.
 #include <benchmark/benchmark.h>
+#include <time.h>
 
 #include <algorithm>
 #include <chrono>
@@ -31,6 +33,15 @@ namespace {
 
 constexpr std::uint64_t kFirstIdentity = 4'000'000;
 constexpr std::uint32_t kFrames = 100;
+
+// This thread's CPU time: on a shared machine it leaves out the time another
+// process held the core (not the cache it took), so its p99 is the decoder's
+// own tail, where the wall-clock p99 is also the machine's.
+double thread_cpu_us() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e6 + static_cast<double>(ts.tv_nsec) * 1e-3;
+}
 
 struct Fixture {
   SensorConfig config;
@@ -70,26 +81,33 @@ Fixture& fixture(double distance_mm) {
 void BM_DecodeFrames(benchmark::State& state) {
   Fixture& f = fixture(static_cast<double>(state.range(0)));
   SparseFrame out{};
-  std::vector<double> us;
+  std::vector<double> us, cpu_us;
   us.reserve(1 << 16);
+  cpu_us.reserve(1 << 16);
   std::size_t next = 0;
   double points = 0.0;
   for (auto _ : state) {
     const IrFrame& frame = *f.frames[next];
     next = next + 1 == f.frames.size() ? 0 : next + 1;
+    const double c0 = thread_cpu_us();
     const auto t0 = std::chrono::steady_clock::now();
     if (!f.decoder->decode(frame, out)) state.SkipWithError("decode failed");
     const auto t1 = std::chrono::steady_clock::now();
+    cpu_us.push_back(thread_cpu_us() - c0);
     benchmark::DoNotOptimize(out.count);
     us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
     points += out.count;
   }
   if (us.empty()) return;
   std::sort(us.begin(), us.end());
-  const auto at = [&us](double q) { return us[std::min(us.size() - 1, static_cast<std::size_t>(q * static_cast<double>(us.size())))]; };
-  state.counters["p50_us"] = at(0.50);
-  state.counters["p99_us"] = at(0.99);
-  state.counters["max_us"] = us.back();
+  std::sort(cpu_us.begin(), cpu_us.end());
+  const auto at = [](const std::vector<double>& v, double q) {
+    return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
+  };
+  state.counters["p50_us"] = at(us, 0.50);
+  state.counters["p99_us"] = at(us, 0.99);
+  state.counters["cpu_p50_us"] = at(cpu_us, 0.50);
+  state.counters["cpu_p99_us"] = at(cpu_us, 0.99);
   state.counters["points"] = points / static_cast<double>(us.size());
 }
 BENCHMARK(BM_DecodeFrames)->Arg(250)->Arg(300)->Arg(400)->Arg(500)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
