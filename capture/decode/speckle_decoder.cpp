@@ -81,6 +81,7 @@ SpeckleDecoder::SpeckleDecoder(ReferencePattern reference, const SpeckleDecoderO
   // the bias of a curved surface through (measured: 0.42% outliers with 5 x 5
   // tiles against 0.17% with 3 x 3, at max_sigma_z_mm 2).
   refine_tiles_ = static_cast<std::uint32_t>(std::clamp(std::ceil(options_.refine_radius_px / kTile), 1.0f, 4.0f));
+  wide_tiles_ = std::min(refine_tiles_ + 1, 4u);
   const std::size_t tiles = static_cast<std::size_t>(tiles_x_ + 2) * (tiles_y_ + 2);
 
   // Scratch.
@@ -460,21 +461,19 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
   }
   const float refine_var_z = options_.refine_sigma_z_mm * options_.refine_sigma_z_mm;
   const float max_var_z = options_.max_sigma_z_mm * options_.max_sigma_z_mm;
+  const float wide_own_var_z = options_.max_own_sigma_z_mm * options_.max_own_sigma_z_mm;  // step 6 drops the rest
+  std::uint32_t wide_tries = 0;
   const float agree_px = 2.0f * bin_width_;
   const float inv_taper2 = 1.0f / (options_.refine_radius_px * options_.refine_radius_px);
-  for (std::size_t i = 0; i < n; ++i) {
-    refined_[i] = disp_[i];
-    refined_var_[i] = var_[i];
-    if (final_[i] < 0) continue;
-    const float inv_z = ref_inv_z0_[cand_ref_[static_cast<std::size_t>(final_[i])]] + dots[i].u * inv_fb;
-    // sigma_Z = Z^2 / (f B) sigma_d
-    const float dz_dd = inv_fb / (inv_z * inv_z);
-    if (var_[i] * dz_dd * dz_dd <= refine_var_z) continue;
+  // Fuses dot i's disparity with a quadratic through its agreeing decoded
+  // neighbours within `reach` tiles; false (refined_ left as is) when the fit
+  // fails or the dot is more than 3 sigma off the surface (it keeps its own
+  // value). always_inline: a lambda is not cloned with decode() for x86-64-v3.
+  const auto refine_dot = [&](std::size_t i, std::uint32_t reach) __attribute__((always_inline)) {
     const float u = dots[i].u, v = dots[i].v, d = disp_[i];
     LocalSurfaceFit fit(options_.refine_radius_px);
     const std::uint32_t t0 = tile_[i];
     const std::uint32_t tx = t0 % stride, ty0 = t0 / stride;
-    const std::uint32_t reach = refine_tiles_;
     const std::uint32_t tx_lo = tx >= reach ? tx - reach : 0, tx_hi = std::min(tx + reach, stride - 1);
     const std::uint32_t ty_lo = ty0 >= reach ? ty0 - reach : 0, ty_hi = std::min(ty0 + reach, tiles_y_ + 1);
     for (std::uint32_t ty = ty_lo; ty <= ty_hi; ++ty) {
@@ -490,14 +489,44 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
       }
     }
     const LocalSurfaceFit::Prediction prediction = fit.predict();
-    if (!prediction.ok) continue;
+    if (!prediction.ok) return false;
     const float a = prediction.value;  // the surface's offset from d at the dot
     const float pred_var = prediction.variance;
     const float own = var_[i];
-    if (a * a > 9.0f * (own + pred_var)) continue;  // a is the offset of the surface from d
+    if (a * a > 9.0f * (own + pred_var)) return false;
     const float wsum = 1.0f / own + 1.0f / pred_var;
     refined_[i] = d + (a / pred_var) / wsum;
     refined_var_[i] = 1.0f / wsum;
+    return true;
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    refined_[i] = disp_[i];
+    refined_var_[i] = var_[i];
+    if (final_[i] < 0) continue;
+    const float inv_z = ref_inv_z0_[cand_ref_[static_cast<std::size_t>(final_[i])]] + dots[i].u * inv_fb;
+    // sigma_Z = Z^2 / (f B) sigma_d
+    const float dz_dd = inv_fb / (inv_z * inv_z);
+    if (var_[i] * dz_dd * dz_dd <= refine_var_z) continue;
+    // The 3 x 3 tiles first; a dot still too uncertain for the output after
+    // them (far and dim: about 8% of the dots at 500 mm) tries the 5 x 5,
+    // whose more numerous neighbours predict it better, at a little more risk
+    // of curvature bias (the quadratic's chi^2 inflation guards it).
+    // (A 3 x 3 fit may also fail outright: fewer than 8 agreeing neighbours.)
+    const bool fitted = refine_dot(i, refine_tiles_);
+    const float z_dd = dz_dd;  // d(depth) / d(disparity) at the dot
+    if ((fitted && refined_var_[i] * z_dd * z_dd <= max_var_z) || var_[i] * z_dd * z_dd > wide_own_var_z) continue;
+    // Bounded: a far wall behind the face can make most of a frame's dots
+    // uncertain (4 ms a frame for a 650 mm wall, unbounded); a face at 500 mm
+    // needs ~40.
+    if (wide_tries == options_.max_wide_refinements) continue;
+    ++wide_tries;
+    const float kept = refined_[i], kept_var = refined_var_[i];
+    refined_[i] = disp_[i];
+    refined_var_[i] = var_[i];
+    if (!refine_dot(i, wide_tiles_) || refined_var_[i] > kept_var) {
+      refined_[i] = kept;
+      refined_var_[i] = kept_var;
+    }
   }
 
   // 6. Points.

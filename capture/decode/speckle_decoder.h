@@ -31,9 +31,11 @@
 //     decoded neighbours of the 3 x 3 tiles around it (inverse variance,
 //     tapered at refine_radius_px; a quadratic, not a plane, so that a face's
 //     curvature does not bias it: local_surface_fit.h; its variance inflated by
-//     its residual chi^2). Points still above max_sigma_z_mm are not output:
-//     at the far end of the range (a face at 500 mm) a few percent of the dots
-//     are dropped rather than emitted with > 5 mm errors.
+//     its residual chi^2), and where that leaves it too uncertain, of the 5 x 5
+//     tiles (at most max_wide_refinements a frame). Points still above
+//     max_sigma_z_mm are not output: at the far end of the range (a face at
+//     500 mm) about 4% of the dots are dropped rather than emitted with > 5 mm
+//     errors.
 //  6. Depth 1 / Z = 1 / Z0 + d / (f B), point Z ((u - cx) / f, (v - cy) / f, 1),
 //     confidence from the agreeing votes, the share of voters agreeing and
 //     the depth sigma (from the SNR).
@@ -85,12 +87,13 @@ struct SpeckleDecoderOptions {
   float grow_slope = 0.08f;             // ... plus this per px of their distance
   float refine_sigma_z_mm = 0.6f;       // refine dots whose depth sigma exceeds this
   float refine_radius_px = 6.0f;        // the refinement's weights fall as 1 / (1 + (r / this)^2)
+  std::uint32_t max_wide_refinements = 128;  // second tries over 5 x 5 tiles per frame (their time is bounded)
   // Output no point whose depth sigma (after refinement) exceeds this: at
-  // 2 mm a point at the limit is > 5 mm off 1.2% of the time. Looser limits
-  // keep more far dots but not reliably: on validation faces at 500 mm
-  // (identities 100,000 on) 2.5 / 3.25 mm kept 94.1 / 96.2% (2 mm: 90.6%) with
-  // 0.24 / 0.38% outliers, but on a wall at 650 mm behind a sphere 3.25 mm gave
-  // 3.3% outliers (2 mm: none).
+  // 2 mm a point at the limit is > 5 mm off 1.2% of the time. On validation
+  // faces at 500 mm (identities 100,000 on) it keeps 95.4% of the visible dots
+  // with 0.23% outliers. Looser limits kept more, not reliably: with the 3 x 3
+  // refinement alone, 3.25 mm gave 96.2% and 0.38% on faces but 3.3% outliers
+  // on a wall at 650 mm behind a sphere (2 mm: none).
   float max_sigma_z_mm = 2.0f;
   // ... and none whose own measurement's sigma exceeds this, however well
   // its neighbours predict it: the centroid's sigma model (1 / SNR) holds
@@ -150,6 +153,7 @@ class SpeckleDecoder {
   static constexpr std::uint32_t kBins = 64;  // per tile, with an empty bin at each end
   std::uint32_t tiles_x_ = 0, tiles_y_ = 0;
   std::uint32_t refine_tiles_ = 1;  // tiles on each side searched by the refinement
+  std::uint32_t wide_tiles_ = 2;    // ... and by its second try for a dot still too uncertain
   float bin_width_ = 1.0f;
 
   // Per-frame scratch.

@@ -196,8 +196,10 @@ struct Evaluation {
   std::size_t decoded = 0;     // points
   std::size_t correct = 0;     // decodable dots with a point within 5 mm
   std::size_t outliers = 0;    // points > 5 mm off, or at no dot
-  double median_error = 0.0;   // |Z - Z_true| over the points that are at a dot, mm
+  double median_error = 0.0;   // |Z - Z_true| over the points that are at a dot at most 500 mm away, mm
   double p90_error = 0.0;
+  std::size_t far_points = 0;  // points at a dot beyond 500 mm (a far wall): in the outliers, not in the errors
+  double far_median_error = 0.0;
   double max_inlier_error = 0.0;
   double decoded_fraction() const { return decodable ? static_cast<double>(correct) / decodable : 0.0; }
   double outlier_fraction() const { return decoded ? static_cast<double>(outliers) / decoded : 0.0; }
@@ -224,7 +226,7 @@ Evaluation evaluate(const SensorConfig& cfg, const std::vector<TruthDot>& truth,
       ++e.decodable;
     }
   }
-  std::vector<double> errors;
+  std::vector<double> errors, far_errors;
   for (std::uint32_t i = 0; i < frame.count; ++i) {
     const double x = frame.xyz[i][0], y = frame.xyz[i][1], z = frame.xyz[i][2];
     const double u = cam.focal_px * x / z + cam.cx, v = cam.focal_px * y / z + cam.cy;
@@ -243,7 +245,12 @@ Evaluation evaluate(const SensorConfig& cfg, const std::vector<TruthDot>& truth,
       continue;
     }
     const double err = std::abs(z - truth[best_k].z);
-    errors.push_back(err);
+    if (truth[best_k].z > 500.0) {
+      ++e.far_points;
+      far_errors.push_back(err);
+    } else {
+      errors.push_back(err);
+    }
     if (err > 5.0) {
       ++e.outliers;
     } else {
@@ -259,18 +266,22 @@ Evaluation evaluate(const SensorConfig& cfg, const std::vector<TruthDot>& truth,
     e.median_error = errors[errors.size() / 2];
     e.p90_error = errors[errors.size() * 9 / 10];
   }
+  if (!far_errors.empty()) {
+    std::sort(far_errors.begin(), far_errors.end());
+    e.far_median_error = far_errors[far_errors.size() / 2];
+  }
   return e;
 }
 
 void print(const char* what, const Evaluation& e, const DecodeStats& s) {
   std::printf(
       "[ decode   ] %s: visible %zu, decodable %zu, points %zu, decoded %.2f%% of decodable (%.2f%% of visible), "
-      "median |dZ| %.3f mm, p90 %.3f mm, max inlier %.2f mm, outliers %zu (%.3f%%); stats: detected %u decoded %u "
-      "ambiguous %u out_of_range %u inconsistent %u\n",
+      "median |dZ| %.3f mm, p90 %.3f mm, max inlier %.2f mm, outliers %zu (%.3f%%); beyond 500 mm %zu points, "
+      "median |dZ| %.3f mm; stats: detected %u decoded %u ambiguous %u out_of_range %u inconsistent %u\n",
       what, e.visible, e.decodable, e.decoded, 100.0 * e.decoded_fraction(),
       e.visible ? 100.0 * static_cast<double>(e.correct) / static_cast<double>(e.visible) : 0.0, e.median_error,
-      e.p90_error, e.max_inlier_error, e.outliers, 100.0 * e.outlier_fraction(), s.detected, s.decoded, s.ambiguous,
-      s.out_of_range, s.inconsistent);
+      e.p90_error, e.max_inlier_error, e.outliers, 100.0 * e.outlier_fraction(), e.far_points, e.far_median_error,
+      s.detected, s.decoded, s.ambiguous, s.out_of_range, s.inconsistent);
 }
 
 // ---------------------------------------------------------------- fixtures
@@ -561,11 +572,10 @@ TEST(DecodeSpeckle, HotPixelsAndMissingDotsMakeNoOutliers) {
   EXPECT_GE(plane300.eval.decoded_fraction(), 0.85);
   const Decoded ball = decode_scene({sphere(Vec3(0, 0, 380.0), 80.0), frontal(650.0)[0]}, 26, opt,
                                     "sphere + wall, 200 hot pixels, 10% dots missing");
-  // The wall at 650 mm is beyond the 250-500 mm the targets are for, yet its
-  // brighter dots are decoded where their sigma is under max_sigma_z_mm (2 mm):
-  // at that limit about 1% of points are > 5 mm off by chance, and a hot pixel
-  // inside a dim spot shifts it by a few tenths of a pixel (30 mm a pixel at
-  // 650 mm). Measured: 3 of 487 points, two of them on the wall.
+  // A hot pixel inside a dim spot shifts it by a few tenths of a pixel, and
+  // on the wall at 650 mm (beyond the 250-500 mm the targets are for, but its
+  // dots are decoded) a pixel is 30 mm of depth. Measured: 4 of 574 points
+  // (0.7%) are outliers, 0 without the hot pixels (SphereBeforeAWall).
   EXPECT_LE(ball.eval.outlier_fraction(), 0.01);
 }
 
