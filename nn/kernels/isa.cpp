@@ -16,6 +16,7 @@ namespace {
 
 #if defined(__x86_64__)
 struct X86Features {
+  bool avx2 = false;
   bool avx2_vnni = false;
   bool avx512_vnni = false;
 };
@@ -32,6 +33,7 @@ X86Features x86_features() {
   if (__get_cpuid_max(0, nullptr) < 7) return f;
   __cpuid_count(1, 0, eax, ebx, ecx, edx);
   const bool osxsave = (ecx >> 27) & 1;
+  const bool fma = (ecx >> 12) & 1;  // the AVX2 files are built with -mfma too
   if (!osxsave) return f;
   // The OS must save the registers too: ymm (XCR0 bits 1-2) and, for
   // AVX-512, the opmask and upper zmm state (bits 5-7).
@@ -50,6 +52,7 @@ X86Features x86_features() {
     __cpuid_count(7, 1, eax, ebx, ecx, edx);
     avxvnni = (eax >> 4) & 1;
   }
+  f.avx2 = os_ymm && avx2 && fma;
   f.avx2_vnni = os_ymm && avx2 && avxvnni;
   f.avx512_vnni = os_zmm && avx512f && avx512bw && avx512vl && avx512vnni;
   return f;
@@ -60,6 +63,10 @@ std::vector<Isa> find_available() {
   std::vector<Isa> isas{Isa::scalar};
 #if defined(__x86_64__)
   const X86Features f = x86_features();
+  // Slowest first: detect_isa() takes the last.
+#if defined(SPARSEFACE_NN_HAVE_AVX2_MADD)
+  if (f.avx2) isas.push_back(Isa::avx2_madd);
+#endif
 #if defined(SPARSEFACE_NN_HAVE_AVX2_VNNI)
   if (f.avx2_vnni) isas.push_back(Isa::avx2_vnni);
 #endif
@@ -78,6 +85,7 @@ std::vector<Isa> find_available() {
 const char* to_string(Isa isa) {
   switch (isa) {
     case Isa::scalar: return "scalar";
+    case Isa::avx2_madd: return "avx2-madd";
     case Isa::avx2_vnni: return "avx2";
     case Isa::avx512_vnni: return "avx512";
     case Isa::neon_dot: return "neon";
@@ -86,11 +94,11 @@ const char* to_string(Isa isa) {
 }
 
 Result<Isa> parse_isa(std::string_view name) {
-  for (Isa isa : {Isa::scalar, Isa::avx2_vnni, Isa::avx512_vnni, Isa::neon_dot}) {
+  for (Isa isa : {Isa::scalar, Isa::avx2_madd, Isa::avx2_vnni, Isa::avx512_vnni, Isa::neon_dot}) {
     if (name == to_string(isa)) return isa;
   }
   return Error{ErrorCode::kInvalidArgument,
-               "unknown int8 kernel path '" + std::string(name) + "' (scalar, avx2, avx512, neon)"};
+               "unknown int8 kernel path '" + std::string(name) + "' (scalar, avx2-madd, avx2, avx512, neon)"};
 }
 
 std::span<const Isa> available_isas() {
@@ -108,6 +116,12 @@ bool isa_available(Isa isa) {
 bool isa_built(Isa isa) {
   switch (isa) {
     case Isa::scalar: return true;
+    case Isa::avx2_madd:
+#if defined(SPARSEFACE_NN_HAVE_AVX2_MADD)
+      return true;
+#else
+      return false;
+#endif
     case Isa::avx2_vnni:
 #if defined(SPARSEFACE_NN_HAVE_AVX2_VNNI)
       return true;

@@ -13,12 +13,14 @@ namespace sparseface {
 
 enum class Isa {
   scalar,       // the reference: plain C++, every other path equals it bit for bit
+  avx2_madd,    // AVX2 alone (ymm vpmaddwd on u8 and s8 widened to s16): Zen 2/3, Intel before Ice Lake
   avx2_vnni,    // AVX2 + AVX-VNNI (ymm vpdpbusd)
   avx512_vnni,  // AVX-512 F/BW/VL + VNNI (zmm vpdpbusd)
   neon_dot,     // Armv8.2-A NEON with the dot-product extension (sdot)
 };
 
-// "scalar", "avx2", "avx512", "neon": the names SPARSEFACE_NN_ISA takes.
+// "scalar", "avx2-madd", "avx2", "avx512", "neon": the names SPARSEFACE_NN_ISA
+// takes ("avx2" is the AVX-VNNI path, as before avx2-madd existed).
 const char* to_string(Isa isa);
 Result<Isa> parse_isa(std::string_view name);
 

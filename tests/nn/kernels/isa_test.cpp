@@ -26,7 +26,7 @@ class IsaEnvironment : public ::testing::Test {
 };
 
 TEST(Isa, NamesRoundTrip) {
-  for (Isa isa : {Isa::scalar, Isa::avx2_vnni, Isa::avx512_vnni, Isa::neon_dot}) {
+  for (Isa isa : {Isa::scalar, Isa::avx2_madd, Isa::avx2_vnni, Isa::avx512_vnni, Isa::neon_dot}) {
     auto parsed = parse_isa(to_string(isa));
     ASSERT_TRUE(parsed.ok());
     EXPECT_EQ(*parsed, isa);
@@ -44,6 +44,15 @@ TEST(Isa, ScalarIsAlwaysAvailableAndDetectPicksTheLast) {
 #if defined(__x86_64__)
   EXPECT_FALSE(isa_available(Isa::neon_dot));
   // What this CPU reports, cross-checked with GCC's own detection.
+  EXPECT_EQ(isa_available(Isa::avx2_madd),
+            isa_built(Isa::avx2_madd) && __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"));
+  // The AVX2-only path ranks below the dot-product ones: detect_isa() takes
+  // avx2-madd only where neither VNNI path runs.
+  if (isa_available(Isa::avx2_vnni) || isa_available(Isa::avx512_vnni)) {
+    EXPECT_NE(detect_isa(), Isa::avx2_madd);
+  } else if (isa_available(Isa::avx2_madd)) {
+    EXPECT_EQ(detect_isa(), Isa::avx2_madd);
+  }
   EXPECT_EQ(isa_available(Isa::avx512_vnni), isa_built(Isa::avx512_vnni) &&
                                                  __builtin_cpu_supports("avx512vnni") &&
                                                    __builtin_cpu_supports("avx512bw") &&
@@ -51,6 +60,7 @@ TEST(Isa, ScalarIsAlwaysAvailableAndDetectPicksTheLast) {
 #elif defined(__aarch64__)
   EXPECT_FALSE(isa_available(Isa::avx512_vnni));
   EXPECT_FALSE(isa_available(Isa::avx2_vnni));
+  EXPECT_FALSE(isa_available(Isa::avx2_madd));
 #endif
 }
 
@@ -66,7 +76,7 @@ TEST_F(IsaEnvironment, OverrideForcesEachAvailablePath) {
 }
 
 TEST_F(IsaEnvironment, OverrideToAnUnavailableOrUnknownPathIsAnError) {
-  for (Isa isa : {Isa::avx2_vnni, Isa::avx512_vnni, Isa::neon_dot}) {
+  for (Isa isa : {Isa::avx2_madd, Isa::avx2_vnni, Isa::avx512_vnni, Isa::neon_dot}) {
     if (isa_available(isa)) continue;
     setenv("SPARSEFACE_NN_ISA", to_string(isa), 1);
     auto chosen = isa_from_environment();
