@@ -34,6 +34,12 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
     sparseface_nn_isa(AVX512_VNNI "-mavx512f;-mavx512bw;-mavx512vl;-mavx512vnni;-Wno-maybe-uninitialized"
                       ${SPARSEFACE_NN_AVX512_FILES})
   endif()
+  # avx2/: what both ymm paths share (the residual add, requantisation), built
+  # with plain AVX2 so that CPUs without AVX-VNNI may run it.
+  file(GLOB SPARSEFACE_NN_AVX2_SHARED_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/avx2/*.cpp)
+  if(SPARSEFACE_NN_AVX2_SHARED_FILES)
+    sparseface_nn_isa(AVX2 "-mavx2;-mfma" ${SPARSEFACE_NN_AVX2_SHARED_FILES})
+  endif()
   file(GLOB SPARSEFACE_NN_AVX2_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/avx2_vnni/*.cpp)
   if(SPARSEFACE_NN_AVX2_FILES)
     sparseface_nn_isa(AVX2_VNNI "-mavx2;-mfma;-mavxvnni" ${SPARSEFACE_NN_AVX2_FILES})

@@ -97,8 +97,10 @@ void add_u8(Isa isa, const AddParams& params, const std::uint8_t* a, const std::
 #if defined(SPARSEFACE_NN_HAVE_AVX512_VNNI)
     case Isa::avx512_vnni: add_u8_avx512_vnni(params, a, b, out, count); return;
 #endif
-#if defined(SPARSEFACE_NN_HAVE_AVX2_VNNI)
-    case Isa::avx2_vnni: add_u8_avx2_vnni(params, a, b, out, count); return;
+#if defined(SPARSEFACE_NN_HAVE_AVX2)
+    // No dot products in the add: one AVX2 kernel for both ymm paths.
+    case Isa::avx2_madd:
+    case Isa::avx2_vnni: add_u8_avx2(params, a, b, out, count); return;
 #endif
 #if defined(SPARSEFACE_NN_HAVE_NEON_DOT)
     case Isa::neon_dot: add_u8_neon_dot(params, a, b, out, count); return;

@@ -13,8 +13,9 @@ void add_u8_scalar(const AddParams& p, const std::uint8_t* a, const std::uint8_t
                    std::size_t count);
 void add_u8_avx512_vnni(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b,
                         std::uint8_t* out, std::size_t count);
-void add_u8_avx2_vnni(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b,
-                      std::uint8_t* out, std::size_t count);
+// avx2/: plain AVX2, shared by Isa::avx2_madd and Isa::avx2_vnni.
+void add_u8_avx2(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b, std::uint8_t* out,
+                 std::size_t count);
 void add_u8_neon_dot(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b, std::uint8_t* out,
                      std::size_t count);
 

@@ -25,7 +25,7 @@
 #include <algorithm>
 #include <cstring>
 
-#include "nn/kernels/avx2_vnni/requant_avx2.h"
+#include "nn/kernels/avx2/requant_avx2.h"
 #include "nn/kernels/conv_packers.h"
 
 namespace sparseface {

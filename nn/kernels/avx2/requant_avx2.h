@@ -1,6 +1,13 @@
 // Eight int32 accumulators to eight uint8 with requant.h's arithmetic, lane
 // for lane equal to requantize_u8(); AVX2 only (no masks, no 64-bit
-// arithmetic shift: see srdhm). Compiled only into the AVX2 files.
+// arithmetic shift: see srdhm), no VNNI. Compiled only into the ymm files:
+// avx2/ (-mavx2 -mfma), avx2_madd/ (the same) and avx2_vnni/ (plus
+// -mavxvnni).
+//
+// Internal linkage: those files are built with different -m flags, so an
+// out-of-line copy (-O0, or an inliner's choice) must stay in the file that
+// made it; a shared inline symbol would let the linker hand the AVX-VNNI
+// file's copy to the path for CPUs without AVX-VNNI.
 #pragma once
 
 #include <immintrin.h>
@@ -8,6 +15,7 @@
 #include <cstdint>
 
 namespace sparseface::avx2 {
+namespace {
 
 struct RequantLanes {
   __m256i multiplier;  // Q31
@@ -74,4 +82,5 @@ inline std::uint64_t to_bytes(__m256i v) {
   return std::uint64_t(_mm_cvtsi128_si64(_mm256_castsi256_si128(joined)));
 }
 
+}  // namespace
 }  // namespace sparseface::avx2

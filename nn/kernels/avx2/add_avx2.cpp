@@ -1,10 +1,12 @@
 // Residual add (TFLite quantized add) eight bytes at a time, equal to
-// add_u8_scalar; the tail goes through a small stack buffer.
+// add_u8_scalar; the tail goes through a small stack buffer. Plain AVX2 (no
+// dot products), so one copy built with -mavx2 -mfma serves both ymm paths,
+// avx2_madd and avx2_vnni.
 #include <immintrin.h>
 
 #include <cstring>
 
-#include "nn/kernels/avx2_vnni/requant_avx2.h"
+#include "nn/kernels/avx2/requant_avx2.h"
 #include "nn/kernels/elementwise_kernels.h"
 
 namespace sparseface {
@@ -28,8 +30,8 @@ inline std::uint64_t add8(const std::uint8_t* pa, const std::uint8_t* pb, const 
 
 }  // namespace
 
-void add_u8_avx2_vnni(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b, std::uint8_t* out,
-                      std::size_t count) {
+void add_u8_avx2(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b, std::uint8_t* out,
+                 std::size_t count) {
   const AddLanes l{_mm256_set1_epi32(p.a_zero_point),
                    _mm256_set1_epi32(p.b_zero_point),
                    avx2::broadcast_lanes(p.a_multiplier.multiplier, p.a_multiplier.shift),
