@@ -40,6 +40,12 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   if(SPARSEFACE_NN_AVX2_SHARED_FILES)
     sparseface_nn_isa(AVX2 "-mavx2;-mfma" ${SPARSEFACE_NN_AVX2_SHARED_FILES})
   endif()
+  # avx2_madd/: the dot products as vpmaddwd (Zen 2/3, Intel before Ice Lake).
+  # Never -mavxvnni here: this path is for the CPUs that lack it.
+  file(GLOB SPARSEFACE_NN_AVX2_MADD_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/avx2_madd/*.cpp)
+  if(SPARSEFACE_NN_AVX2_MADD_FILES)
+    sparseface_nn_isa(AVX2_MADD "-mavx2;-mfma" ${SPARSEFACE_NN_AVX2_MADD_FILES})
+  endif()
   file(GLOB SPARSEFACE_NN_AVX2_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/avx2_vnni/*.cpp)
   if(SPARSEFACE_NN_AVX2_FILES)
     sparseface_nn_isa(AVX2_VNNI "-mavx2;-mfma;-mavxvnni" ${SPARSEFACE_NN_AVX2_FILES})

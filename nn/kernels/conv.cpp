@@ -102,6 +102,9 @@ Result<PackedConv> pack_conv(Isa isa, const ConvShape& shape, std::span<const st
 #if defined(SPARSEFACE_NN_HAVE_AVX512_VNNI)
     case Isa::avx512_vnni: pack_conv_avx512_vnni(conv, weights_ohwi, bias); break;
 #endif
+#if defined(SPARSEFACE_NN_HAVE_AVX2_MADD)
+    case Isa::avx2_madd: pack_conv_avx2_madd(conv, weights_ohwi, bias); break;
+#endif
 #if defined(SPARSEFACE_NN_HAVE_AVX2_VNNI)
     case Isa::avx2_vnni: pack_conv_avx2_vnni(conv, weights_ohwi, bias); break;
 #endif

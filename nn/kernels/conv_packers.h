@@ -15,6 +15,8 @@ void pack_conv_scalar(PackedConv& conv, std::span<const std::int8_t> weights_ohw
                       std::span<const std::int32_t> bias);
 void pack_conv_avx512_vnni(PackedConv& conv, std::span<const std::int8_t> weights_ohwi,
                            std::span<const std::int32_t> bias);
+void pack_conv_avx2_madd(PackedConv& conv, std::span<const std::int8_t> weights_ohwi,
+                         std::span<const std::int32_t> bias);
 void pack_conv_avx2_vnni(PackedConv& conv, std::span<const std::int8_t> weights_ohwi,
                          std::span<const std::int32_t> bias);
 void pack_conv_neon_dot(PackedConv& conv, std::span<const std::int8_t> weights_ohwi,

@@ -45,6 +45,10 @@ Result<PeakRate> measure_peak(Isa isa, std::int64_t instructions, int repeats) {
 #if defined(SPARSEFACE_NN_HAVE_AVX512_VNNI)
     case Isa::avx512_vnni: return measure(isa, 512, 64, &peak_loop_avx512_zmm, instructions, repeats);
 #endif
+#if defined(SPARSEFACE_NN_HAVE_AVX2_MADD)
+    // 16 MACs per vpmaddwd (+ vpaddd) on ymm.
+    case Isa::avx2_madd: return measure(isa, 256, 16, &peak_loop_avx2_madd, instructions, repeats);
+#endif
 #if defined(SPARSEFACE_NN_HAVE_AVX2_VNNI)
     case Isa::avx2_vnni: return measure(isa, 256, 32, &peak_loop_avx2_vnni, instructions, repeats);
 #endif

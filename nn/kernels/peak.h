@@ -20,7 +20,8 @@ struct PeakRate {
 
 // `instructions` dot products per repeat (rounded to a multiple of 12), best
 // of `repeats`. avx512_vnni measures zmm vpdpbusd, avx2_vnni ymm (VEX) vpdpbusd,
-// neon_dot sdot; scalar and unavailable paths are errors.
+// avx2_madd ymm vpmaddwd + vpaddd (16 MACs), neon_dot sdot; scalar and
+// unavailable paths are errors.
 Result<PeakRate> measure_peak(Isa isa, std::int64_t instructions = 240'000'000, int repeats = 5);
 
 // The same loop on ymm with the EVEX (AVX-512 VL) encoding: the 256-bit rate

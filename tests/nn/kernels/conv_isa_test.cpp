@@ -80,6 +80,40 @@ TEST_P(ConvIsa, BitExactOnNetworkLayers) {
   }
 }
 
+// The largest products and pair sums: inputs 255 against weights +-127 (and
+// the zero point 0, so that they all count), scaled so that the exact
+// accumulators land mid-range. A path whose 16-bit pair sums saturated
+// (vpmaddubsw: 2 * 255 * 127 > 32767) would give about half of them.
+TEST_P(ConvIsa, BitExactAtTheExtremes) {
+  const Isa isa = GetParam();
+  if (!isa_built(isa)) GTEST_SKIP() << to_string(isa) << " is not built into this binary";
+  if (!isa_available(isa)) GTEST_SKIP() << "this CPU lacks " << to_string(isa);
+  const ConvShape shapes[] = {
+      testing::conv_shape(6, 6, 32, 24, 3, 1, 0),  // direct: a two-ymm block and a one-ymm block
+      testing::conv_shape(9, 9, 6, 16, 7, 2, 0),   // im2col (the stem's channel count)
+  };
+  std::uint64_t seed = 300;
+  for (const ConvShape& shape : shapes) {
+    ConvCase c = testing::make_conv_case(shape, seed++);
+    SCOPED_TRACE(c.name);
+    const int per_channel = shape.kernel_h * shape.kernel_w * shape.in_c;
+    for (auto& x : c.input) x = 255;
+    c.input_zero_point = 0;
+    for (std::size_t i = 0; i < c.weights.size(); ++i) {
+      const int oc = int(i) / per_channel;
+      c.weights[i] = oc % 3 == 2 ? std::int8_t(i % 2 ? 127 : -127) : std::int8_t(oc % 3 ? -127 : 127);
+    }
+    for (auto& b : c.bias) b = 0;
+    c.requant.output_zero_point = 128;
+    c.requant.output_min = 0;
+    c.requant.output_max = 255;
+    for (auto& q : c.requant.channels) q = quantize_multiplier(100.0 / (255.0 * 127.0 * per_channel)).value();
+    const auto expected = run(Isa::scalar, c);
+    EXPECT_EQ(expected.front(), 228);  // the all-+127 channel: 128 + 100
+    EXPECT_EQ(run(isa, c), expected);
+  }
+}
+
 // The runtime's route: SPARSEFACE_NN_ISA forces each path in turn, and the
 // path it yields gives the reference's bytes.
 TEST(ConvDispatch, EachForcedPathEqualsScalar) {
@@ -101,16 +135,23 @@ TEST(ConvDispatch, EachForcedPathEqualsScalar) {
 // Packing for a path this CPU or build lacks is an error, not a fallback.
 TEST(ConvDispatch, PackingForAnUnavailablePathIsAnError) {
   const ConvCase c = testing::make_conv_case(testing::conv_shape(5, 5, 8, 8, 3, 1, 1), 6);
-  for (Isa isa : {Isa::avx2_vnni, Isa::avx512_vnni, Isa::neon_dot}) {
+  for (Isa isa : {Isa::avx2_madd, Isa::avx2_vnni, Isa::avx512_vnni, Isa::neon_dot}) {
     if (isa_available(isa)) continue;
     auto packed = pack_conv(isa, c.shape, c.weights, c.bias, c.input_zero_point, c.requant);
     EXPECT_FALSE(packed.ok()) << to_string(isa);
   }
 }
 
+// Test names take letters, digits and '_' only: "avx2-madd" becomes avx2_madd.
+std::string test_name(const ::testing::TestParamInfo<Isa>& param) {
+  std::string name = to_string(param.param);
+  for (char& ch : name)
+    if (ch == '-') ch = '_';
+  return name;
+}
+
 INSTANTIATE_TEST_SUITE_P(AllPaths, ConvIsa,
-                         ::testing::Values(Isa::avx2_vnni, Isa::avx512_vnni, Isa::neon_dot),
-                         [](const ::testing::TestParamInfo<Isa>& param) { return std::string(to_string(param.param)); });
+                         ::testing::Values(Isa::avx2_madd, Isa::avx2_vnni, Isa::avx512_vnni, Isa::neon_dot), test_name);
 
 }  // namespace
 }  // namespace sparseface
