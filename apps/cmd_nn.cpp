@@ -123,8 +123,8 @@ void add_nn_command(CLI::App& app, int& exit_code) {
   q->add_option("--percentile", args->percentile, "With --method percentile: the share of values kept, in (50, 100]")
       ->capture_default_str()
       ->check(CLI::Range(50.000001, 100.0));
-  q->add_option("--isa", args->isa, "Kernel path for the error report: scalar, avx2, avx512, neon (default: "
-                                    "SPARSEFACE_NN_ISA, else the CPU's best)");
+  q->add_option("--isa", args->isa, "Kernel path for the error report: scalar, avx2-madd, avx2, avx512, neon "
+                                    "(default: SPARSEFACE_NN_ISA, else the CPU's best)");
   q->add_flag("--json", args->json, "Print the report as JSON");
   q->callback([args, &exit_code] { exit_code = run_quantize(*args); });
 }

@@ -1,6 +1,7 @@
 // int8 convolution kernels on the ResNet-18 layer shapes, one core, batch 1:
 // GMAC/s per layer and path, and the same as a share of the path's measured
-// dot-product peak (nn/kernels/peak.h: 12 independent vpdpbusd/sdot chains),
+// dot-product peak (nn/kernels/peak.h: 12 independent vpdpbusd/sdot chains,
+// vpmaddwd + vpaddd for avx2-madd),
 // which runs first and is printed in the context. With Debian's libdnnl-dev
 // the same layers (same tensors and scales) also run on oneDNN's int8
 // convolution (its preferred blocked layouts, reorders outside the timed
