@@ -97,6 +97,7 @@ Result<RegistrationEvalReport> evaluate_registration(const FaceModel& model, con
 
   report.truth_angle_median_deg = quantile(truth_angles, 0.5);
   report.points_per_frame = static_cast<double>(points) / (2.0 * o.pairs);
+  report.frames_decoded = decoded ? decoded->frames() : 0;
   for (std::size_t m = 0; m < methods.size(); ++m) {
     RegistrationFigures& f = report.methods[m];
     f.rotation_mean = mean(f.rotation_errors_deg);
@@ -150,6 +151,7 @@ std::string format_json(const RegistrationEvalReport& r) {
   j["truth_angle_median_deg"] = number(r.truth_angle_median_deg);
   j["frames"] = r.decoded_frames ? "decoded" : "sampled";
   j["points_per_frame"] = number(r.points_per_frame);
+  j["frames_decoded"] = r.frames_decoded;
   j["failure_thresholds"] = {{"rotation_deg", kFailureRotationDeg}, {"translation_mm", kFailureTranslationMm}};
   j["methods"] = nlohmann::json::array();
   for (const RegistrationFigures& f : r.methods) {

@@ -56,6 +56,7 @@ struct RegistrationEvalReport {
   double truth_angle_median_deg = 0;  // median relative rotation of the pairs
   bool decoded_frames = false;
   double points_per_frame = 0;        // mean over sources and targets
+  std::uint64_t frames_decoded = 0;   // IR frames the speckle decoder produced (2 a pair when decoded_frames)
   std::vector<RegistrationFigures> methods;
 };
 

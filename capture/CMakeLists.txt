@@ -7,6 +7,13 @@ file(GLOB capture_sources CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/sim/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/decode/*.cpp)
 add_library(sparseface_capture ${capture_sources})
+# The decoder's hot functions are built twice, for x86-64-v3 and the baseline
+# (common/target_clones.h). Without this GCC would fuse a * b + c into FMA in
+# the v3 clone only, and the decoded points (and every threshold decision on
+# them) would differ in their last bits between CPUs with and without AVX2:
+# one frame must decode to the same bytes on every x86-64 machine.
+set_source_files_properties(decode/dot_detector.cpp decode/speckle_decoder.cpp
+  PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 target_include_directories(sparseface_capture PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sparseface_capture
   PUBLIC sparseface_synth sparseface_io

@@ -4,7 +4,8 @@
 // portable (no -march), so without it the compiler's auto-vectorised loops
 // are SSE2 only; the speckle decoder's pixel passes gain ~10% from 256-bit
 // vectors. Empty on other targets (aarch64 has NEON in its baseline) and on
-// compilers without target_clones.
+// compilers without target_clones. A file using it must be built with
+// -ffp-contract=off, so that both clones round alike (no FMA in one only).
 #pragma once
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__ELF__)

@@ -18,6 +18,7 @@
 // (up to kMaxNeighbours neighbours).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -31,16 +32,16 @@ class LocalSurfaceFit {
   struct Prediction {
     bool ok = false;
     float value = 0.0f;     // p0: the prediction at the dot
-    float variance = 0.0f;  // of p0 from the weights (inverse variances), inflated by chi^2 / dof when > 1
+    float variance = 0.0f;  // of the neighbours' prediction d_i + p0 (the sandwich), inflated by the misfit
   };
 
   explicit LocalSurfaceFit(float scale_px) : inv_scale_(1.0f / scale_px) {}
 
-  static constexpr std::uint32_t kMaxNeighbours = 64;  // more are left out (3 x 3 tiles hold ~30)
+  static constexpr std::uint32_t kMaxNeighbours = 128;  // more are left out (3 x 3 tiles hold ~30, 5 x 5 ~85)
 
   // One neighbour at offset (du, dv) px with value offset dd, its variance
   // and a taper in (0, 1] (its weight is taper / variance).
-  void add(float du, float dv, float dd, float variance, float taper) {
+  [[gnu::always_inline]] void add(float du, float dv, float dd, float variance, float taper) {
     if (count_ == kMaxNeighbours) return;
     const float w = taper / variance;
     const float x = du * inv_scale_, y = dv * inv_scale_;
@@ -64,7 +65,7 @@ class LocalSurfaceFit {
   // Needs at least kTerms + 2 neighbours (a residual with two degrees of
   // freedom) and a positive definite normal matrix (neighbours not all on a
   // line or conic).
-  Prediction predict() const {
+  [[gnu::always_inline]] Prediction predict() const {
     Prediction p;
     if (count_ < kTerms + 2) return p;
     // Cholesky in double: the quadratic terms make the matrix's entries span
@@ -78,7 +79,8 @@ class LocalSurfaceFit {
     for (int j = 0; j < kTerms; ++j) {
       double d = a[j][j];
       for (int m = 0; m < j; ++m) d -= l[j][m] * l[j][m];
-      if (!(d > 1e-9 * a[j][j]) || !(d > 0.0)) return p;
+      // Relative to the diagonal, above the float accumulation's rounding (~1e-7).
+      if (!(d > 1e-6 * a[j][j]) || !(d > 0.0)) return p;
       l[j][j] = std::sqrt(d);
       for (int i = j + 1; i < kTerms; ++i) {
         double s = a[i][j];
@@ -90,9 +92,11 @@ class LocalSurfaceFit {
     std::array<float, kTerms> e0{};
     e0[0] = 1.0f;
     const std::array<double, kTerms> z = solve(l, e0);  // p0 = z . rhs = sum_k w_k (phi_k . z) dd_k
-    // The variance of p0 = sum_k w_k (phi_k . z) dd_k is sum_k w_k^2 var_k
-    // (phi_k . z)^2: the sandwich, not z[0] = (N^-1)_00, which is right only for
-    // untapered inverse-variance weights and overstates it by up to ~2x here.
+    // sum_k w_k (phi_k . z) = (N z)_0 = 1, so d_i + p0 = sum_k w_k (phi_k . z) d_k:
+    // the dot's own value cancels, and the prediction's variance is sum_k
+    // w_k^2 var_k (phi_k . z)^2 (the sandwich), not z[0] = (N^-1)_00, which is
+    // right only for untapered inverse-variance weights and overstates it by
+    // up to ~2x here.
     double variance = 0.0;
     for (std::uint32_t q = 0; q < count_; ++q) {
       const double x = x_[q], y = y_[q];

@@ -396,11 +396,14 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
   // is turned 45 degrees at 300 mm), when no other candidate of it has any
   // such neighbour and its reference dot is free. One pass: grown dots do not
   // seed further growth, so nothing spreads far from what step 4 decoded.
-  // One agreeing neighbour is enough (min_grow 1): a wrong candidate that
-  // agrees with the surface beside it lands on that surface, within a few
-  // tenths of a millimetre of depth. On validation faces (identities 100,000
-  // on) growth cut the detected dots left inconsistent at 250 mm from ~0.5% to 0.29% (min_grow
-  // 2) and 0.17% (min_grow 1), the outliers staying at 0.05-0.06%.
+  // One agreeing neighbour is enough (min_grow 1) on a face: on validation
+  // faces (identities 100,000 on) growth cut the detected dots left
+  // inconsistent at 250 mm from ~0.5% to 0.29% (min_grow 2) and 0.17%
+  // (min_grow 1), the outliers staying at 0.05-0.06%. The risk it takes: a
+  // dot of another surface beside a depth step (a wall next to the face) whose
+  // own candidate has no decoded neighbour may take the face's disparity, a
+  // point at the face's depth on the wall's pixel. Grown dots are neighbours
+  // neither here nor in step 5 (the neighbour lists are sorted before this).
   if (options_.min_grow > 0) {
     const float tol0 = options_.grow_tolerance_px, slope = options_.grow_slope;
     for (std::size_t i = 0; i < n; ++i) {
@@ -425,7 +428,7 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
           }
         }
         if (agree == 0) continue;
-        if (free && agree > best_agree && best < 0) {
+        if (free && best < 0) {
           best = static_cast<std::int32_t>(c);
           best_agree = agree;
         } else {
@@ -445,8 +448,9 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
   // 5. Precision and refinement. A dot's disparity variance is its
   // centroid's (c / SNR)^2 plus the reference's; where the depth that gives is
   // worse than refine_sigma_z_mm, the disparity is fused (inverse variance)
-  // with a weighted quadratic fitted to the decoded neighbours in the 5 x 5
-  // tiles around it that agree within 2 bins (capture/decode/local_surface_fit.h;
+  // with a weighted quadratic fitted to the decoded neighbours in the 3 x 3
+  // tiles around it (then the 5 x 5, for a dot still too uncertain) that agree
+  // within 2 bins (capture/decode/local_surface_fit.h;
   // its variance inflated by its residual chi^2; a dot more than 3 sigma from
   // the surface keeps its own value). Points whose depth sigma stays above
   // max_sigma_z_mm are not output (counted inconsistent, outcome uncertain).
@@ -512,9 +516,11 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
     // whose more numerous neighbours predict it better, at a little more risk
     // of curvature bias (the quadratic's chi^2 inflation guards it).
     // (A 3 x 3 fit may also fail outright: fewer than 8 agreeing neighbours.)
-    const bool fitted = refine_dot(i, refine_tiles_);
+    // refined_ and refined_var_ keep the dot's own values where the fit fails.
+    (void)refine_dot(i, refine_tiles_);
+    if (wide_tiles_ <= refine_tiles_) continue;
     const float z_dd = dz_dd;  // d(depth) / d(disparity) at the dot
-    if ((fitted && refined_var_[i] * z_dd * z_dd <= max_var_z) || var_[i] * z_dd * z_dd > wide_own_var_z) continue;
+    if (refined_var_[i] * z_dd * z_dd <= max_var_z || var_[i] * z_dd * z_dd > wide_own_var_z) continue;
     // Bounded: a far wall behind the face can make most of a frame's dots
     // uncertain (4 ms a frame for a 650 mm wall, unbounded); a face at 500 mm
     // needs ~40.

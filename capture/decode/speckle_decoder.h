@@ -63,7 +63,7 @@ namespace sparseface {
 
 struct DecodeStats {
   std::uint32_t detected = 0, decoded = 0, ambiguous = 0, out_of_range = 0, inconsistent = 0;
-  std::uint32_t grown = 0;  // of the decoded: taken by step 4b (growth) rather than the votes
+  std::uint32_t grown = 0;  // matched by step 4b (growth) rather than the votes (step 6 may still drop them)
 };
 
 // What became of one detection (the counts of DecodeStats, per dot).
@@ -72,7 +72,8 @@ enum class DotOutcome : std::uint8_t {
   kAmbiguous,     // a tie, or its reference dot went to a better detection
   kOutOfRange,    // no reference dot puts it inside the depth range
   kInconsistent,  // too few neighbours agree with its choice
-  kUncertain,     // decoded, but its depth sigma exceeds max_sigma_z_mm (or the frame was full)
+  kUncertain,     // matched, but too imprecise: depth sigma above max_sigma_z_mm (refined) or max_own_sigma_z_mm
+                  // (its own), or the frame was full; counted in DecodeStats::inconsistent
 };
 
 struct SpeckleDecoderOptions {

@@ -2,8 +2,9 @@
 // other seed) with its registration-set expression (P = 1) and a head pose in
 // the unlock protocol's genuine range (P = 2: roll U[-5, 5], pitch U[-15, 15],
 // yaw U[-20, 20] degrees), its nose-tip pivot moved to (0, 0, distance).
-// `sparseface eval sensor`, bench/capture_bench and the decoded-frame
-// registration pairs all render these, so their figures are of one scene set.
+// `sparseface eval sensor` and bench/capture_bench both render these, so
+// their figures are of one scene set (the decoded registration pairs take
+// the registration sets' poses instead: capture/sim/decoded_pairs.h).
 #pragma once
 
 #include <cstdint>

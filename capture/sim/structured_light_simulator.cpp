@@ -16,18 +16,20 @@ constexpr double kReferenceDistance = 300.0;  // mm: peak_electrons_300mm is the
 
 // A DoE dot is a narrow beam of fixed power: however far the surface, the
 // whole beam lands on it (the spot grows with distance, its irradiance falls,
-// its power does not), so nothing is lost on the way out. A Lambertian surface
-// sends that power back as cos(emission) / pi per steradian, and the camera's
-// aperture takes a solid angle ~ 1/d^2 of it: the extended-target range
-// equation, signal ~ cos / d_camera^2. The emission and incidence angles
-// differ by at most the baseline's parallax (~5 degrees at 300 mm), so the
-// cosine of the incidence stands for both. `gain` is the signal of a frontal
-// spot at 300 mm. (An earlier version also divided by d_projector^2, as for a
-// point source lighting a surface; that is the flood illuminator's law, not a
-// dot projector's, and made dots at 500 mm 2.8x too dim.)
-double dot_signal(double gain, double cos_incidence, double camera_distance) {
+// its power does not), so neither the distance nor the angle of incidence
+// changes what the surface receives. A Lambertian surface sends it back as
+// cos(emission) / pi per steradian, the emission angle being the one towards
+// the camera, and the camera's aperture takes a solid angle ~ 1/d^2 of it:
+// the extended-target range equation, signal ~ cos(emission) / d_camera^2.
+// `gain` is the signal of a frontal spot at 300 mm. (An earlier version also
+// divided by d_projector^2, as for a point source lighting a surface: the
+// flood illuminator's law, not a dot projector's; it made dots at 500 mm 2.8x
+// too dim. It also used the cosine of the incidence, which differs from the
+// emission's by up to the baseline's parallax, ~5 degrees at 300 mm, and so by
+// up to 2x at grazing angles.)
+double dot_signal(double gain, double cos_emission, double camera_distance) {
   const double rc = kReferenceDistance / camera_distance;
-  return gain * cos_incidence * rc * rc;
+  return gain * cos_emission * rc * rc;
 }
 constexpr double kOcclusionTolerance = 0.5;   // mm: the camera's first hit may be this much nearer than P
 constexpr int kSpotRadius = 3;                // 7 x 7 pixel footprint
@@ -119,12 +121,13 @@ Status StructuredLightSimulator::render(const RenderMesh& scene, ProtocolRng& rn
     const Eigen::Vector3d to_projector = (projector - p) / hit->distance;
     const double camera_distance = p.norm();
     const double cos_incidence = normal.dot(to_projector);
-    if (!(cos_incidence > 0.0) || !(normal.dot(-p) > 0.0)) continue;  // not the lit side facing the camera
+    const double cos_emission = normal.dot(-p) / camera_distance;
+    if (!(cos_incidence > 0.0) || !(cos_emission > 0.0)) continue;  // not the lit side facing the camera
     const auto blocker = from_camera.cast(p);
     if (blocker && blocker->distance < camera_distance - kOcclusionTolerance) continue;
 
     dot.visible = true;
-    dot.signal_electrons = static_cast<float>(dot_signal(gain, cos_incidence, camera_distance));
+    dot.signal_electrons = static_cast<float>(dot_signal(gain, cos_emission, camera_distance));
   }
 
   expose(dots, pixels, rng, out);
@@ -158,9 +161,9 @@ Status StructuredLightSimulator::render_plane(double distance_mm, ProtocolRng& r
     dot.pixel = pixels[k].cast<float>();
     if (!inside_image(pixels[k])) continue;
     dot.visible = true;
-    const double projector_distance = z * std::sqrt(d.x() * d.x() + d.y() * d.y() + 1.0);
-    const double cos_incidence = z / projector_distance;
-    dot.signal_electrons = static_cast<float>(dot_signal(gain, cos_incidence, p.norm()));
+    const double camera_distance = p.norm();
+    const double cos_emission = z / camera_distance;  // the plane's normal is the optical axis
+    dot.signal_electrons = static_cast<float>(dot_signal(gain, cos_emission, camera_distance));
   }
 
   expose(dots, pixels, rng, out);

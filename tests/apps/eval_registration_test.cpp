@@ -114,6 +114,8 @@ TEST(EvalRegistrationCli, JsonHasEveryMethodAndIcpPlaneIsAccurate) {
   const auto j = nlohmann::json::parse(r.output);
   EXPECT_EQ(j["set"], "standard");
   EXPECT_EQ(j["pairs"], 3);
+  EXPECT_EQ(j["frames"], "sampled");
+  EXPECT_EQ(j["frames_decoded"], 0);
   ASSERT_EQ(j["methods"].size(), 2u);
   EXPECT_EQ(j["methods"][0]["method"], "icp-plane");
   EXPECT_LT(j["methods"][0]["rotation_deg"]["mean"].get<double>(), 1.0);
@@ -129,6 +131,7 @@ TEST(EvalRegistrationCli, DecodedFramesComeFromTheSpeckleDecoder) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto j = nlohmann::json::parse(r.output);
   EXPECT_EQ(j["frames"], "decoded");
+  EXPECT_EQ(j["frames_decoded"], 6);  // two IR frames a pair went through the decoder
   // A decoded face at ~300 mm has about a thousand points (the sampled frames: about as many).
   EXPECT_GT(j["points_per_frame"].get<double>(), 700.0);
   EXPECT_LT(j["points_per_frame"].get<double>(), 1400.0);

@@ -9,6 +9,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
@@ -148,9 +149,10 @@ void render(const SensorConfig& cfg, const DotPattern& pattern, const std::vecto
     const Hit cam_hit = nearest(scene, Vec3::Zero(), p.normalized());
     if (cam_hit.surface >= 0 && cam_hit.t < p.norm() - 0.5) continue;
     if (opt.drop_fraction > 0.0 && uni(rng) < opt.drop_fraction) continue;
-    const double cos_inc = n.dot(to_l) / to_l.norm();
-    // A dot is a beam of fixed power: only the way back to the camera spreads (1 / d^2).
-    const double sig = ph.peak_electrons_300mm * s.albedo * cos_inc * std::pow(300.0 / p.norm(), 2);
+    // A dot is a beam of fixed power: only the way back to the camera spreads
+    // (1 / d^2), and the surface sends it back by the cosine towards the camera.
+    const double cos_emission = n.dot(to_c) / to_c.norm();
+    const double sig = ph.peak_electrons_300mm * s.albedo * cos_emission * std::pow(300.0 / p.norm(), 2);
     td = {true, u, v, p.z(), td.u_ref, sig};
     const int i0 = static_cast<int>(std::lround(u)), j0 = static_cast<int>(std::lround(v));
     double ex[8], ey[8];
@@ -196,9 +198,9 @@ struct Evaluation {
   std::size_t decoded = 0;     // points
   std::size_t correct = 0;     // decodable dots with a point within 5 mm
   std::size_t outliers = 0;    // points > 5 mm off, or at no dot
-  double median_error = 0.0;   // |Z - Z_true| over the points that are at a dot at most 500 mm away, mm
+  double median_error = 0.0;   // |Z - Z_true| over the points that are at a dot at most 575 mm away, mm
   double p90_error = 0.0;
-  std::size_t far_points = 0;  // points at a dot beyond 500 mm (a far wall): in the outliers, not in the errors
+  std::size_t far_points = 0;  // points at a dot beyond 575 mm (a far wall): in the outliers, not in the errors
   double far_median_error = 0.0;
   double max_inlier_error = 0.0;
   double decoded_fraction() const { return decodable ? static_cast<double>(correct) / decodable : 0.0; }
@@ -245,7 +247,7 @@ Evaluation evaluate(const SensorConfig& cfg, const std::vector<TruthDot>& truth,
       continue;
     }
     const double err = std::abs(z - truth[best_k].z);
-    if (truth[best_k].z > 500.0) {
+    if (truth[best_k].z > 575.0) {  // well beyond the 500 mm planes, short of the 650 mm walls
       ++e.far_points;
       far_errors.push_back(err);
     } else {
@@ -276,7 +278,7 @@ Evaluation evaluate(const SensorConfig& cfg, const std::vector<TruthDot>& truth,
 void print(const char* what, const Evaluation& e, const DecodeStats& s) {
   std::printf(
       "[ decode   ] %s: visible %zu, decodable %zu, points %zu, decoded %.2f%% of decodable (%.2f%% of visible), "
-      "median |dZ| %.3f mm, p90 %.3f mm, max inlier %.2f mm, outliers %zu (%.3f%%); beyond 500 mm %zu points, "
+      "median |dZ| %.3f mm, p90 %.3f mm, max inlier %.2f mm, outliers %zu (%.3f%%); beyond 575 mm %zu points, "
       "median |dZ| %.3f mm; stats: detected %u decoded %u ambiguous %u out_of_range %u inconsistent %u\n",
       what, e.visible, e.decodable, e.decoded, 100.0 * e.decoded_fraction(),
       e.visible ? 100.0 * static_cast<double>(e.correct) / static_cast<double>(e.visible) : 0.0, e.median_error,
@@ -346,6 +348,22 @@ Decoded decode_scene(const std::vector<Surface>& scene, std::uint64_t seed, cons
   EXPECT_TRUE(s.ok()) << (s.ok() ? "" : s.error().message);
   EXPECT_EQ(check(*out), FrameCheck::kOk);
   EXPECT_EQ(out->sequence_number, seed);
+  // Every detection has one outcome, and the outcomes add up to the stats.
+  std::size_t outcome_count[5] = {};
+  for (DotOutcome o : decoder().last_outcomes()) ++outcome_count[static_cast<int>(o)];
+  EXPECT_EQ(decoder().last_outcomes().size(), d.stats.detected);
+  EXPECT_EQ(outcome_count[static_cast<int>(DotOutcome::kDecoded)], out->count);
+  EXPECT_EQ(outcome_count[static_cast<int>(DotOutcome::kAmbiguous)], d.stats.ambiguous);
+  EXPECT_EQ(outcome_count[static_cast<int>(DotOutcome::kOutOfRange)], d.stats.out_of_range);
+  EXPECT_EQ(outcome_count[static_cast<int>(DotOutcome::kInconsistent)] +
+                outcome_count[static_cast<int>(DotOutcome::kUncertain)],
+            d.stats.inconsistent);
+  // The scratch is reset between frames: the same frame again gives the same bytes.
+  auto again = std::make_unique<SparseFrame>();
+  EXPECT_TRUE(decoder().decode(*frame, *again).ok());
+  EXPECT_EQ(again->count, out->count);
+  EXPECT_EQ(std::memcmp(again->xyz, out->xyz, sizeof(out->xyz[0]) * out->count), 0);
+  EXPECT_EQ(std::memcmp(again->confidence, out->confidence, out->count), 0);
   d.eval = evaluate(config(), truth, *out);
   if (name != nullptr) print(name, d.eval, d.stats);
   return d;
@@ -556,6 +574,9 @@ TEST(DecodeSpeckle, TiltedPlane40Degrees) {
 TEST(DecodeSpeckle, SphereBeforeAWall) {
   const std::vector<Surface> scene = {sphere(Vec3(0, 0, 380.0), 80.0), frontal(650.0)[0]};
   const Decoded d = decode_scene(scene, 23, {}, "sphere R 80 at 380 mm, wall 650 mm");
+  // Growth, wide refinement and the uncertain path all happen here: every detection still has one outcome.
+  EXPECT_EQ(d.stats.decoded + d.stats.ambiguous + d.stats.out_of_range + d.stats.inconsistent, d.stats.detected);
+  EXPECT_GT(d.stats.grown, 0u);
   EXPECT_LT(d.eval.median_error, 0.5);
   EXPECT_LE(d.eval.outlier_fraction(), 0.005);
   EXPECT_GE(d.eval.decoded_fraction(), 0.9);
@@ -572,6 +593,8 @@ TEST(DecodeSpeckle, HotPixelsAndMissingDotsMakeNoOutliers) {
   EXPECT_GE(plane300.eval.decoded_fraction(), 0.85);
   const Decoded ball = decode_scene({sphere(Vec3(0, 0, 380.0), 80.0), frontal(650.0)[0]}, 26, opt,
                                     "sphere + wall, 200 hot pixels, 10% dots missing");
+  EXPECT_EQ(ball.stats.decoded + ball.stats.ambiguous + ball.stats.out_of_range + ball.stats.inconsistent,
+            ball.stats.detected);
   // A hot pixel inside a dim spot shifts it by a few tenths of a pixel, and
   // on the wall at 650 mm (beyond the 250-500 mm the targets are for, but its
   // dots are decoded) a pixel is 30 mm of depth. Measured: 4 of 574 points

@@ -533,11 +533,10 @@ TEST(SimPhotometry, SignalFallsWithTheSquareOfDistance) {
   EXPECT_NEAR(face_ratio, std::pow(0.6, 2), 0.1 * std::pow(0.6, 2));
 }
 
-TEST(SimPhotometry, SignalFollowsTheCosineOfIncidence) {
+TEST(SimPhotometry, SignalFollowsTheCosineTowardsTheCamera) {
   const SensorConfig config = noise_free();
   const StructuredLightSimulator sim(config, make_dot_pattern(config));
   const PhotometryConfig& ph = config.photometry;
-  const Eigen::Vector3d projector(config.projector.baseline_mm, 0.0, 0.0);
   auto frame = new_frame();
   double previous = std::numeric_limits<double>::infinity();
   for (double yaw : {0.0, 30.0, 60.0, 75.0}) {
@@ -553,10 +552,10 @@ TEST(SimPhotometry, SignalFollowsTheCosineOfIncidence) {
     for (const DotTruth& d : truth.dots) {
       if (!d.visible) continue;
       const Eigen::Vector3d p = d.point.cast<double>();
-      const Eigen::Vector3d to_l = projector - p;
-      const double cos_inc = normal.dot(to_l.normalized());
-      // The beam's power is the same at any distance: only the way back to the camera spreads.
-      const double expected = ph.peak_electrons_300mm * ph.albedo * cos_inc * std::pow(300.0 / p.norm(), 2);
+      // The beam's power is the same at any distance and angle: only the way
+      // back to the camera spreads, by the cosine towards the camera.
+      const double cos_emission = normal.dot(-p.normalized());
+      const double expected = ph.peak_electrons_300mm * ph.albedo * cos_emission * std::pow(300.0 / p.norm(), 2);
       EXPECT_NEAR(d.signal_electrons, expected, 1e-4 * expected);
       if ((p - Eigen::Vector3d(0, 0, 400)).norm() < 20.0) {
         sum += double{d.signal_electrons};
