@@ -16,9 +16,12 @@
 //            nothing).
 //
 // Photometry (PhotometryConfig): a visible dot carries
-//   S = peak_electrons_300mm * albedo * cos(incidence) * (300 / |P - L|)^2 * (300 / |P|)^2
-// with cos(incidence) = n . (L - P) / |L - P| (Lambertian: no camera-side
-// cosine), spread as a Gaussian of spot_sigma_px integrated over each pixel's
+//   S = peak_electrons_300mm * albedo * cos(emission) * (300 / |P|)^2
+// with cos(emission) = n . (0 - P) / |P|: a DoE dot is a beam of fixed power
+// that lands whole on the surface whatever its distance and incidence, and a
+// Lambertian surface sends a spot's power back by the cosine towards the
+// camera, whose aperture takes ~ 1 / |P|^2 of it (the extended-target range
+// equation; see dot_signal() for the law this replaced). S is spread as a Gaussian of spot_sigma_px integrated over each pixel's
 // area (erf differences, 7 x 7 pixels around the nearest pixel) at its exact
 // sub-pixel projection. Every pixel adds ambient_electrons *
 // (1 - ambient_gradient * u / width). With noise on, each pixel draws (in
