@@ -77,9 +77,8 @@ SpeckleDecoder::SpeckleDecoder(ReferencePattern reference, const SpeckleDecoderO
   tiles_y_ = (height + kTile - 1) / kTile;
   // The refinement's neighbours: the tiles within its taper radius (3 x 3 at
   // 6 px). Farther ones would weigh little and cost most of the refinement's
-  // time (a quadratic's 28 products each), and at 500 mm they let 3x more of
-  // the bias of a curved surface through (measured: 0.42% outliers with 5 x 5
-  // tiles against 0.17% with 3 x 3, at max_sigma_z_mm 2).
+  // time (a quadratic's 28 products each), and they let more of the bias of
+  // a curved surface through; the 5 x 5 serve only as a second try (step 5).
   refine_tiles_ = static_cast<std::uint32_t>(std::clamp(std::ceil(options_.refine_radius_px / kTile), 1.0f, 4.0f));
   wide_tiles_ = std::min(refine_tiles_ + 1, 4u);
   const std::size_t tiles = static_cast<std::size_t>(tiles_x_ + 2) * (tiles_y_ + 2);
@@ -465,7 +464,7 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
   }
   const float refine_var_z = options_.refine_sigma_z_mm * options_.refine_sigma_z_mm;
   const float max_var_z = options_.max_sigma_z_mm * options_.max_sigma_z_mm;
-  const float wide_own_var_z = options_.max_own_sigma_z_mm * options_.max_own_sigma_z_mm;  // step 6 drops the rest
+  const float max_own_var_z = options_.max_own_sigma_z_mm * options_.max_own_sigma_z_mm;  // steps 5 and 6
   std::uint32_t wide_tries = 0;
   const float agree_px = 2.0f * bin_width_;
   const float inv_taper2 = 1.0f / (options_.refine_radius_px * options_.refine_radius_px);
@@ -519,8 +518,8 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
     // refined_ and refined_var_ keep the dot's own values where the fit fails.
     (void)refine_dot(i, refine_tiles_);
     if (wide_tiles_ <= refine_tiles_) continue;
-    const float z_dd = dz_dd;  // d(depth) / d(disparity) at the dot
-    if (refined_var_[i] * z_dd * z_dd <= max_var_z || var_[i] * z_dd * z_dd > wide_own_var_z) continue;
+    // Not for a dot already good enough, nor for one step 6 drops for its own sigma anyway.
+    if (refined_var_[i] * dz_dd * dz_dd <= max_var_z || var_[i] * dz_dd * dz_dd > max_own_var_z) continue;
     // Bounded: a far wall behind the face can make most of a frame's dots
     // uncertain (4 ms a frame for a 650 mm wall, unbounded); a face at 500 mm
     // needs ~40.
@@ -537,7 +536,6 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
 
   // 6. Points.
   const float full_votes = options_.full_confidence_votes;
-  const float max_own_var_z = options_.max_own_sigma_z_mm * options_.max_own_sigma_z_mm;
   std::uint32_t count = 0;
   for (std::size_t i = 0; i < n; ++i) {
     if (final_[i] < 0) continue;

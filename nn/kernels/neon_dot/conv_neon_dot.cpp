@@ -26,6 +26,7 @@
 #include <cstring>
 
 #include "nn/kernels/neon_dot/requant_neon.h"
+#include "nn/kernels/conv_gather.h"
 #include "nn/kernels/conv_packers.h"
 
 namespace sparseface {
@@ -62,34 +63,6 @@ inline void dot_groups(int32x4_t (&acc)[N][M], const std::uint8_t* const (&x)[N]
       for (int m = 0; m < M; ++m) acc[n][m] = vdotq_s32(acc[n][m], wv[m], xb);
     }
   }
-}
-
-// Gathers one output pixel's patch (k order kh, kw, ic) into row, padded
-// taps and the k tail as zp_in. A kernel row lying wholly inside the input
-// is one copy (dilation 1), which is the common case.
-void gather_patch(const ConvShape& s, const std::uint8_t* in, int oh, int ow, std::uint8_t zp,
-                  int k_padded, std::uint8_t* row) {
-  std::uint8_t* r = row;
-  const std::size_t c = std::size_t(s.in_c);
-  const int iw0 = ow * s.stride_w - s.pad_left;
-  const bool row_inside = s.dilation_w == 1 && iw0 >= 0 && iw0 + s.kernel_w <= s.in_w;
-  for (int kh = 0; kh < s.kernel_h; ++kh) {
-    const int ih = oh * s.stride_h - s.pad_top + kh * s.dilation_h;
-    const std::size_t run = std::size_t(s.kernel_w) * c;
-    if (ih < 0 || ih >= s.in_h) {
-      std::memset(r, zp, run);
-    } else if (row_inside) {
-      std::memcpy(r, in + (std::size_t(ih) * s.in_w + iw0) * c, run);
-    } else {
-      for (int kw = 0; kw < s.kernel_w; ++kw) {
-        const int iw = iw0 + kw * s.dilation_w;
-        if (iw >= 0 && iw < s.in_w) std::memcpy(r + kw * c, in + (std::size_t(ih) * s.in_w + iw) * c, c);
-        else std::memset(r + kw * c, zp, c);
-      }
-    }
-    r += run;
-  }
-  std::memset(r, zp, std::size_t(row + k_padded - r));
 }
 
 // One block of M vectors of output channels starting at oc0, over the pixels

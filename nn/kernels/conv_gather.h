@@ -1,0 +1,47 @@
+// im2col for the int8 convolution kernels: one output pixel's patch (the
+// reduction order kh, kw, ic) gathered into a row, for the stems whose in_c
+// is not a multiple of the dot-product group. Plain C++ (memcpy and memset),
+// shared by the ISA folders; it has internal linkage so that each kernel file
+// compiles its own copy with its own -m flags (one inline definition linked
+// from an AVX-512 file into an SSE2 caller would be an illegal instruction).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+
+#include "nn/kernels/conv.h"
+
+namespace sparseface {
+namespace {
+
+// Gathers one output pixel's patch (k order kh, kw, ic) into row, padded
+// taps and the k tail as zp_in. A kernel row lying wholly inside the input
+// is one copy (dilation 1), which is the common case.
+void gather_patch(const ConvShape& s, const std::uint8_t* in, int oh, int ow, std::uint8_t zp,
+                  int k_padded, std::uint8_t* row) {
+  std::uint8_t* r = row;
+  const std::size_t c = std::size_t(s.in_c);
+  const int iw0 = ow * s.stride_w - s.pad_left;
+  const bool row_inside = s.dilation_w == 1 && iw0 >= 0 && iw0 + s.kernel_w <= s.in_w;
+  for (int kh = 0; kh < s.kernel_h; ++kh) {
+    const int ih = oh * s.stride_h - s.pad_top + kh * s.dilation_h;
+    const std::size_t run = std::size_t(s.kernel_w) * c;
+    if (ih < 0 || ih >= s.in_h) {
+      std::memset(r, zp, run);
+    } else if (row_inside) {
+      std::memcpy(r, in + (std::size_t(ih) * s.in_w + iw0) * c, run);
+    } else {
+      for (int kw = 0; kw < s.kernel_w; ++kw) {
+        const int iw = iw0 + kw * s.dilation_w;
+        if (iw >= 0 && iw < s.in_w) std::memcpy(r + kw * c, in + (std::size_t(ih) * s.in_w + iw) * c, c);
+        else std::memset(r + kw * c, zp, c);
+      }
+    }
+    r += run;
+  }
+  std::memset(r, zp, std::size_t(row + k_padded - r));
+}
+
+}  // namespace
+}  // namespace sparseface
