@@ -5,6 +5,7 @@
 
 #include "apps/options.h"
 #include "capture/dot_pattern.h"
+#include "capture/sim/sensor_scene.h"
 #include "capture/sim/structured_light_simulator.h"
 #include "io/dataset_file.h"
 #include "synth/registration_sets.h"
@@ -58,10 +59,7 @@ int run_record(const RecordArgs& a) {
     } else {
       HeadPose pose = k == 0 ? HeadPose{} : draw_pose(poses, PoseRanges{});
       pose.translation.z() += a.distance_mm - 300.0;
-      RenderMesh scene = scan.mesh;
-      const RigidTransform t = pose.transform();
-      for (Eigen::Vector3f& v : scene.vertices) v = t.apply(v.cast<double>()).cast<float>();
-      s = sim.render(scene, noise, *frame);
+      s = sim.render(posed_mesh(scan.mesh, pose), noise, *frame);
     }
     if (s) {
       frame->sequence_number = k;

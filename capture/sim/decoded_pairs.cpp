@@ -3,6 +3,7 @@
 #include <vector>
 
 #include "capture/dot_pattern.h"
+#include "capture/sim/sensor_scene.h"
 #include "synth/poses.h"
 
 namespace sparseface {
@@ -32,9 +33,7 @@ Result<std::unique_ptr<DecodedPairMaker>> DecodedPairMaker::create(const SensorC
 
 Status DecodedPairMaker::decode_posed(const RenderMesh& standard_mesh, const HeadPose& pose,
                                       std::uint64_t identity_seed, std::uint32_t frame, SparseFrame& out) {
-  RenderMesh scene = standard_mesh;
-  const RigidTransform t = pose.transform();
-  for (Eigen::Vector3f& v : scene.vertices) v = t.apply(v.cast<double>()).cast<float>();
+  const RenderMesh scene = posed_mesh(standard_mesh, pose);
   ProtocolRng noise(ir_frame_seed(identity_seed, 0, frame));
   if (Status s = sim_.render(scene, noise, *ir_); !s) return s;
   ir_->sequence_number = frame;

@@ -1,5 +1,7 @@
 #include "capture/sim/sensor_scene.h"
 
+#include <utility>
+
 #include "synth/registration_sets.h"
 
 namespace sparseface {
@@ -12,6 +14,10 @@ RenderMesh sensor_scene(const FaceSynthesizer& synth, std::uint64_t seed, double
   pose.euler.pitch = rng.uniform(-15.0, 15.0);
   pose.euler.yaw = rng.uniform(-20.0, 20.0);
   pose.translation = Eigen::Vector3d(0.0, 0.0, distance_mm - 300.0);
+  return posed_mesh(std::move(mesh), pose);
+}
+
+RenderMesh posed_mesh(RenderMesh mesh, const HeadPose& pose) {
   const RigidTransform t = pose.transform();
   for (Eigen::Vector3f& v : mesh.vertices) v = t.apply(v.cast<double>()).cast<float>();
   return mesh;

@@ -9,10 +9,15 @@
 
 #include <cstdint>
 
+#include "synth/poses.h"
 #include "synth/synthesizer.h"
 
 namespace sparseface {
 
 RenderMesh sensor_scene(const FaceSynthesizer& synth, std::uint64_t seed, double distance_mm);
+
+// A mesh at the standard pose moved to head pose `pose` (about the pivot,
+// PROTOCOLS.md), for rendering with the structured-light simulator.
+RenderMesh posed_mesh(RenderMesh mesh, const HeadPose& pose);
 
 }  // namespace sparseface

@@ -26,10 +26,14 @@ using testing::face_model;
 
 constexpr std::uint64_t kValidationIdentity = 100'000;  // never a test seed
 
-RenderMesh posed_mesh(const FaceSynthesizer& synth, std::uint64_t identity, const HeadPose& pose) {
+// The target's true surface: its mesh at its pose, posed independently of
+// the maker (a hand-written rotation about the protocol's pivot).
+RenderMesh target_surface(const FaceSynthesizer& synth, std::uint64_t identity, const HeadPose& pose) {
   RenderMesh mesh = synth.prepare(registration_scan_spec(synth, identity, 0)).mesh;
-  const RigidTransform t = pose.transform();
-  for (Eigen::Vector3f& v : mesh.vertices) v = t.apply(v.cast<double>()).cast<float>();
+  const Eigen::Matrix3d r = pose.rotation().matrix();
+  for (Eigen::Vector3f& v : mesh.vertices) {
+    v = (r * (v.cast<double>() - kPosePivot) + kPosePivot + pose.translation).cast<float>();
+  }
   return mesh;
 }
 
@@ -68,7 +72,7 @@ TEST_P(DecodedPairs, TruthCarriesTheDecodedSourceOntoTheTargetSurface) {
     EXPECT_EQ(pair->source_pose.euler.yaw, sampled->source_pose.euler.yaw);
     EXPECT_EQ(pair->target_pose.translation, sampled->target_pose.translation);
 
-    const RenderMesh target = posed_mesh(synth, s, pair->target_pose);
+    const RenderMesh target = target_surface(synth, s, pair->target_pose);
     const double truth = median_surface_distance(*pair, pair->truth, target);
     RigidTransform off = pair->truth;
     off.rotation = Quaternion::from_matrix(
