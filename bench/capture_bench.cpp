@@ -84,9 +84,11 @@ void BM_DecodeFrames(benchmark::State& state) {
   std::vector<double> us, cpu_us;
   us.reserve(1 << 16);
   cpu_us.reserve(1 << 16);
+  std::vector<std::vector<double>> per_frame_us(f.frames.size());
   std::size_t next = 0;
   double points = 0.0;
   for (auto _ : state) {
+    const std::size_t index = next;
     const IrFrame& frame = *f.frames[next];
     next = next + 1 == f.frames.size() ? 0 : next + 1;
     const double c0 = thread_cpu_us();
@@ -96,9 +98,19 @@ void BM_DecodeFrames(benchmark::State& state) {
     cpu_us.push_back(thread_cpu_us() - c0);
     benchmark::DoNotOptimize(out.count);
     us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+    per_frame_us[index].push_back(us.back());
     points += out.count;
   }
   if (us.empty()) return;
+  // Each frame's own median time, then the slowest of those: the tail that
+  // the frames' content makes (more dots, wide refinements), without the
+  // machine's interruptions, which a frame's median leaves out.
+  double slowest_frame_median = 0.0;
+  for (std::vector<double>& t : per_frame_us) {
+    if (t.empty()) continue;
+    std::nth_element(t.begin(), t.begin() + static_cast<std::ptrdiff_t>(t.size() / 2), t.end());
+    slowest_frame_median = std::max(slowest_frame_median, t[t.size() / 2]);
+  }
   std::sort(us.begin(), us.end());
   std::sort(cpu_us.begin(), cpu_us.end());
   const auto at = [](const std::vector<double>& v, double q) {
@@ -108,6 +120,7 @@ void BM_DecodeFrames(benchmark::State& state) {
   state.counters["p99_us"] = at(us, 0.99);
   state.counters["cpu_p50_us"] = at(cpu_us, 0.50);
   state.counters["cpu_p99_us"] = at(cpu_us, 0.99);
+  state.counters["slowest_frame_p50_us"] = slowest_frame_median;
   state.counters["points"] = points / static_cast<double>(us.size());
 }
 BENCHMARK(BM_DecodeFrames)->Arg(250)->Arg(300)->Arg(400)->Arg(500)->Unit(benchmark::kMicrosecond)->MinTime(2.0);

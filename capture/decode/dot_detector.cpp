@@ -21,9 +21,11 @@ constexpr std::uint32_t kChunk = 64;  // early-rejection granularity of the loca
 constexpr float kRatioSlackSigma = 5.5f;
 
 // exp(a) for |a| <= 1.2: Taylor to a^8 (relative error < 3e-7 at 1.2;
-// the weights need far less), branch-free, no libm call.
-inline float exp_small(float a) {
-  float r = 1.0f / 40320.0f;
+// the weights need far less), branch-free, no libm call; T is float or a
+// vector of floats.
+template <typename T>
+inline T exp_small(T a) {
+  T r = T{} + 1.0f / 40320.0f;
   r = r * a + 1.0f / 5040.0f;
   r = r * a + 1.0f / 720.0f;
   r = r * a + 1.0f / 120.0f;
@@ -299,84 +301,109 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
   }
   counters_.candidates = static_cast<std::uint32_t>(n_candidates);
 
-  // Pass 3: sub-pixel centres of the candidates.
+  // Pass 3: sub-pixel centres of the candidates, eight at a time, one per
+  // lane of a vector (GCC vector extensions: ymm in the x86-64-v3 clone, two
+  // xmm in the baseline, NEON on aarch64). Every lane runs the same float
+  // operations in the same order as a one-candidate loop would, and the
+  // file is built with -ffp-contract=off, so a dot's centre does not depend
+  // on the lane or the ISA; gates become masks, the offset table and the
+  // output stay per lane.
+  using Vec = float __attribute__((vector_size(32)));
+  using Mask = std::int32_t __attribute__((vector_size(32)));
+  constexpr int kLanes = 8;
+  const auto splat = [](float v) { return Vec{} + v; };
+  const auto select = [](Mask m, Vec a, Vec b) { return m ? a : b; };
+  const auto clamp1 = [&](Vec v) {  // std::clamp(v, -1, 1) lane by lane
+    return select(v < -1.0f, splat(-1.0f), select(1.0f < v, splat(1.0f), v));
+  };
   const float inv_gain_pixel = noise_a;  // shot-noise variance per DN of signal
   const float max_chi2 = options_.max_shape_chi2;
   const float shape_tol2 = options_.shape_tolerance * options_.shape_tolerance;
   std::size_t n_out = 0;
-  for (std::size_t c = 0; c < n_candidates; ++c) {
-    const std::uint32_t x = candidates[c] & 0xffffu, y = candidates[c] >> 16;
-    // Bilinear background between block centres.
-    const float fx = std::clamp((static_cast<float>(x) - (kBlock - 1) * 0.5f) / kBlock, 0.0f,
-                                static_cast<float>(nbx - 1));
-    const float fy = std::clamp((static_cast<float>(y) - (kBlock - 1) * 0.5f) / kBlock, 0.0f,
-                                static_cast<float>(nby - 1));
-    const std::uint32_t bx0 = std::min(static_cast<std::uint32_t>(fx), nbx - 1);
-    const std::uint32_t by0 = std::min(static_cast<std::uint32_t>(fy), nby - 1);
-    const std::uint32_t bx1 = std::min(bx0 + 1, nbx - 1), by1 = std::min(by0 + 1, nby - 1);
-    const float ax = fx - static_cast<float>(bx0), ay = fy - static_cast<float>(by0);
-    const float* bg0 = background_.data() + static_cast<std::size_t>(by0) * nbx;
-    const float* bg1 = background_.data() + static_cast<std::size_t>(by1) * nbx;
-    const float bg =
-        (bg0[bx0] * (1.0f - ax) + bg0[bx1] * ax) * (1.0f - ay) + (bg1[bx0] * (1.0f - ax) + bg1[bx1] * ax) * ay;
-    const float sigma = sigma_[static_cast<std::size_t>(y / kBlock) * nbx + x / kBlock];
-
-    // 5 x 5 window minus the background; q[j][i] is pixel (x + i - 2, y + j - 2).
-    float q[5][5];
-    const std::uint16_t* base = pixels + static_cast<std::size_t>(y - 2) * w + (x - 2);
-    for (int j = 0; j < 5; ++j) {
-      const std::uint16_t* r = base + static_cast<std::size_t>(j) * w;
-      for (int i = 0; i < 5; ++i) q[j][i] = static_cast<float>(r[i]) - bg;
+  for (std::size_t c0 = 0; c0 < n_candidates; c0 += kLanes) {
+    const std::size_t lanes = std::min<std::size_t>(kLanes, n_candidates - c0);
+    // Gather: per lane the 5 x 5 window minus the bilinear background
+    // between block centres (q[j * 5 + i] is pixel (x + i - 2, y + j - 2))
+    // and the block's noise sigma. Missing lanes repeat the last candidate.
+    alignas(32) float qs[25][kLanes];
+    alignas(32) float sigmas[kLanes];
+    std::uint32_t xs[kLanes], ys[kLanes];
+    for (std::size_t l = 0; l < kLanes; ++l) {
+      const std::uint32_t packed = candidates[c0 + std::min(l, lanes - 1)];
+      const std::uint32_t x = packed & 0xffffu, y = packed >> 16;
+      xs[l] = x;
+      ys[l] = y;
+      const float fx = std::clamp((static_cast<float>(x) - (kBlock - 1) * 0.5f) / kBlock, 0.0f,
+                                  static_cast<float>(nbx - 1));
+      const float fy = std::clamp((static_cast<float>(y) - (kBlock - 1) * 0.5f) / kBlock, 0.0f,
+                                  static_cast<float>(nby - 1));
+      const std::uint32_t bx0 = std::min(static_cast<std::uint32_t>(fx), nbx - 1);
+      const std::uint32_t by0 = std::min(static_cast<std::uint32_t>(fy), nby - 1);
+      const std::uint32_t bx1 = std::min(bx0 + 1, nbx - 1), by1 = std::min(by0 + 1, nby - 1);
+      const float ax = fx - static_cast<float>(bx0), ay = fy - static_cast<float>(by0);
+      const float* bg0 = background_.data() + static_cast<std::size_t>(by0) * nbx;
+      const float* bg1 = background_.data() + static_cast<std::size_t>(by1) * nbx;
+      const float bg =
+          (bg0[bx0] * (1.0f - ax) + bg0[bx1] * ax) * (1.0f - ay) + (bg1[bx0] * (1.0f - ax) + bg1[bx1] * ax) * ay;
+      sigmas[l] = sigma_[static_cast<std::size_t>(y / kBlock) * nbx + x / kBlock];
+      const std::uint16_t* base = pixels + static_cast<std::size_t>(y - 2) * w + (x - 2);
+      for (int j = 0; j < 5; ++j) {
+        const std::uint16_t* r = base + static_cast<std::size_t>(j) * w;
+        for (int i = 0; i < 5; ++i) qs[j * 5 + i][l] = static_cast<float>(r[i]) - bg;
+      }
     }
+    Vec q[25];
+    for (int tap = 0; tap < 25; ++tap) std::memcpy(&q[tap], qs[tap], sizeof(Vec));
+    Vec sigma;
+    std::memcpy(&sigma, sigmas, sizeof sigma);
+    const auto at = [&](int j, int i) -> const Vec& { return q[j * 5 + i]; };
+
     // Three-point profiles of the central 3 x 3.
-    const float sx0 = q[1][1] + q[2][1] + q[3][1], sx1 = q[1][2] + q[2][2] + q[3][2], sx2 = q[1][3] + q[2][3] + q[3][3];
-    const float sy0 = q[1][1] + q[1][2] + q[1][3], sy1 = q[2][1] + q[2][2] + q[2][3], sy2 = q[3][1] + q[3][2] + q[3][3];
-    const float total = sx0 + sx1 + sx2;
+    const Vec sx0 = at(1, 1) + at(2, 1) + at(3, 1), sx1 = at(1, 2) + at(2, 2) + at(3, 2),
+              sx2 = at(1, 3) + at(2, 3) + at(3, 3);
+    const Vec sy0 = at(1, 1) + at(1, 2) + at(1, 3), sy1 = at(2, 1) + at(2, 2) + at(2, 3),
+              sy2 = at(3, 1) + at(3, 2) + at(3, 3);
+    const Vec total = sx0 + sx1 + sx2;
     // Width gate: the centre profile pixel over its two neighbours is 0.75..0.87
     // for a pixel-integrated Gaussian of sigma 0.9 (a hot pixel: far more, a
     // blur or a merged pair: less).
     // The bounds are widened by the noise of the profiles (three pixels each).
-    const float sidex = sx0 + sx2, sidey = sy0 + sy2;
-    const float slack = kRatioSlackSigma * sigma;
-    if (!(total > 0.0f && sx1 > 0.0f && sy1 > 0.0f && sx1 >= min_ratio_ * sidex - slack &&
-          sx1 <= max_ratio_ * sidex + slack && sy1 >= min_ratio_ * sidey - slack && sy1 <= max_ratio_ * sidey + slack)) {
-      ++counters_.rejected_shape;
-      continue;
-    }
+    const Vec sidex = sx0 + sx2, sidey = sy0 + sy2;
+    const Vec slack = kRatioSlackSigma * sigma;
+    const Mask width_ok = (total > 0.0f) & (sx1 > 0.0f) & (sy1 > 0.0f) & (sx1 >= min_ratio_ * sidex - slack) &
+                          (sx1 <= max_ratio_ * sidex + slack) & (sy1 >= min_ratio_ * sidey - slack) &
+                          (sy1 <= max_ratio_ * sidey + slack);
     // Separability: a spot's 3 x 3 is the outer product of its profiles.
-    const float inv_total = 1.0f / total;
-    const float sx[3] = {sx0, sx1, sx2}, sy[3] = {sy0, sy1, sy2};
-    float residual = 0.0f;
+    const Vec inv_total = 1.0f / total;
+    const Vec sx[3] = {sx0, sx1, sx2}, sy[3] = {sy0, sy1, sy2};
+    Vec residual = splat(0.0f);
     for (int j = 0; j < 3; ++j) {
       for (int i = 0; i < 3; ++i) {
-        const float e = q[j + 1][i + 1] - sx[i] * sy[j] * inv_total;
+        const Vec e = at(j + 1, i + 1) - sx[i] * sy[j] * inv_total;
         residual += e * e;
       }
     }
-    const float amplitude = q[2][2];
-    const float pixel_var = sigma * sigma + inv_gain_pixel * total * (1.0f / 9.0f);
-    if (residual > max_chi2 * pixel_var + shape_tol2 * amplitude * amplitude) {
-      ++counters_.rejected_shape;
-      continue;
-    }
+    const Vec amplitude = at(2, 2);
+    const Vec pixel_var = sigma * sigma + inv_gain_pixel * total * (1.0f / 9.0f);
+    const Mask shape_ok = width_ok & (residual <= max_chi2 * pixel_var + shape_tol2 * amplitude * amplitude);
     // Start: the centroid of the 3-pixel profiles; then one matched-filter
     // step over the 5 x 5 (Gaussian-weighted centroid, over-relaxed: see the
     // constructor).
-    const float t0x = (sx2 - sx0) * inv_total, t0y = (sy2 - sy0) * inv_total;
+    const Vec t0x = (sx2 - sx0) * inv_total, t0y = (sy2 - sy0) * inv_total;
     // Gaussian weights up to a common factor (it cancels in the centroid):
     // exp(-(i - t)^2 / 2 s^2) ~ exp(-i^2 / 2 s^2) * r^i, r = exp(t / s^2).
-    const float ex = std::clamp(t0x, -1.0f, 1.0f) * inv_sw2_, ey = std::clamp(t0y, -1.0f, 1.0f) * inv_sw2_;
-    const float rx = exp_small(ex), ry = exp_small(ey), irx = exp_small(-ex), iry = exp_small(-ey);
-    const float wx[5] = {k2_ * irx * irx, k1_ * irx, 1.0f, k1_ * rx, k2_ * rx * rx};
-    const float wy[5] = {k2_ * iry * iry, k1_ * iry, 1.0f, k1_ * ry, k2_ * ry * ry};
-    float px[5] = {0, 0, 0, 0, 0}, py[5] = {0, 0, 0, 0, 0};
+    const Vec ex = clamp1(t0x) * inv_sw2_, ey = clamp1(t0y) * inv_sw2_;
+    const Vec rx = exp_small(ex), ry = exp_small(ey), irx = exp_small(-ex), iry = exp_small(-ey);
+    const Vec wx[5] = {k2_ * irx * irx, k1_ * irx, splat(1.0f), k1_ * rx, k2_ * rx * rx};
+    const Vec wy[5] = {k2_ * iry * iry, k1_ * iry, splat(1.0f), k1_ * ry, k2_ * ry * ry};
+    Vec px[5] = {}, py[5] = {};
     for (int j = 0; j < 5; ++j) {
       for (int i = 0; i < 5; ++i) {
-        px[i] += q[j][i] * wy[j];
-        py[j] += q[j][i] * wx[i];
+        px[i] += at(j, i) * wy[j];
+        py[j] += at(j, i) * wx[i];
       }
     }
-    float nx = 0.0f, mx = 0.0f, ny = 0.0f, my = 0.0f;
+    Vec nx = splat(0.0f), mx = splat(0.0f), ny = splat(0.0f), my = splat(0.0f);
     for (int i = 0; i < 5; ++i) {
       const float off = static_cast<float>(i - 2);
       nx += px[i] * wx[i];
@@ -384,21 +411,24 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
       ny += py[i] * wy[i];
       my += py[i] * wy[i] * off;
     }
-    if (!(nx > 0.0f && ny > 0.0f)) {
-      ++counters_.rejected_shape;
-      continue;
+    const Mask ok = shape_ok & (nx > 0.0f) & (ny > 0.0f);
+    const Vec raw_x = relax_ * (mx / nx - t0x) + t0x, raw_y = relax_ * (my / ny - t0y) + t0y;
+
+    for (std::size_t l = 0; l < lanes; ++l) {
+      if (ok[l] == 0) {
+        ++counters_.rejected_shape;
+        continue;
+      }
+      if (n_out >= out.size()) {
+        ++counters_.overflow;
+        continue;
+      }
+      DetectedDot& d = out[n_out++];
+      d.u = static_cast<float>(xs[l]) + correct_offset(raw_x[l]);
+      d.v = static_cast<float>(ys[l]) + correct_offset(raw_y[l]);
+      d.amplitude = amplitude[l];
+      d.noise = sigma[l];
     }
-    const float ox = correct_offset(relax_ * (mx / nx - t0x) + t0x);
-    const float oy = correct_offset(relax_ * (my / ny - t0y) + t0y);
-    if (n_out >= out.size()) {
-      ++counters_.overflow;
-      continue;
-    }
-    DetectedDot& d = out[n_out++];
-    d.u = static_cast<float>(x) + ox;
-    d.v = static_cast<float>(y) + oy;
-    d.amplitude = amplitude;
-    d.noise = sigma;
   }
   return n_out;
 }
