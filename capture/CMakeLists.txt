@@ -16,8 +16,9 @@ set_source_files_properties(decode/dot_detector.cpp decode/speckle_decoder.cpp
   PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 # The detector measures eight candidates at a time in 256-bit GCC vectors;
 # the baseline clone passes them between inlined helpers, which -Wpsabi
-# notes as an ABI change that no caller outside the file can see.
-set_source_files_properties(decode/dot_detector.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-Wno-psabi")
+# notes as an ABI change that no caller outside the file can see. Nothing
+# there reads errno, so sqrt need not set it (and vectorises).
+set_source_files_properties(decode/dot_detector.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-Wno-psabi;-fno-math-errno")
 target_include_directories(sparseface_capture PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sparseface_capture
   PUBLIC sparseface_synth sparseface_io

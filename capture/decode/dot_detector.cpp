@@ -36,6 +36,28 @@ inline T exp_small(T a) {
   return r * a + 1.0f;
 }
 
+// Whether any of pixels [x0, x1) exceeds its threshold. A full 64-pixel chunk
+// is compared in four 16-lane vectors whose masks are OR-ed (no per-pixel
+// store or branch); a partial chunk (the frame's right edge) one by one.
+inline bool any_above(const std::int16_t* row, const std::int16_t* thr, std::uint32_t x0, std::uint32_t x1) {
+  using Lanes = std::int16_t __attribute__((vector_size(32)));
+  if (x1 - x0 != kChunk) {
+    bool any = false;
+    for (std::uint32_t x = x0; x < x1; ++x) any |= row[x] > thr[x];
+    return any;
+  }
+  Lanes hits{};
+  for (std::uint32_t part = 0; part < kChunk; part += 16) {
+    Lanes p, t;
+    std::memcpy(&p, row + x0 + part, sizeof p);
+    std::memcpy(&t, thr + x0 + part, sizeof t);
+    hits |= p > t;
+  }
+  std::uint64_t words[4];
+  std::memcpy(words, &hits, sizeof words);
+  return ((words[0] | words[1]) | (words[2] | words[3])) != 0;
+}
+
 // Integral of a unit Gaussian of width sigma centred at t over pixel [d - 0.5, d + 0.5].
 double pixel_integral(double d, double t, double sigma) {
   const double s = 1.0 / (sigma * std::sqrt(2.0));
@@ -105,7 +127,7 @@ DotDetector::DotDetector(const SensorConfig& config, const DotDetectorOptions& o
   col_sum_.assign(max_w, 0);
   col_count_.assign(max_w, 0);
   mask_.assign((max_w + kChunk - 1) / kChunk * kChunk, 0);
-  above_.assign((max_w + kChunk - 1) / kChunk * kChunk, 0);
+  block_mean_min_.assign((max_w + kBlock - 1) / kBlock, 0.0f);
   candidates_.assign(std::max<std::size_t>(options_.max_candidates, 1), 0);
 }
 
@@ -162,7 +184,6 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
   constexpr std::uint32_t kMargin = 2;  // the 5 x 5 centroid window
   const std::uint32_t n_chunks = (w + kChunk - 1) / kChunk;
   std::fill(mask, mask + static_cast<std::size_t>(n_chunks) * kChunk, std::uint8_t{0});
-  std::fill(above_.begin(), above_.end(), std::uint8_t{0});
   const auto* const px16 = reinterpret_cast<const std::int16_t*>(pixels);
   std::int16_t* const row_min = row_min_.data();
   for (std::uint32_t by = 0; by < nby; ++by) {
@@ -188,24 +209,36 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
         cells[cx] = std::min(std::min(m[0], m[1]), std::min(m[2], m[3]));
       }
     }
-    // Per block: coarse background, threshold and clip level.
+    // Per block: coarse background, threshold and clip level. First the
+    // mean of the block's cell minima, then the noise model over the whole
+    // block row in one loop without calls (sqrt without errno: vectorised).
+    const std::uint32_t cy0 = by * kCellsPerBlock, cy1 = std::min(cy0 + kCellsPerBlock, ncy);
+    float* const mean_min = block_mean_min_.data();
     for (std::uint32_t bx = 0; bx < nbx; ++bx) {
-      std::int32_t sum = 0, n = 0;
-      for (std::uint32_t cy = by * kCellsPerBlock; cy < std::min((by + 1) * kCellsPerBlock, ncy); ++cy) {
-        for (std::uint32_t cx = bx * kCellsPerBlock; cx < std::min((bx + 1) * kCellsPerBlock, ncx); ++cx) {
-          sum += cell_min_[static_cast<std::size_t>(cy) * ncx + cx];
-          ++n;
-        }
+      const std::uint32_t cx0 = bx * kCellsPerBlock, cx1 = std::min(cx0 + kCellsPerBlock, ncx);
+      std::int32_t sum = 0;
+      for (std::uint32_t cy = cy0; cy < cy1; ++cy) {
+        const std::int16_t* cells = cell_min_.data() + static_cast<std::size_t>(cy) * ncx;
+        for (std::uint32_t cx = cx0; cx < cx1; ++cx) sum += cells[cx];
       }
-      const float mean_min = static_cast<float>(sum) / static_cast<float>(n);
-      const float s0 = sigma_at(mean_min);
-      const float coarse = mean_min + kMinOf16Bias * sigma_at(mean_min + kMinOf16Bias * s0);
-      const float s = sigma_at(coarse);
-      const std::size_t b = static_cast<std::size_t>(by) * nbx + bx;
-      coarse_bg_[b] = coarse;
-      sigma_[b] = s;
-      threshold_[b] = static_cast<std::int16_t>(std::clamp(coarse + k * s, 0.0f, max_value));
-      clip_[b] = static_cast<std::int16_t>(std::clamp(coarse + kClipSigma * s, 0.0f, max_value));
+      mean_min[bx] = static_cast<float>(sum) / static_cast<float>((cy1 - cy0) * (cx1 - cx0));
+    }
+    {
+      const std::size_t b0 = static_cast<std::size_t>(by) * nbx;
+      float* __restrict coarse_out = coarse_bg_.data() + b0;
+      float* __restrict sigma_out = sigma_.data() + b0;
+      std::int16_t* __restrict thr_out = threshold_.data() + b0;
+      std::int16_t* __restrict clip_out = clip_.data() + b0;
+      for (std::uint32_t bx = 0; bx < nbx; ++bx) {
+        const float m = mean_min[bx];
+        const float s0 = sigma_at(m);
+        const float coarse = m + kMinOf16Bias * sigma_at(m + kMinOf16Bias * s0);
+        const float s = sigma_at(coarse);
+        coarse_out[bx] = coarse;
+        sigma_out[bx] = s;
+        thr_out[bx] = static_cast<std::int16_t>(std::clamp(coarse + k * s, 0.0f, max_value));
+        clip_out[bx] = static_cast<std::int16_t>(std::clamp(coarse + kClipSigma * s, 0.0f, max_value));
+      }
     }
 
     for (std::uint32_t bx = 0; bx < nbx; ++bx) {  // a block at a time (vector stores, no per-pixel index)
@@ -239,22 +272,14 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
         }
       }
       if (y < kMargin || y + kMargin >= h) continue;
-      // Early rejection: which pixels exceed the threshold (one compare per
-      // pixel); only the 64-pixel chunks that have one get the 3 x 3 test.
+      // Early rejection: only the 64-pixel chunks where a pixel exceeds the
+      // threshold (one compare per pixel, OR-ed in registers) get the 3 x 3
+      // test. The margin columns may pass a chunk; the test leaves them out.
       const std::int16_t* __restrict thr = thr_px;
-      std::uint8_t* __restrict above = above_.data();
-      for (std::uint32_t x = 0; x < w; ++x) above[x] = static_cast<std::uint8_t>(row[x] > thr[x]);
-      above[0] = above[1] = above[w - 2] = above[w - 1] = 0;  // the margin
       const std::int16_t* up = row - w;
       const std::int16_t* dn = row + w;
       for (std::uint32_t chunk = 0; chunk < n_chunks; ++chunk) {
-        std::uint64_t any = 0;
-        for (std::uint32_t part = 0; part < kChunk / 8; ++part) {
-          std::uint64_t word;
-          std::memcpy(&word, above + static_cast<std::size_t>(chunk) * kChunk + part * 8, sizeof word);
-          any |= word;
-        }
-        if (any == 0) continue;
+        if (!any_above(row, thr, chunk * kChunk, std::min((chunk + 1) * kChunk, w))) continue;
         const std::uint32_t x0 = std::max(chunk * kChunk, kMargin), x1 = std::min((chunk + 1) * kChunk, w - kMargin);
         std::uint8_t* __restrict peaks = mask;
         for (std::uint32_t x = x0; x < x1; ++x) {

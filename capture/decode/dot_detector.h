@@ -109,7 +109,7 @@ class DotDetector {
   std::vector<std::uint16_t> col_sum_;    // one block row's background accumulators, per column
   std::vector<std::uint16_t> col_count_;
   std::vector<std::uint8_t> mask_;        // one row's local maxima
-  std::vector<std::uint8_t> above_;       // one row's pixels above the threshold
+  std::vector<float> block_mean_min_;     // one block row's mean cell minimum, per block
   std::vector<std::uint32_t> candidates_;  // y << 16 | x
 };
 
