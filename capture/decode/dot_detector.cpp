@@ -7,6 +7,10 @@
 
 #include "common/target_clones.h"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace sparseface {
 namespace {
 
@@ -36,26 +40,62 @@ inline T exp_small(T a) {
   return r * a + 1.0f;
 }
 
+using Peaks = std::int16_t __attribute__((vector_size(32)));
+
+inline Peaks load16(const std::int16_t* p) {
+  Peaks v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+
+inline bool any_lane(Peaks v) {
+  using Words = std::uint64_t __attribute__((vector_size(32)));
+  Words words;
+  std::memcpy(&words, &v, sizeof words);  // in registers: a reinterpretation, not a store
+  return ((words[0] | words[1]) | (words[2] | words[3])) != 0;
+}
+
+// Bit l set where lane l is all ones: SSE2's byte mask on x86-64 (in both
+// clones' baseline), a loop elsewhere.
+inline std::uint32_t lane_bits(Peaks v) {
+#if defined(__SSE2__)
+  __m128i lo, hi;
+  std::memcpy(&lo, &v, sizeof lo);
+  std::memcpy(&hi, reinterpret_cast<const char*>(&v) + sizeof lo, sizeof hi);
+  return static_cast<std::uint32_t>(_mm_movemask_epi8(_mm_packs_epi16(lo, hi)));
+#else
+  std::uint32_t bits = 0;
+  for (int l = 0; l < 16; ++l) bits |= static_cast<std::uint32_t>(v[l] != 0) << l;
+  return bits;
+#endif
+}
+
+// The 3 x 3 local-maximum test of 16 pixels of a row (up and dn: the rows
+// above and below, at the same columns): a lane is all ones where the pixel
+// exceeds its threshold, is strictly above its neighbours before it in scan
+// order and at least the ones after (a plateau gives one peak).
+inline Peaks local_maxima_16(const std::int16_t* row, const std::int16_t* up, const std::int16_t* dn,
+                             const std::int16_t* thr) {
+  const auto max = [](Peaks a, Peaks b) { return a > b ? a : b; };
+  const Peaks p = load16(row);
+  const Peaks before = max(max(load16(up - 1), load16(up)), max(load16(up + 1), load16(row - 1)));
+  const Peaks after = max(max(load16(row + 1), load16(dn - 1)), max(load16(dn), load16(dn + 1)));
+  return (p > load16(thr)) & (p > before) & (p >= after);
+}
+
 // Whether any of pixels [x0, x1) exceeds its threshold. A full 64-pixel chunk
 // is compared in four 16-lane vectors whose masks are OR-ed (no per-pixel
 // store or branch); a partial chunk (the frame's right edge) one by one.
 inline bool any_above(const std::int16_t* row, const std::int16_t* thr, std::uint32_t x0, std::uint32_t x1) {
-  using Lanes = std::int16_t __attribute__((vector_size(32)));
+  using Lanes = Peaks;
   if (x1 - x0 != kChunk) {
     bool any = false;
     for (std::uint32_t x = x0; x < x1; ++x) any |= row[x] > thr[x];
     return any;
   }
   Lanes hits{};
-  for (std::uint32_t part = 0; part < kChunk; part += 16) {
-    Lanes p, t;
-    std::memcpy(&p, row + x0 + part, sizeof p);
-    std::memcpy(&t, thr + x0 + part, sizeof t);
-    hits |= p > t;
-  }
-  std::uint64_t words[4];
-  std::memcpy(words, &hits, sizeof words);
-  return ((words[0] | words[1]) | (words[2] | words[3])) != 0;
+  for (std::uint32_t part = 0; part < kChunk; part += 16) hits |= load16(row + x0 + part) > load16(thr + x0 + part);
+  return any_lane(hits);
 }
 
 // Integral of a unit Gaussian of width sigma centred at t over pixel [d - 0.5, d + 0.5].
@@ -280,6 +320,28 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
       const std::int16_t* dn = row + w;
       for (std::uint32_t chunk = 0; chunk < n_chunks; ++chunk) {
         if (!any_above(row, thr, chunk * kChunk, std::min((chunk + 1) * kChunk, w))) continue;
+        const auto push = [&](std::uint32_t x) {
+          if (n_candidates < max_candidates) {
+            candidates[n_candidates++] = (y << 16) | x;
+          } else {
+            ++counters_.overflow;
+          }
+        };
+        if ((chunk + 1) * kChunk <= w) {
+          // A full chunk: the test on 16 pixels at a time in registers; the
+          // rare group with a peak is read lane by lane. The first and last
+          // groups read one pixel beyond the row (the frame's previous or next
+          // row: y is inside the margin), and the margin's lanes are dropped.
+          for (std::uint32_t x = chunk * kChunk; x < (chunk + 1) * kChunk; x += 16) {
+            std::uint32_t bits = lane_bits(local_maxima_16(row + x, up + x, dn + x, thr + x));
+            while (bits != 0) {
+              const std::uint32_t px = x + static_cast<std::uint32_t>(std::countr_zero(bits));
+              bits &= bits - 1;
+              if (px >= kMargin && px + kMargin < w) push(px);
+            }
+          }
+          continue;
+        }
         const std::uint32_t x0 = std::max(chunk * kChunk, kMargin), x1 = std::min((chunk + 1) * kChunk, w - kMargin);
         std::uint8_t* __restrict peaks = mask;
         for (std::uint32_t x = x0; x < x1; ++x) {
@@ -295,11 +357,7 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
           while (bits != 0) {
             const auto byte = static_cast<std::uint32_t>(std::countr_zero(bits)) / 8;
             bits &= ~(std::uint64_t{0xff} << (byte * 8));
-            if (n_candidates < max_candidates) {
-              candidates[n_candidates++] = (y << 16) | (word * 8 + byte);
-            } else {
-              ++counters_.overflow;
-            }
+            push(word * 8 + byte);
           }
         }
       }
@@ -350,8 +408,10 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
     // Gather: per lane the 5 x 5 window minus the bilinear background
     // between block centres (q[j * 5 + i] is pixel (x + i - 2, y + j - 2))
     // and the block's noise sigma. Missing lanes repeat the last candidate.
-    alignas(32) float qs[25][kLanes];
-    alignas(32) float sigmas[kLanes];
+    // The pixels are transposed as integers (one store each) and converted
+    // and background-subtracted a vector at a time.
+    alignas(16) std::uint16_t window[25][kLanes];
+    alignas(32) float bgs[kLanes], sigmas[kLanes];
     std::uint32_t xs[kLanes], ys[kLanes];
     for (std::size_t l = 0; l < kLanes; ++l) {
       const std::uint32_t packed = candidates[c0 + std::min(l, lanes - 1)];
@@ -370,17 +430,24 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
       const float* bg1 = background_.data() + static_cast<std::size_t>(by1) * nbx;
       const float bg =
           (bg0[bx0] * (1.0f - ax) + bg0[bx1] * ax) * (1.0f - ay) + (bg1[bx0] * (1.0f - ax) + bg1[bx1] * ax) * ay;
+      bgs[l] = bg;
       sigmas[l] = sigma_[static_cast<std::size_t>(y / kBlock) * nbx + x / kBlock];
       const std::uint16_t* base = pixels + static_cast<std::size_t>(y - 2) * w + (x - 2);
       for (int j = 0; j < 5; ++j) {
         const std::uint16_t* r = base + static_cast<std::size_t>(j) * w;
-        for (int i = 0; i < 5; ++i) qs[j * 5 + i][l] = static_cast<float>(r[i]) - bg;
+        for (int i = 0; i < 5; ++i) window[j * 5 + i][l] = r[i];
       }
     }
-    Vec q[25];
-    for (int tap = 0; tap < 25; ++tap) std::memcpy(&q[tap], qs[tap], sizeof(Vec));
-    Vec sigma;
+    using Pixels = std::uint16_t __attribute__((vector_size(16)));
+    Vec bg, sigma;
+    std::memcpy(&bg, bgs, sizeof bg);
     std::memcpy(&sigma, sigmas, sizeof sigma);
+    Vec q[25];
+    for (int tap = 0; tap < 25; ++tap) {
+      Pixels p;
+      std::memcpy(&p, window[tap], sizeof p);
+      q[tap] = __builtin_convertvector(p, Vec) - bg;
+    }
     const auto at = [&](int j, int i) -> const Vec& { return q[j * 5 + i]; };
 
     // Three-point profiles of the central 3 x 3.
