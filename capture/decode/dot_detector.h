@@ -15,8 +15,9 @@
 //     count of the pixels at or below the clip level (per block: the fine
 //     background, a clipped mean, bilinear between block centres later); on
 //     every row one compare per pixel against the threshold, and only in the
-//     64-pixel chunks where one exceeds it a vectorised 3 x 3 local-maximum
-//     test into a byte mask, scanned eight bytes at a time.
+//     64-pixel chunks where one exceeds it the 3 x 3 local-maximum test, 16
+//     pixels at a time in registers, read as a bit mask (SSE2's byte mask on
+//     x86-64; a byte array for a frame's partial last chunk).
 //  3. Per candidate (a 5 x 5 window minus the background): a width gate on
 //     the 3-pixel profiles (centre / neighbours, widened by the noise), a
 //     separability gate (the 3 x 3 against the outer product of its profiles:
@@ -25,7 +26,9 @@
 //     Gaussian-weighted centroid over the 5 x 5 (the matched filter, the
 //     maximum-likelihood centre in background-limited noise), and a table
 //     built at construction that removes the remaining bias for a
-//     pixel-integrated Gaussian of photometry.spot_sigma_px.
+//     pixel-integrated Gaussian of photometry.spot_sigma_px. Eight
+//     candidates at a time, one per vector lane, each lane computing exactly
+//     what a one-candidate loop would (the same bytes on every ISA).
 #pragma once
 
 #include <array>
@@ -108,7 +111,7 @@ class DotDetector {
   std::vector<std::int16_t> clip_px_;
   std::vector<std::uint16_t> col_sum_;    // one block row's background accumulators, per column
   std::vector<std::uint16_t> col_count_;
-  std::vector<std::uint8_t> mask_;        // one row's local maxima
+  std::vector<std::uint8_t> mask_;        // one row's local maxima in a partial last chunk
   std::vector<float> block_mean_min_;     // one block row's mean cell minimum, per block
   std::vector<std::uint32_t> candidates_;  // y << 16 | x
 };
