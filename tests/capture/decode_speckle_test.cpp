@@ -440,6 +440,89 @@ TEST(DecodeDetector, FindsIsolatedNoiseFreeSpotsWithSubpixelCentres) {
   EXPECT_LT(worst, 0.05);
 }
 
+// The pixel passes work on 64-pixel chunks, 16 lanes at a time, with a
+// separate path for a partial last chunk, and read one pixel beyond a row at
+// the frame's left and right edges: frames whose width is a multiple of 64,
+// one that is not and an odd one, each with spots on the outermost columns
+// and rows the 5 x 5 window allows (centres 2 px from the edge).
+class DecodeDetectorSizes : public ::testing::TestWithParam<std::pair<std::uint32_t, std::uint32_t>> {};
+
+TEST_P(DecodeDetectorSizes, FindsEverySpotUpToTheMargins) {
+  SensorConfig cfg = config();
+  cfg.photometry.noise = false;
+  const auto [width, height] = GetParam();
+  const int w = static_cast<int>(width), h = static_cast<int>(height);
+  std::mt19937_64 rng(width * 1000 + height);
+  std::uniform_real_distribution<double> off(-0.3, 0.3), amp(1500.0, 8000.0);
+  std::vector<int> xs{2, 3}, ys{2, 3};  // the margin: the window's first columns and rows
+  for (int x = 9; x < w - 9; x += 11) xs.push_back(x);
+  xs.insert(xs.end(), {w - 4, w - 3});
+  for (int y = 9; y < h - 9; y += 11) ys.push_back(y);
+  ys.insert(ys.end(), {h - 4, h - 3});
+  std::vector<double> img(static_cast<std::size_t>(w) * h, 0.0);
+  std::vector<Eigen::Vector2d> spots;
+  const double s = 1.0 / (cfg.photometry.spot_sigma_px * std::sqrt(2.0));
+  for (std::size_t iy = 0; iy < ys.size(); ++iy) {
+    for (std::size_t ix = 0; ix < xs.size(); ++ix) {
+      // Spots a pixel apart would merge: on the two margin columns and rows,
+      // every other one.
+      const bool edge_x = ix < 2 || ix + 2 >= xs.size(), edge_y = iy < 2 || iy + 2 >= ys.size();
+      if ((edge_x && (ix + iy) % 2 != 0) || (edge_y && !edge_x && (ix + iy) % 2 != 0)) continue;
+      if (edge_x && edge_y && (ix % 2 != 0 || iy % 2 != 0)) continue;
+      const int gx = xs[ix], gy = ys[iy];
+      // The centre stays on the margin's side of its pixel: its peak pixel is gx or gx + 1 only inward.
+      const double ox = gx <= 3 ? std::abs(off(rng)) : gx >= w - 4 ? -std::abs(off(rng)) : off(rng);
+      const double oy = gy <= 3 ? std::abs(off(rng)) : gy >= h - 4 ? -std::abs(off(rng)) : off(rng);
+      const double u = gx + ox, v = gy + oy, e = amp(rng);
+      spots.emplace_back(u, v);
+      for (int y = std::max(gy - 4, 0); y <= std::min(gy + 4, h - 1); ++y) {
+        for (int x = std::max(gx - 4, 0); x <= std::min(gx + 4, w - 1); ++x) {
+          const double fx = 0.5 * (std::erf((x + 0.5 - u) * s) - std::erf((x - 0.5 - u) * s));
+          const double fy = 0.5 * (std::erf((y + 0.5 - v) * s) - std::erf((y - 0.5 - v) * s));
+          img[static_cast<std::size_t>(y) * w + x] += e * fx * fy;
+        }
+      }
+    }
+  }
+  auto frame = std::make_unique<IrFrame>();
+  for (std::size_t i = 0; i < img.size(); ++i) {
+    frame->pixels[i] = static_cast<std::uint16_t>(
+        std::nearbyint((cfg.photometry.ambient_electrons + img[i]) / cfg.photometry.electrons_per_dn));
+  }
+  frame->width = width;
+  frame->height = height;
+  frame->valid = 1;
+
+  DotDetector detector(cfg);
+  std::vector<DetectedDot> dots(16384);
+  const std::size_t n = detector.detect(*frame, dots);
+  std::size_t found = 0, found_edge = 0, edge = 0;
+  double worst = 0.0;
+  for (const Eigen::Vector2d& p : spots) {
+    const bool on_edge = p.x() < 4.0 || p.y() < 4.0 || p.x() > w - 5.0 || p.y() > h - 5.0;
+    edge += on_edge ? 1 : 0;
+    double best = 1.0;
+    for (std::size_t i = 0; i < n; ++i) best = std::min(best, std::hypot(double{dots[i].u} - p.x(), double{dots[i].v} - p.y()));
+    if (best < 0.5) {
+      ++found;
+      found_edge += on_edge ? 1 : 0;
+      worst = std::max(worst, best);
+    }
+  }
+  std::printf("[ decode   ] %u x %u: %zu of %zu spots found (%zu of %zu at the margins), %zu detections, worst %.4f px\n",
+              width, height, found, spots.size(), found_edge, edge, n, worst);
+  EXPECT_EQ(found, spots.size());
+  EXPECT_EQ(n, found);
+  EXPECT_LT(worst, 0.05);
+  ASSERT_GT(edge, 8u);
+}
+
+INSTANTIATE_TEST_SUITE_P(Widths, DecodeDetectorSizes,
+                         ::testing::Values(std::pair<std::uint32_t, std::uint32_t>{640, 480},
+                                           std::pair<std::uint32_t, std::uint32_t>{600, 301},
+                                           std::pair<std::uint32_t, std::uint32_t>{333, 97},
+                                           std::pair<std::uint32_t, std::uint32_t>{64, 16}));
+
 TEST(DecodeDetector, IgnoresHotPixelsAndFlatBackground) {
   SensorConfig cfg = config();
   auto frame = std::make_unique<IrFrame>();
