@@ -1,5 +1,6 @@
 #include "nn/kernels/conv.h"
 
+#include <algorithm>
 #include <cstdlib>
 #include <limits>
 #include <string>
@@ -18,6 +19,20 @@ std::string describe(const ConvShape& s) {
 }
 
 }  // namespace
+
+const char* to_string(DotKernel kernel) {
+  switch (kernel) {
+    case DotKernel::native: return "native";
+    case DotKernel::madd: return "madd";
+    case DotKernel::ubsw: return "ubsw";
+  }
+  return "unknown";
+}
+
+bool weights_fit_ubsw(std::span<const std::int8_t> weights) {
+  return std::all_of(weights.begin(), weights.end(),
+                     [](std::int8_t w) { return w >= -kUbswMaxWeight && w <= kUbswMaxWeight; });
+}
 
 Status check_conv_shape(const ConvShape& s) {
   if (s.in_h < 1 || s.in_w < 1 || s.in_c < 1 || s.out_c < 1 || s.kernel_h < 1 || s.kernel_w < 1) {

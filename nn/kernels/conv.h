@@ -51,23 +51,44 @@ struct ConvShape {
 // every index fits an int.
 Status check_conv_shape(const ConvShape& shape);
 
+// The dot-product microkernel pack_conv chose for a layer. Only avx2_madd
+// has a choice: ubsw when every weight lies in [-kUbswMaxWeight,
+// kUbswMaxWeight] (exact there, and cheaper), madd otherwise.
+enum class DotKernel : std::uint8_t {
+  native,  // the Isa's one dot product (scalar loops, vpdpbusd, sdot)
+  madd,    // avx2_madd: two vpmaddwd on s16 pairs, any int8 weights
+  ubsw,    // avx2_madd: vpmaddubsw + vpmaddwd(ones), weights in [-64, 64]
+};
+const char* to_string(DotKernel kernel);
+
+// vpmaddubsw adds two u8 x s8 products into a saturating s16: with
+// |w| <= 64 the sum is at most 2 * 255 * 64 = 32640 < 32767 in magnitude,
+// so it never saturates. 7-bit quantisation ([-63, 63]) fits.
+inline constexpr int kUbswMaxWeight = 64;
+
+// Whether every weight lies in [-kUbswMaxWeight, kUbswMaxWeight].
+bool weights_fit_ubsw(std::span<const std::int8_t> weights);
+
 class PackedConv;
 using ConvKernel = void (*)(const PackedConv&, const std::uint8_t* in, std::uint8_t* out,
                             std::byte* scratch);
 
 // One layer's weights in the layout of one Isa's kernel. The fields are the
-// kernels' business; the runtime uses isa(), shape() and scratch_bytes().
+// kernels' business; the runtime uses isa(), shape() and scratch_bytes(),
+// the tests and benchmarks dot_kernel().
 class PackedConv {
  public:
   Isa isa() const { return isa_; }
   const ConvShape& shape() const { return shape_; }
   std::size_t scratch_bytes() const { return scratch_bytes_; }
   std::size_t packed_bytes() const { return weights.size(); }
+  DotKernel dot_kernel() const { return dot_kernel_; }
 
   // --- filled by the Isa's packer, read by its kernel ---
   Isa isa_ = Isa::scalar;
   ConvShape shape_;
   std::size_t scratch_bytes_ = 0;
+  DotKernel dot_kernel_ = DotKernel::native;
   ConvKernel kernel = nullptr;
   std::int32_t input_zero_point = 0;
   Requant requant;

@@ -24,6 +24,11 @@ struct PeakRate {
 // unavailable paths are errors.
 Result<PeakRate> measure_peak(Isa isa, std::int64_t instructions = 240'000'000, int repeats = 5);
 
+// avx2_madd's second microkernel (layers with weights in [-64, 64]):
+// vpmaddubsw + vpmaddwd(ones) + vpaddd, 32 MACs per triple. Requires
+// avx2_madd.
+Result<PeakRate> measure_peak_avx2_ubsw(std::int64_t instructions = 240'000'000, int repeats = 5);
+
 // The same loop on ymm with the EVEX (AVX-512 VL) encoding: the 256-bit rate
 // of an AVX-512 VNNI machine without AVX-VNNI. Requires avx512_vnni.
 Result<PeakRate> measure_peak_avx512_ymm(std::int64_t instructions = 240'000'000, int repeats = 5);

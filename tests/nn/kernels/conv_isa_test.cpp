@@ -10,29 +10,14 @@
 
 #include "nn/kernels/conv.h"
 #include "tests/nn/kernels/conv_cases.h"
+#include "tests/nn/kernels/conv_run.h"
 
 namespace sparseface {
 namespace {
 
 using testing::ConvCase;
 
-std::vector<std::uint8_t> run(Isa isa, const ConvCase& c) {
-  auto packed = pack_conv(isa, c.shape, c.weights, c.bias, c.input_zero_point, c.requant);
-  EXPECT_TRUE(packed.ok()) << (packed.ok() ? "" : packed.error().message);
-  if (!packed.ok()) return {};
-  // Guard bytes around out and scratch catch writes outside them.
-  constexpr std::size_t kGuard = 64;
-  std::vector<std::uint8_t> out(c.shape.output_size() + 2 * kGuard, 0xC3);
-  std::vector<std::byte> scratch(packed->scratch_bytes() + 2 * kGuard, std::byte{0x3C});
-  conv_u8(*packed, c.input.data(), out.data() + kGuard, scratch.data() + kGuard);
-  for (std::size_t i = 0; i < kGuard; ++i) {
-    EXPECT_EQ(out[i], 0xC3);
-    EXPECT_EQ(out[out.size() - 1 - i], 0xC3);
-    EXPECT_EQ(scratch[i], std::byte{0x3C});
-    EXPECT_EQ(scratch[scratch.size() - 1 - i], std::byte{0x3C});
-  }
-  return {out.begin() + kGuard, out.end() - kGuard};
-}
+std::vector<std::uint8_t> run(Isa isa, const ConvCase& c) { return testing::run_conv_case(isa, c); }
 
 class ConvIsa : public ::testing::TestWithParam<Isa> {};
 

@@ -1,0 +1,187 @@
+// The tiling driver of the ymm convolution kernels (avx2_vnni/, avx2_madd/):
+// output channels in blocks of two ymm of 8 (the last block has only the ymm
+// it needs), tiles of N pixels x M ymm held in N*M accumulators, in place for
+// in_c % 4 == 0 (padded taps read a row of zp_in bytes in scratch), im2col
+// otherwise (the stems), the zero point folded into the bias, AVX2
+// requantisation. Only the dot product of one group of four k differs
+// between the paths, so that is the template parameter `Dot`:
+//
+//   struct Dot {
+//     static constexpr int kGroupVecBytes;     // packed weight bytes per group of four k and ymm
+//     static constexpr int kGatherPixels;      // im2col rows gathered at once (a multiple of every tile)
+//     static constexpr int tile_pixels(int m); // N for M ymm of channels (16 ymm in all)
+//     template <int N, int M>                  // acc[n][m] += x[n][4g..4g+3] . w[g][m], g < groups
+//                                              // (with_local_tile keeps acc in registers)
+//     static void accumulate(__m256i (&acc)[N][M], const std::uint8_t* const (&x)[N], const std::int8_t* w,
+//                        int groups);
+//   };
+//
+// Internal linkage (as conv_gather.h): each kernel file compiles its own copy
+// with its own -m flags.
+#pragma once
+
+#include <immintrin.h>
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+
+#include "nn/kernels/avx2/requant_avx2.h"
+#include "nn/kernels/conv.h"
+#include "nn/kernels/conv_gather.h"
+#include "nn/kernels/conv_ymm_pack.h"
+
+namespace sparseface {
+namespace {
+namespace ymm {
+
+inline std::uint32_t load_u32(const std::uint8_t* p) {
+  std::uint32_t v;
+  std::memcpy(&v, p, 4);
+  return v;
+}
+
+// Runs step(a, g) for g < groups on a local copy `a` of the tile: on acc
+// itself (the caller's array) GCC 12 stores every accumulator back to the
+// stack each group (a review found that in the first avx2_vnni kernel).
+template <int N, int M, class Step>
+inline void with_local_tile(__m256i (&acc)[N][M], int groups, Step&& step) {
+  __m256i a[N][M];
+#pragma GCC unroll 12
+  for (int n = 0; n < N; ++n)
+#pragma GCC unroll 4
+    for (int m = 0; m < M; ++m) a[n][m] = acc[n][m];
+  for (int g = 0; g < groups; ++g) step(a, g);
+#pragma GCC unroll 12
+  for (int n = 0; n < N; ++n)
+#pragma GCC unroll 4
+    for (int m = 0; m < M; ++m) acc[n][m] = a[n][m];
+}
+
+// One block of M vectors of output channels starting at oc0, over the pixels
+// [p_begin, p_end). In im2col mode `cols` holds those pixels' patches.
+template <class Dot, int M, bool kLeftShifts>
+void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, const std::uint8_t* zp_row,
+                const std::uint8_t* cols, int oc0, const std::int8_t* w_block, int p_begin, int p_end) {
+  constexpr int N = Dot::tile_pixels(M);
+  const ConvShape& s = c.shape();
+  const int out_w = s.out_w();
+  const int groups_per_tap = c.im2col ? c.k_padded / 4 : s.in_c / 4;
+  const std::size_t tap_stride = std::size_t(groups_per_tap) * M * Dot::kGroupVecBytes;
+
+  auto load = [](const std::int32_t* p) { return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)); };
+  __m256i bias[M];
+  avx2::RequantLanes lanes[M];
+  const std::int32_t* rq = c.requant_lanes.data();
+  for (int m = 0; m < M; ++m) {
+    const int oc = oc0 + m * kLanes;
+    bias[m] = load(c.bias.data() + oc);
+    lanes[m].multiplier = load(rq + oc);
+    lanes[m].right = load(rq + c.oc_padded + oc);
+    lanes[m].left = load(rq + 2 * c.oc_padded + oc);
+  }
+  const avx2::RequantOutput qout{_mm256_set1_epi32(c.requant.output_zero_point),
+                                 _mm256_set1_epi32(c.requant.output_min),
+                                 _mm256_set1_epi32(c.requant.output_max)};
+  int store_bytes[M];
+  for (int m = 0; m < M; ++m) store_bytes[m] = std::clamp(s.out_c - (oc0 + m * kLanes), 0, kLanes);
+
+  for (int p0 = p_begin; p0 < p_end; p0 += N) {
+    const int count = std::min(N, p_end - p0);
+    int ih0[N], iw0[N];  // the tile's top-left input positions
+    for (int n = 0; n < N; ++n) {
+      const int p = p0 + std::min(n, count - 1);  // the tail repeats the last pixel, unstored
+      ih0[n] = (p / out_w) * s.stride_h - s.pad_top;
+      iw0[n] = (p % out_w) * s.stride_w - s.pad_left;
+    }
+    __m256i acc[N][M];
+#pragma GCC unroll 12
+    for (int n = 0; n < N; ++n)
+#pragma GCC unroll 4
+      for (int m = 0; m < M; ++m) acc[n][m] = bias[m];
+
+    if (c.im2col) {
+      const std::uint8_t* x[N];
+      for (int n = 0; n < N; ++n) {
+        x[n] = cols + std::size_t(p0 + std::min(n, count - 1) - p_begin) * c.k_padded;
+      }
+      Dot::template accumulate<N, M>(acc, x, w_block, groups_per_tap);
+    } else {
+      const std::int8_t* w = w_block;
+      for (int kh = 0; kh < s.kernel_h; ++kh) {
+        for (int kw = 0; kw < s.kernel_w; ++kw, w += tap_stride) {
+          const std::uint8_t* x[N];
+          for (int n = 0; n < N; ++n) {
+            const int ih = ih0[n] + kh * s.dilation_h, iw = iw0[n] + kw * s.dilation_w;
+            const bool inside = unsigned(ih) < unsigned(s.in_h) && unsigned(iw) < unsigned(s.in_w);
+            x[n] = inside ? in + (std::size_t(ih) * s.in_w + iw) * s.in_c : zp_row;
+          }
+          Dot::template accumulate<N, M>(acc, x, w, groups_per_tap);
+        }
+      }
+    }
+
+    // Constant trip counts everywhere acc is indexed (here a test, not a
+    // shorter loop) let the compiler keep the whole tile in registers.
+#pragma GCC unroll 12
+    for (int n = 0; n < N; ++n) {
+      if (n >= count) break;
+      std::uint8_t* o = out + std::size_t(p0 + n) * s.out_c + oc0;
+      for (int m = 0; m < M; ++m) {
+        const std::uint64_t bytes = avx2::to_bytes(avx2::requantize<kLeftShifts>(acc[n][m], lanes[m], qout));
+        std::memcpy(o + m * kLanes, &bytes, std::size_t(store_bytes[m]));
+      }
+    }
+  }
+}
+
+// Every block over the pixels [p_begin, p_end).
+template <class Dot, bool kLeftShifts>
+void run_blocks(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, const std::uint8_t* zp_row,
+                const std::uint8_t* cols, int p_begin, int p_end) {
+  const int out_c = c.shape().out_c;
+  // A full block's weights: k_padded / 4 groups x two ymm.
+  const std::size_t block_bytes = std::size_t(c.k_padded / 4) * kBlockVecs * Dot::kGroupVecBytes;
+  for (int oc0 = 0; oc0 < out_c; oc0 += kBlock) {
+    const std::int8_t* w = c.weights.data() + std::size_t(oc0 / kBlock) * block_bytes;
+    if (block_vecs(out_c, oc0) == 1) conv_block<Dot, 1, kLeftShifts>(c, in, out, zp_row, cols, oc0, w, p_begin, p_end);
+    else conv_block<Dot, 2, kLeftShifts>(c, in, out, zp_row, cols, oc0, w, p_begin, p_end);
+  }
+}
+
+// Direct: blocks outer, pixels inner, so a block's weights stay in cache.
+// im2col: pixels outer (kGatherPixels at a time, gathered once), blocks inner
+// (the stems' weights are small).
+template <class Dot, bool kLeftShifts>
+void run(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, std::byte* scratch) {
+  const ConvShape& s = c.shape();
+  const int pixels = s.out_h() * s.out_w();
+  auto* const buffer = reinterpret_cast<std::uint8_t*>(scratch);
+  if (!c.im2col) {
+    std::memset(buffer, c.input_zero_point, std::size_t(s.in_c));
+    run_blocks<Dot, kLeftShifts>(c, in, out, buffer, nullptr, 0, pixels);
+    return;
+  }
+  const std::uint8_t zp = std::uint8_t(c.input_zero_point);
+  for (int p0 = 0; p0 < pixels; p0 += Dot::kGatherPixels) {
+    const int p1 = std::min(pixels, p0 + Dot::kGatherPixels);
+    for (int p = p0; p < p1; ++p) {
+      gather_patch(s, in, p / s.out_w(), p % s.out_w(), zp, c.k_padded,
+                   buffer + std::size_t(p - p0) * c.k_padded);
+    }
+    run_blocks<Dot, kLeftShifts>(c, in, out, nullptr, buffer, p0, p1);
+  }
+}
+
+// The ConvKernel of a ymm path.
+template <class Dot>
+void conv_u8(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, std::byte* scratch) {
+  static_assert(Dot::kGatherPixels % Dot::tile_pixels(1) == 0 && Dot::kGatherPixels % Dot::tile_pixels(2) == 0);
+  if (c.left_shifts) run<Dot, true>(c, in, out, scratch);
+  else run<Dot, false>(c, in, out, scratch);
+}
+
+}  // namespace ymm
+}  // namespace
+}  // namespace sparseface

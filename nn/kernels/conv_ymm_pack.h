@@ -1,0 +1,87 @@
+// Packing for the ymm convolution kernels (conv_ymm_driver.h): the common
+// fields, the VNNI byte layout (avx2_vnni, and avx2_madd's vpmaddubsw
+// microkernel), and the bias and requantisation lanes. Plain C++ with
+// internal linkage, included by each ymm kernel file.
+//
+// VNNI layout: output channels in blocks of 16 (two ymm of 8 channels; the
+// last block has only the ymm it needs), and within a block the reduction
+// index k = (kh * kernel_w + kw) * in_c + ic in groups of four, each group a
+// ymm of 8 channels x 4 bytes: [k/4][ymm][8 channels][4 bytes]. Missing
+// channels and k beyond the kernel are zero weights.
+#pragma once
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "nn/kernels/conv.h"
+#include "nn/kernels/conv_packers.h"
+
+namespace sparseface {
+namespace {
+namespace ymm {
+
+constexpr int kLanes = 8;      // output channels per ymm
+constexpr int kBlockVecs = 2;  // ymm per output-channel block
+constexpr int kBlock = kLanes * kBlockVecs;
+
+// ymm in the block starting at oc0: 2, or 1 for a last block of <= 8 channels.
+inline int block_vecs(int out_c, int oc0) { return std::min(kBlockVecs, (out_c - oc0 + kLanes - 1) / kLanes); }
+
+// The layout fields every ymm path shares: im2col for in_c % 4 != 0, k in
+// groups of four, scratch for `gather_pixels` patches or one zp row.
+inline void set_layout(PackedConv& c, int gather_pixels) {
+  const ConvShape& s = c.shape();
+  const int k = s.kernel_h * s.kernel_w * s.in_c;
+  c.im2col = s.in_c % 4 != 0;
+  c.k_padded = (k + 3) / 4 * 4;
+  c.taps = c.im2col ? 1 : s.kernel_h * s.kernel_w;
+  c.oc_padded = (s.out_c + kLanes - 1) / kLanes * kLanes;
+  c.scratch_bytes_ = c.im2col ? std::size_t(gather_pixels) * c.k_padded : std::size_t(s.in_c);
+}
+
+// The weights in the VNNI layout (one byte per weight). set_layout first.
+inline void pack_s8_groups(PackedConv& c, std::span<const std::int8_t> weights_ohwi) {
+  const ConvShape& s = c.shape();
+  const int k = s.kernel_h * s.kernel_w * s.in_c;
+  std::size_t total = 0;
+  for (int oc0 = 0; oc0 < s.out_c; oc0 += kBlock) total += std::size_t(c.k_padded) * block_vecs(s.out_c, oc0) * kLanes;
+  c.weights = AlignedBuffer<std::int8_t>(total);
+  std::int8_t* dst = c.weights.data();
+  for (int oc0 = 0; oc0 < s.out_c; oc0 += kBlock) {
+    const int vecs = block_vecs(s.out_c, oc0);
+    for (int g = 0; g < c.k_padded / 4; ++g)
+      for (int m = 0; m < vecs; ++m)
+        for (int lane = 0; lane < kLanes; ++lane)
+          for (int j = 0; j < 4; ++j) {
+            const int oc = oc0 + m * kLanes + lane, kk = g * 4 + j;
+            *dst++ = (oc < s.out_c && kk < k) ? weights_ohwi[std::size_t(oc) * k + kk] : std::int8_t{0};
+          }
+  }
+}
+
+// bias - zp_in * sum(w) per channel (the kernels then add q * w over every
+// tap, padded ones reading zp_in, which is exact: pack_conv bounds every
+// partial sum within int32), and the requantisation lanes
+// [multiplier | right shift | left shift] x oc_padded.
+inline void pack_bias_requant(PackedConv& c, std::span<const std::int8_t> weights_ohwi,
+                              std::span<const std::int32_t> bias) {
+  const ConvShape& s = c.shape();
+  const std::size_t k = std::size_t(s.kernel_h) * s.kernel_w * s.in_c;
+  c.bias = AlignedBuffer<std::int32_t>(std::size_t(c.oc_padded));
+  c.requant_lanes = AlignedBuffer<std::int32_t>(3 * std::size_t(c.oc_padded));
+  c.left_shifts = false;
+  for (int oc = 0; oc < s.out_c; ++oc) {
+    c.bias[std::size_t(oc)] = bias[std::size_t(oc)] - c.input_zero_point * weight_sum(weights_ohwi, k, oc);
+    const QuantizedMultiplier q = c.requant.channels[std::size_t(oc)];
+    c.requant_lanes[std::size_t(oc)] = q.multiplier;
+    c.requant_lanes[std::size_t(c.oc_padded + oc)] = q.shift < 0 ? -q.shift : 0;
+    c.requant_lanes[std::size_t(2 * c.oc_padded + oc)] = q.shift > 0 ? q.shift : 0;
+    c.left_shifts = c.left_shifts || q.shift > 0;
+  }
+}
+
+}  // namespace ymm
+}  // namespace
+}  // namespace sparseface
