@@ -61,6 +61,9 @@ class Int8Network {
   void dequantize_tensor(std::size_t t, std::span<float> hwc) const;
 
   std::size_t arena_bytes() const { return arena_.size(); }
+  // The packed int8 convolutions (and fully connected layers) in execution
+  // order: which dot-product kernel each got (PackedConv::dot_kernel()).
+  const std::vector<PackedConv>& convolutions() const { return convs_; }
 
  private:
   struct Step {

@@ -82,6 +82,9 @@ Result<QuantParams> calibrate(const Model& model, std::span<const float> inputs,
     return Error{ErrorCode::kInvalidArgument, "calibration data is not a whole number of inputs of the model's shape"};
   if (options.method == RangeMethod::kPercentile && !(options.percentile > 50.0 && options.percentile <= 100.0))
     return Error{ErrorCode::kInvalidArgument, "percentile must lie in (50, 100]"};
+  if (options.weight_bits != 7 && options.weight_bits != 8)
+    return Error{ErrorCode::kInvalidArgument, "weight bits must be 7 or 8"};
+  const float levels = static_cast<float>(weight_levels(options.weight_bits));
   Result<Network> net = Network::create(model, NetworkOptions{.keep_every_tensor = true});
   if (!net) return net.error();
   const std::size_t tensors = model.tensors.size();
@@ -143,7 +146,7 @@ Result<QuantParams> calibrate(const Model& model, std::span<const float> inputs,
         float peak = 0.0f;
         for (std::size_t k = 0; k < per; ++k)
           peak = std::max(peak, std::abs(model.weights[layer.weight_offset + o * per + k]));
-        scales.push_back(peak > 0.0f ? peak / 127.0f : 1.0f);
+        scales.push_back(peak > 0.0f ? peak / levels : 1.0f);
       }
     }
     q.weight_scales.push_back(std::move(scales));
@@ -206,7 +209,18 @@ Result<QuantizationReport> measure_quantization_error(const Model& quantized, st
   }
   for (std::size_t i = 0; i < layers; ++i) {
     const Layer& layer = quantized.layers[i];
-    report.layers.push_back(LayerError{i, layer.kind, layer.output, added[i].rms(), added[i].cosine(),
+    // The int8 weights' largest level; a fully connected network output runs
+    // in float (int8_network.h) and has none.
+    int weight_max = 0;
+    const bool float_head = layer.kind == LayerKind::kFullyConnected &&
+                            std::find(quantized.outputs.begin(), quantized.outputs.end(), layer.output) !=
+                                quantized.outputs.end();
+    if (layer.weight_count > 0 && !float_head && !quantized.quant->weight_scales[i].empty()) {
+      const std::vector<std::int8_t> w = quantize_weights(
+          std::span(quantized.weights).subspan(layer.weight_offset, layer.weight_count), quantized.quant->weight_scales[i]);
+      for (std::int8_t v : w) weight_max = std::max(weight_max, std::abs(int{v}));
+    }
+    report.layers.push_back(LayerError{i, layer.kind, layer.output, weight_max, added[i].rms(), added[i].cosine(),
                                        through[i].rms(), through[i].cosine()});
   }
   return report;

@@ -8,7 +8,11 @@
 // the minimum and maximum, or (kPercentile) the given percentile of a
 // 4096-bin histogram of each end. Max pooling and flatten keep their
 // input's parameters (required by the int8 kernels). Weights: per output
-// channel, scale = max |w| / 127.
+// channel, scale = max |w| / 127 (8 bits, levels [-127, 127]) or, with
+// weight_bits = 7, max |w| / 63 (levels [-63, 63]): half the resolution,
+// for the AVX2-only kernels, which run layers whose weights all lie in
+// [-64, 64] on vpmaddubsw exactly and about 1.5x faster
+// (nn/kernels/README.md). The error report shows what that costs.
 #pragma once
 
 #include <cstddef>
@@ -29,7 +33,12 @@ struct CalibrationOptions {
   RangeMethod method = RangeMethod::kMinMax;
   // kPercentile: hi is this percentile of the values, lo the (100 - p)th.
   double percentile = 99.99;
+  // 8: weights in [-127, 127]; 7: in [-63, 63]. Nothing else.
+  int weight_bits = 8;
 };
+
+// The largest int8 weight level for `weight_bits` (127 or 63).
+constexpr int weight_levels(int weight_bits) { return (1 << (weight_bits - 1)) - 1; }
 
 // inputs: N planar C x H x W inputs back to back (N >= 1).
 Result<QuantParams> calibrate(const Model& model, std::span<const float> inputs, const CalibrationOptions& options);
@@ -38,10 +47,13 @@ Result<QuantParams> calibrate(const Model& model, std::span<const float> inputs,
 // "added" runs the layer alone in int8 on its fp32 inputs (quantised), so it
 // is the error this layer adds; "through" is the whole int8 network up to
 // this layer. Relative RMS = ||int8 - fp32|| / ||fp32||; cosine of the two.
+// weight_max: the largest |int8 weight| of the layer (0 without weights),
+// at most 63 with 7-bit weights.
 struct LayerError {
   std::size_t layer = 0;
   LayerKind kind = LayerKind::kConv2d;
   std::uint32_t output = 0;
+  int weight_max = 0;
   double added_relative_rms = 0.0, added_cosine = 1.0;
   double through_relative_rms = 0.0, through_cosine = 1.0;
 };

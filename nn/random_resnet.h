@@ -7,9 +7,11 @@
 #include <cmath>
 #include <cstdint>
 #include <random>
+#include <span>
 #include <string>
 #include <vector>
 
+#include "common/result.h"
 #include "nn/model.h"
 #include "nn/quantize.h"
 
@@ -112,6 +114,20 @@ inline std::vector<float> random_input(const TensorShape& s, std::uint32_t seed)
   std::vector<float> v(s.elements());
   for (float& x : v) x = u(rng);
   return v;
+}
+
+// resnet18(spec, seed) with its int8 section, calibrated (min/max) on
+// `calibration`, the weights at `weight_bits` (8: [-127, 127]; 7: [-63, 63],
+// which the AVX2-only kernels run on vpmaddubsw).
+inline Result<Model> quantized_resnet18(const ResNetSpec& spec, std::span<const float> calibration,
+                                        int weight_bits = 8, std::uint32_t seed = 1) {
+  Model m = resnet18(spec, seed);
+  CalibrationOptions options;
+  options.weight_bits = weight_bits;
+  Result<QuantParams> q = calibrate(m, calibration, options);
+  if (!q) return q.error();
+  m.quant = std::move(q).value();
+  return m;
 }
 
 // The networks of issue 3's benchmark: the paper's DRNet and FRNet

@@ -3,7 +3,9 @@
 // identity between every available kernel path, and its refusals.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <random>
 
 #include "nn/int8_network.h"
@@ -39,21 +41,22 @@ struct Quantized {
   float input_range;
 };
 
-Quantized quantized_fixture(const std::string& name, RangeMethod method = RangeMethod::kMinMax) {
+Quantized quantized_fixture(const std::string& name, RangeMethod method = RangeMethod::kMinMax, int weight_bits = 8) {
   Result<Model> m = read_model(test::torch_fixture(name).model);
   EXPECT_TRUE(m) << m.error().message;
   const float range = name == "drnet" ? 100.0f : 1.0f;  // as the fixture's input (torch_fixtures.h)
   const std::vector<float> calibration = random_inputs(m->tensors[0], 16, range, 100);
-  Result<QuantParams> q = calibrate(*m, calibration, CalibrationOptions{method, 99.99});
+  Result<QuantParams> q = calibrate(*m, calibration, CalibrationOptions{method, 99.99, weight_bits});
   EXPECT_TRUE(q) << q.error().message;
   m->quant = *q;
   return {*m, range};
 }
 
 // Tolerance of the int8 path: output cosine >= 0.99 against fp32 on inputs
-// it was not calibrated on (random-weight networks, random inputs).
-void expect_close_to_fp32(const std::string& name, RangeMethod method) {
-  const Quantized q = quantized_fixture(name, method);
+// it was not calibrated on (random-weight networks, random inputs), with
+// 8-bit and with 7-bit weights alike.
+void expect_close_to_fp32(const std::string& name, RangeMethod method, int weight_bits = 8) {
+  const Quantized q = quantized_fixture(name, method, weight_bits);
   Result<Network> fp32 = Network::create(q.model);
   Result<Int8Network> int8 = Int8Network::create(q.model);
   ASSERT_TRUE(fp32 && int8) << (int8 ? "" : int8.error().message);
@@ -69,13 +72,71 @@ void expect_close_to_fp32(const std::string& name, RangeMethod method) {
   }
   EXPECT_GE(worst, 0.99) << name;
   ::testing::Test::RecordProperty("worst_cosine", std::to_string(worst));
-  std::printf("%s (%s): worst output cosine int8 vs fp32 over 8 inputs: %.5f\n", name.c_str(),
-              method == RangeMethod::kMinMax ? "minmax" : "percentile", worst);
+  std::printf("%s (%s, %d-bit weights): worst output cosine int8 vs fp32 over 8 inputs: %.5f\n", name.c_str(),
+              method == RangeMethod::kMinMax ? "minmax" : "percentile", weight_bits, worst);
 }
 
 TEST(NetworkInt8, DrnetCloseToFp32) { expect_close_to_fp32("drnet", RangeMethod::kMinMax); }
 TEST(NetworkInt8, DrnetPercentileCloseToFp32) { expect_close_to_fp32("drnet", RangeMethod::kPercentile); }
 TEST(NetworkInt8, FrnetEmbeddingCloseToFp32) { expect_close_to_fp32("frnet", RangeMethod::kMinMax); }
+TEST(NetworkInt8, DrnetSevenBitWeightsCloseToFp32) { expect_close_to_fp32("drnet", RangeMethod::kMinMax, 7); }
+TEST(NetworkInt8, FrnetSevenBitWeightsCloseToFp32) { expect_close_to_fp32("frnet", RangeMethod::kMinMax, 7); }
+
+// --weight-bits 7: every int8 weight in [-63, 63], and each channel's
+// largest |w| at 63 (the scale is max |w| / 63), so that the AVX2-only path
+// runs every convolution on its vpmaddubsw kernel; 8 bits reach 127.
+TEST(Calibration, SevenBitWeightsLieWithinPlusMinus63) {
+  for (int bits : {7, 8}) {
+    const Quantized q = quantized_fixture("drnet", RangeMethod::kMinMax, bits);
+    const int levels = weight_levels(bits);
+    for (std::size_t i = 0; i < q.model.layers.size(); ++i) {
+      const Layer& l = q.model.layers[i];
+      if (l.weight_count == 0) continue;
+      const std::span<const float> scales = q.model.quant->weight_scales[i];
+      const std::vector<std::int8_t> w =
+          quantize_weights(std::span(q.model.weights).subspan(l.weight_offset, l.weight_count), scales);
+      const std::size_t per = w.size() / scales.size();
+      for (std::size_t o = 0; o < scales.size(); ++o) {
+        int peak = 0;
+        for (std::size_t k = 0; k < per; ++k) peak = std::max(peak, std::abs(int{w[o * per + k]}));
+        EXPECT_EQ(peak, levels) << bits << " bits, layer " << i << " channel " << o;
+      }
+    }
+    if (bits == 7 && isa_available(Isa::avx2_madd)) {
+      Result<Int8Network> net = Int8Network::create(q.model, Isa::avx2_madd);
+      ASSERT_TRUE(net) << net.error().message;
+      for (const PackedConv& c : net->convolutions()) EXPECT_EQ(c.dot_kernel(), DotKernel::ubsw);
+    }
+  }
+}
+
+TEST(Calibration, WeightBitsOtherThanSevenOrEightAreRefused) {
+  Result<Model> m = read_model(test::torch_fixture("drnet").model);
+  ASSERT_TRUE(m);
+  const std::vector<float> calibration = random_inputs(m->tensors[0], 1, 100.0f, 100);
+  for (int bits : {0, 6, 9, 16}) {
+    Result<QuantParams> q = calibrate(*m, calibration, CalibrationOptions{RangeMethod::kMinMax, 99.99, bits});
+    ASSERT_FALSE(q) << bits;
+    EXPECT_EQ(q.error().code, ErrorCode::kInvalidArgument);
+  }
+}
+
+// The report shows the levels each layer's weights use.
+TEST(Calibration, ErrorReportShowsTheWeightLevels) {
+  for (int bits : {7, 8}) {
+    const Quantized q = quantized_fixture("drnet", RangeMethod::kMinMax, bits);
+    const std::vector<float> inputs = random_inputs(q.model.tensors[0], 1, q.input_range, 400);
+    Result<QuantizationReport> r = measure_quantization_error(q.model, inputs, Isa::scalar);
+    ASSERT_TRUE(r) << r.error().message;
+    for (const LayerError& e : r->layers) {
+      const Layer& l = q.model.layers[e.layer];
+      const bool float_head = l.kind == LayerKind::kFullyConnected &&
+                              std::find(q.model.outputs.begin(), q.model.outputs.end(), l.output) !=
+                                  q.model.outputs.end();
+      EXPECT_EQ(e.weight_max, l.weight_count > 0 && !float_head ? weight_levels(bits) : 0) << "layer " << e.layer;
+    }
+  }
+}
 
 TEST(NetworkInt8, EveryIsaGivesTheSameBytes) {
   const Quantized q = quantized_fixture("drnet");
