@@ -1,6 +1,7 @@
 #include "apps/cmd_bench.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <functional>
@@ -16,6 +17,7 @@
 #include "apps/bench_timing.h"
 #include "apps/options.h"
 #include "nn/int8_network.h"
+#include "nn/kernels/peak.h"
 #include "nn/network.h"
 #include "nn/quantize.h"
 #include "nn/random_resnet.h"
@@ -34,6 +36,7 @@ struct BenchArgs {
   bool json = false;
   bool layers = false;
   std::string torch_script;  // empty: no PyTorch figures
+  std::vector<int> weight_bits = {8, 7};
 };
 
 struct Row {
@@ -41,11 +44,47 @@ struct Row {
   Timing t;
   double mmac = 0;
   nlohmann::json implementations;  // oneDNN rows: the kernels it chose, per primitive
+  nlohmann::json kernels;          // our rows: convolutions per dot-product kernel
+  nlohmann::json agreement;        // oneDNN rows: its output against our fastest path's
 };
 
+// Our network's convolutions counted by the dot-product kernel each got
+// ({"ubsw": 20, "madd": 1}): whether a 7-bit network really runs ubsw.
+nlohmann::json dot_kernel_counts(const nn::Int8Network& net) {
+  std::map<std::string, int> counts;
+  for (const PackedConv& c : net.convolutions()) ++counts[to_string(c.dot_kernel())];
+  return counts;
+}
+
+// max |ours - theirs| over output 0, in steps of the output tensor's scale,
+// and whether every value is the same.
+nlohmann::json output_agreement(std::span<const float> ours, std::span<const float> theirs, float quantum,
+                                const std::string& against) {
+  double worst = 0.0;
+  std::size_t differing = 0;
+  for (std::size_t i = 0; i < ours.size(); ++i) {
+    worst = std::max(worst, std::abs(double{ours[i]} - double{theirs[i]}) / double{quantum});
+    differing += ours[i] != theirs[i];
+  }
+  return {{"against", std::string("ours_int8_") + against},
+          {"max_quanta", worst},
+          {"differing", differing},
+          {"values", ours.size()},
+          {"identical", differing == 0 && ours.size() == theirs.size()}};
+}
+
 void print_row(const Row& r) {
-  std::printf("%-18s %-24s %9.3f ms %8.1f GMAC/s   cpu %9.3f ms %8.1f GMAC/s\n", r.network.c_str(), r.path.c_str(),
-              r.t.ms, r.mmac / r.t.ms, r.t.cpu_ms, r.mmac / r.t.cpu_ms);
+  std::string note;
+  if (r.kernels.is_object())
+    for (const auto& [kernel, count] : r.kernels.items()) note += " " + kernel + ":" + std::to_string(count.get<int>());
+  if (r.agreement.is_object()) {
+    char text[96];
+    std::snprintf(text, sizeof text, " vs ours: %s, up to %.2f quanta",
+                  r.agreement["identical"].get<bool>() ? "identical" : "differs", r.agreement["max_quanta"].get<double>());
+    note += text;
+  }
+  std::printf("%-22s %-24s %9.3f ms %8.1f GMAC/s   cpu %9.3f ms %8.1f GMAC/s%s\n", r.network.c_str(), r.path.c_str(),
+              r.t.ms, r.mmac / r.t.ms, r.t.cpu_ms, r.mmac / r.t.cpu_ms, note.c_str());
 }
 
 // The CPU, for the record: figures from different machines do not compare.
@@ -98,82 +137,117 @@ int run_bench(const BenchArgs& a) {
 #if defined(SPARSEFACE_HAVE_ONEDNN)
   const std::size_t threads_before = process_thread_count();
 #endif
+  // The dot-product peaks of this core (nn/kernels/peak.h), for the rows'
+  // share of peak; on an AVX2-only CPU both of avx2-madd's microkernels.
+  nlohmann::json peaks = nlohmann::json::object();
+  for (Isa isa : available_isas()) {
+    if (isa == Isa::scalar) continue;
+    if (Result<PeakRate> p = measure_peak(isa)) peaks[to_string(isa)] = p->gmacs;
+    if (isa == Isa::avx2_madd)
+      if (Result<PeakRate> p = measure_peak_avx2_ubsw()) peaks["avx2-madd-ubsw"] = p->gmacs;
+  }
+  if (!a.json)
+    for (const auto& [path, gmacs] : peaks.items()) std::printf("peak %s: %.1f GMAC/s\n", path.c_str(), gmacs.get<double>());
   for (const nn::ResNetSpec& spec : nn::benchmark_networks()) {
     if (!a.only.empty() && spec.name != a.only) continue;
-    nn::Model model = nn::resnet18(spec);
-    const std::vector<float> input = nn::random_input(model.tensors[0], 7);
-    Result<nn::QuantParams> q = nn::calibrate(model, input, nn::CalibrationOptions{});
-    if (!q) {
-      std::cerr << "sparseface bench nn: " << q.error().message << "\n";
-      return kExitFailure;
-    }
-    model.quant = *q;
-    const double mmac = static_cast<double>(nn::multiply_accumulates(model)) / 1e6;
-    const std::size_t first_row = rows.size();
-    Result<nn::Network> fp32 = nn::Network::create(model);
-    if (!fp32) {
-      std::cerr << "sparseface bench nn: " << fp32.error().message << "\n";
-      return kExitFailure;
-    }
-    rows.push_back({spec.name, "ours_fp32", median_ms([&] { (void)fp32->run(input); }, a.repeats), mmac, nullptr});
-    // Our int8 SIMD paths and oneDNN's int8 are compared with each other:
-    // interleaved rounds. The scalar reference is slow by design: fewer
-    // runs, on its own.
-    std::vector<nn::Int8Network> int8;
-    for (Isa isa : available_isas()) {
-      Result<nn::Int8Network> net = nn::Int8Network::create(model, isa);
-      if (!net) {
-        std::cerr << "sparseface bench nn: " << net.error().message << "\n";
+    const std::vector<float> input = nn::random_input({spec.in_channels, spec.size, spec.size}, 7);
+    // 8-bit weights, then the same network with 7-bit ones ("_w7": the
+    // AVX2-only path's vpmaddubsw kernel on every layer, and oneDNN exact).
+    for (int bits : a.weight_bits) {
+      Result<nn::Model> quantized = nn::quantized_resnet18(spec, input, bits);
+      if (!quantized) {
+        std::cerr << "sparseface bench nn: " << quantized.error().message << "\n";
         return kExitFailure;
       }
-      int8.push_back(std::move(net).value());
-    }
-    std::vector<std::function<void()>> compared;
-    std::vector<Row> compared_rows;
-    for (nn::Int8Network& net : int8) {
-      const std::string path = std::string("ours_int8_") + to_string(net.isa());
-      if (net.isa() == Isa::scalar) {
-        rows.push_back({spec.name, path, median_ms([&] { (void)net.run(input); }, std::max(1, a.repeats / 10)), mmac,
-                        nullptr});
-        continue;
+      const nn::Model& model = *quantized;
+      const std::string name = bits == 8 ? spec.name : spec.name + "_w" + std::to_string(bits);
+      const double mmac = static_cast<double>(nn::multiply_accumulates(model)) / 1e6;
+      const std::size_t first_row = rows.size();
+      // fp32 and the scalar reference do not depend on the weight bits: 8-bit rows only.
+      const bool reference_rows = bits == 8;
+      if (reference_rows) {
+        Result<nn::Network> fp32 = nn::Network::create(model);
+        if (!fp32) {
+          std::cerr << "sparseface bench nn: " << fp32.error().message << "\n";
+          return kExitFailure;
+        }
+        rows.push_back({name, "ours_fp32", median_ms([&] { (void)fp32->run(input); }, a.repeats), mmac, nullptr});
       }
-      compared.emplace_back([&net, &input] { (void)net.run(input); });
-      compared_rows.push_back({spec.name, path, {}, mmac, nullptr});
-    }
-#if defined(SPARSEFACE_HAVE_ONEDNN)
-    // oneDNN at its best (residual adds as sum post-ops), and with one
-    // binary add per residual add, as our runtime runs them.
-    std::vector<OnednnNetwork> onednn;
-    for (bool fuse : {true, false}) {
-      Result<OnednnNetwork> net = OnednnNetwork::create(model, OnednnOptions{.fuse_residual_add = fuse});
-      if (!net) {
-        std::cerr << "sparseface bench nn: " << net.error().message << "\n";
-        return kExitFailure;
+      // Our int8 SIMD paths and oneDNN's int8 are compared with each other:
+      // interleaved rounds. The scalar reference is slow by design: fewer
+      // runs, on its own.
+      std::vector<nn::Int8Network> int8;
+      for (Isa isa : available_isas()) {
+        if (isa == Isa::scalar && !reference_rows) continue;
+        Result<nn::Int8Network> net = nn::Int8Network::create(model, isa);
+        if (!net) {
+          std::cerr << "sparseface bench nn: " << net.error().message << "\n";
+          return kExitFailure;
+        }
+        int8.push_back(std::move(net).value());
       }
-      onednn.push_back(std::move(net).value());
-    }
-    for (std::size_t k = 0; k < onednn.size(); ++k) {
-      OnednnNetwork& net = onednn[k];
-      compared.emplace_back([&net, &input] { (void)net.run(input); });
-      compared_rows.push_back(
-          {spec.name, k == 0 ? "onednn_int8" : "onednn_int8_binary_add", {}, mmac, implementations(net)});
-    }
-#endif
-    const std::vector<Timing> times = interleaved_medians(compared, a.repeats);
-    for (std::size_t k = 0; k < compared_rows.size(); ++k) {
-      compared_rows[k].t = times[k];
-      rows.push_back(compared_rows[k]);
-    }
-    if (!a.json)
-      for (std::size_t i = first_row; i < rows.size(); ++i) print_row(rows[i]);
+      std::vector<std::function<void()>> compared;
+      std::vector<Row> compared_rows;
+      for (nn::Int8Network& net : int8) {
+        const std::string path = std::string("ours_int8_") + to_string(net.isa());
+        if (net.isa() == Isa::scalar) {
+          rows.push_back({name, path, median_ms([&] { (void)net.run(input); }, std::max(1, a.repeats / 10)), mmac,
+                          nullptr});
+          continue;
+        }
+        compared.emplace_back([&net, &input] { (void)net.run(input); });
+        compared_rows.push_back({name, path, {}, mmac, nullptr});
+        compared_rows.back().kernels = dot_kernel_counts(net);
+      }
 #if defined(SPARSEFACE_HAVE_ONEDNN)
-    if (a.layers) {
-      // Against our fastest path (the last available one).
-      const StepExecutor other = step_executor(onednn[0], input);
-      print_layer_times(spec.name + ", ours int8 " + to_string(int8.back().isa()),
-                        time_layers(model, int8.back(), input, other, a.repeats));
-    }
+      // oneDNN at its best (residual adds as sum post-ops), and with one
+      // binary add per residual add, as our runtime runs them.
+      std::vector<OnednnNetwork> onednn;
+      for (bool fuse : {true, false}) {
+        Result<OnednnNetwork> net = OnednnNetwork::create(model, OnednnOptions{.fuse_residual_add = fuse});
+        if (!net) {
+          std::cerr << "sparseface bench nn: " << net.error().message << "\n";
+          return kExitFailure;
+        }
+        onednn.push_back(std::move(net).value());
+      }
+      for (std::size_t k = 0; k < onednn.size(); ++k) {
+        OnednnNetwork& net = onednn[k];
+        compared.emplace_back([&net, &input] { (void)net.run(input); });
+        compared_rows.push_back(
+            {name, k == 0 ? "onednn_int8" : "onednn_int8_binary_add", {}, mmac, implementations(net)});
+      }
 #endif
+      const std::vector<Timing> times = interleaved_medians(compared, a.repeats);
+      for (std::size_t k = 0; k < compared_rows.size(); ++k) {
+        compared_rows[k].t = times[k];
+        rows.push_back(compared_rows[k]);
+      }
+#if defined(SPARSEFACE_HAVE_ONEDNN)
+      // The same input through our fastest path and each oneDNN network: how
+      // far apart the outputs are (with 7-bit weights oneDNN's vpmaddubsw
+      // cannot saturate; its float requantisation still rounds differently).
+      if (!int8.empty()) {
+        (void)int8.back().run(input);
+        const float quantum = model.quant->tensors[model.outputs[0]].scale;
+        for (std::size_t k = 0; k < onednn.size(); ++k) {
+          (void)onednn[k].run(input);
+          rows[rows.size() - onednn.size() + k].agreement =
+              output_agreement(int8.back().output(0), onednn[k].output(0), quantum, to_string(int8.back().isa()));
+        }
+      }
+#endif
+      if (!a.json)
+        for (std::size_t i = first_row; i < rows.size(); ++i) print_row(rows[i]);
+#if defined(SPARSEFACE_HAVE_ONEDNN)
+      if (a.layers) {
+        // Against our fastest path (the last available one).
+        const StepExecutor other = step_executor(onednn[0], input);
+        print_layer_times(name + ", ours int8 " + to_string(int8.back().isa()),
+                          time_layers(model, int8.back(), input, other, a.repeats));
+      }
+#endif
+    }
   }
 #if defined(SPARSEFACE_HAVE_ONEDNN)
   // One OpenMP thread, on the calling thread: no thread was started.
@@ -215,6 +289,7 @@ int run_bench(const BenchArgs& a) {
     for (Isa isa : available_isas()) isas.emplace_back(to_string(isa));
     j["isas"] = isas;
     j["onednn"] = onednn_info;
+    j["peak_gmacs"] = peaks;
     j["statistic"] =
         "median ms (wall) and cpu_ms (the thread's CPU time); gmac_per_s from wall; our SIMD int8 paths and oneDNN's "
         "rows in interleaved rounds";
@@ -222,6 +297,8 @@ int run_bench(const BenchArgs& a) {
       nlohmann::json row = {{"network", r.network}, {"path", r.path}, {"ms", r.t.ms}, {"cpu_ms", r.t.cpu_ms},
                             {"mmac", r.mmac},       {"gmac_per_s", r.mmac / r.t.ms}};
       if (!r.implementations.is_null()) row["implementations"] = r.implementations;
+      if (!r.kernels.is_null()) row["dot_kernels"] = r.kernels;
+      if (!r.agreement.is_null()) row["output_vs_ours"] = r.agreement;
       j["rows"].push_back(row);
     }
     for (const auto& r : torch_rows) j["rows"].push_back(r);
@@ -248,6 +325,11 @@ void add_bench_command(CLI::App& app, int& exit_code) {
   n->add_option("--only", args->only, "One network: drnet_half_6x64, resnet18_6x256 or resnet18_1x256");
   n->add_option("--torch", args->torch_script,
                 "Also run this PyTorch script (bench/torch_nn_bench.py) with /usr/bin/python3 and add its rows");
+  n->add_option("--weight-bits", args->weight_bits,
+                "Weight quantisations to run, each a set of rows: 8 ([-127, 127]) and 7 ([-63, 63], rows named "
+                "<network>_w7; no fp32 or scalar rows)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({7, 8}));
   n->add_flag("--json", args->json, "Print the figures as JSON");
   n->add_flag("--layers", args->layers,
               "Also print per-layer times of our fastest int8 path against oneDNN's (needs libdnnl; not in the JSON)");

@@ -20,6 +20,7 @@ struct QuantizeArgs {
   std::string out;
   std::string method = "minmax";
   double percentile = 99.99;
+  int weight_bits = 8;
   std::string isa;  // empty: SPARSEFACE_NN_ISA or the CPU's best
   bool json = false;
 };
@@ -29,14 +30,19 @@ int fail(const std::string& message) {
   return kExitFailure;
 }
 
-std::string format_table(const nn::QuantizationReport& r, const nn::Model& m) {
-  std::string s = "layer  kind              out tensor (c x h x w)   added: rel RMS   cosine   through: rel RMS   cosine\n";
+std::string format_table(const nn::QuantizationReport& r, const nn::Model& m, int weight_bits) {
   char line[256];
+  std::snprintf(line, sizeof line,
+                "weights: %d-bit, symmetric per output channel, levels [-%d, %d] (w max: the layer's largest |level|)\n",
+                weight_bits, nn::weight_levels(weight_bits), nn::weight_levels(weight_bits));
+  std::string s = line;
+  s += "layer  kind              out tensor (c x h x w)  w max   added: rel RMS   cosine   through: rel RMS   cosine\n";
   for (const nn::LayerError& e : r.layers) {
     const nn::TensorShape t = m.tensors[e.output];
     const std::string shape = std::to_string(t.c) + " x " + std::to_string(t.h) + " x " + std::to_string(t.w);
-    std::snprintf(line, sizeof line, "%5zu  %-16s  %4u (%-15s)  %15.5f  %8.5f  %17.5f  %8.5f\n", e.layer,
-                  nn::to_string(e.kind), e.output, shape.c_str(), e.added_relative_rms, e.added_cosine,
+    const std::string wmax = e.weight_max > 0 ? std::to_string(e.weight_max) : "-";
+    std::snprintf(line, sizeof line, "%5zu  %-16s  %4u (%-15s)  %5s  %15.5f  %8.5f  %17.5f  %8.5f\n", e.layer,
+                  nn::to_string(e.kind), e.output, shape.c_str(), wmax.c_str(), e.added_relative_rms, e.added_cosine,
                   e.through_relative_rms, e.through_cosine);
     s += line;
   }
@@ -56,6 +62,7 @@ std::string format_json(const nn::QuantizationReport& r, const nn::Model& m, con
   j["out"] = a.out;
   j["method"] = a.method;
   if (a.method == "percentile") j["percentile"] = a.percentile;
+  j["weight_bits"] = a.weight_bits;
   j["isa"] = to_string(isa);
   j["output_cosines"] = r.output_cosines;
   for (const nn::LayerError& e : r.layers) {
@@ -67,6 +74,7 @@ std::string format_json(const nn::QuantizationReport& r, const nn::Model& m, con
                            {"shape", {t.c, t.h, t.w}},
                            {"scale", q.scale},
                            {"zero_point", q.zero_point},
+                           {"weight_max", e.weight_max},
                            {"added_relative_rms", e.added_relative_rms},
                            {"added_cosine", e.added_cosine},
                            {"through_relative_rms", e.through_relative_rms},
@@ -85,6 +93,7 @@ int run_quantize(const QuantizeArgs& a) {
   nn::CalibrationOptions options;
   options.method = a.method == "percentile" ? nn::RangeMethod::kPercentile : nn::RangeMethod::kMinMax;
   options.percentile = a.percentile;
+  options.weight_bits = a.weight_bits;
   Result<nn::QuantParams> q = nn::calibrate(*model, *inputs, options);
   if (!q) return fail(q.error().message);
   model->quant = *q;
@@ -94,7 +103,7 @@ int run_quantize(const QuantizeArgs& a) {
   if (a.json) {
     std::cout << format_json(*report, *model, a, *isa) << "\n";
   } else {
-    std::cout << format_table(*report, *model) << "wrote " << a.out << " (" << a.method << " ranges from "
+    std::cout << format_table(*report, *model, a.weight_bits) << "wrote " << a.out << " (" << a.method << " ranges from "
               << inputs->size() / model->tensors[0].elements() << " calibration inputs, errors on the "
               << to_string(*isa) << " kernels)\n";
   }
@@ -123,6 +132,11 @@ void add_nn_command(CLI::App& app, int& exit_code) {
   q->add_option("--percentile", args->percentile, "With --method percentile: the share of values kept, in (50, 100]")
       ->capture_default_str()
       ->check(CLI::Range(50.000001, 100.0));
+  q->add_option("--weight-bits", args->weight_bits,
+                "Weight levels: 8 ([-127, 127]) or 7 ([-63, 63], scale = max |w| / 63: coarser, but the AVX2-only "
+                "kernels then run every layer on their exact vpmaddubsw path)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({7, 8}));
   q->add_option("--isa", args->isa, "Kernel path for the error report: scalar, avx2-madd, avx2, avx512, neon "
                                     "(default: SPARSEFACE_NN_ISA, else the CPU's best)");
   q->add_flag("--json", args->json, "Print the report as JSON");

@@ -1,14 +1,18 @@
 // int8 convolution kernels on the ResNet-18 layer shapes, one core, batch 1:
 // GMAC/s per layer and path, and the same as a share of the path's measured
 // dot-product peak (nn/kernels/peak.h: 12 independent vpdpbusd/sdot chains,
-// vpmaddwd + vpaddd for avx2-madd),
+// vpmaddwd + vpaddd for avx2-madd, vpmaddubsw + vpmaddwd + vpaddd for its
+// ubsw kernel and oneDNN's AVX2 one),
 // which runs first and is printed in the context. With Debian's libdnnl-dev
 // the same layers (same tensors and scales) also run on oneDNN's int8
 // convolution (its preferred blocked layouts, reorders outside the timed
 // loop, one thread), labelled with the implementation oneDNN chose and the
 // largest output difference from our kernel. DRNet and FRNet are
 // ResNet-18s on 256 x 256 inputs (6 and 1 channels); the shipped sizes are
-// 96 x 96 ones. The scalar reference runs on the 96 x 96 shapes only.
+// 96 x 96 ones. The scalar reference runs on the 96 x 96 shapes only. The
+// -w7 rows rerun the 3x3 layers with weights in [-63, 63] (7-bit
+// quantisation): avx2-madd on its vpmaddubsw kernel, oneDNN on the same
+// weights (exact then too); the label names our kernel.
 //
 //   taskset -c 1 build/<dir>/bench/nn_kernels_bench --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
@@ -65,14 +69,24 @@ std::vector<Layer> resnet18_layers(int size, int width) {
 }
 
 std::map<Isa, double> g_peak_gmacs;
+double g_peak_ubsw_gmacs = 0.0;  // avx2-madd's vpmaddubsw kernel
 
-void bm_conv(benchmark::State& state, Isa isa, ConvShape shape) {
-  const testing::ConvCase c = testing::make_conv_case(shape, 42);
+// Weights in [-63, 63] (7-bit quantisation), or weight_limit 0: the full
+// int8 range of make_conv_case.
+testing::ConvCase bench_case(const ConvShape& shape, int weight_limit) {
+  testing::ConvCase c = testing::make_conv_case(shape, 42);
+  if (weight_limit > 0) testing::redraw_weights(c, weight_limit, 43);
+  return c;
+}
+
+void bm_conv(benchmark::State& state, Isa isa, ConvShape shape, int weight_limit) {
+  const testing::ConvCase c = bench_case(shape, weight_limit);
   auto packed = pack_conv(isa, c.shape, c.weights, c.bias, c.input_zero_point, c.requant);
   if (!packed) {
     state.SkipWithError(packed.error().message.c_str());
     return;
   }
+  state.SetLabel(to_string(packed->dot_kernel()));
   std::vector<std::uint8_t> out(shape.output_size());
   std::vector<std::byte> scratch(packed->scratch_bytes());
   for (auto _ : state) {
@@ -82,19 +96,22 @@ void bm_conv(benchmark::State& state, Isa isa, ConvShape shape) {
   }
   const double gmac = double(shape.macs()) * 1e-9;
   state.counters["GMAC/s"] = benchmark::Counter(gmac, benchmark::Counter::kIsIterationInvariantRate);
-  if (auto peak = g_peak_gmacs.find(isa); peak != g_peak_gmacs.end()) {
-    state.counters["of_peak"] =
-        benchmark::Counter(gmac / peak->second, benchmark::Counter::kIsIterationInvariantRate);
+  // The ubsw kernel against its own instruction mix's peak.
+  const double peak = packed->dot_kernel() == DotKernel::ubsw ? g_peak_ubsw_gmacs
+                      : g_peak_gmacs.count(isa)                ? g_peak_gmacs[isa]
+                                                               : 0.0;
+  if (peak > 0.0) {
+    state.counters["of_peak"] = benchmark::Counter(gmac / peak, benchmark::Counter::kIsIterationInvariantRate);
   }
   state.counters["MMAC"] = double(shape.macs()) * 1e-6;
 }
 
 #if defined(SPARSEFACE_HAVE_DNNL)
-void bm_onednn(benchmark::State& state, ConvShape shape) {
+void bm_onednn(benchmark::State& state, ConvShape shape, int weight_limit) {
   using dnnl::memory;
   using dt = memory::data_type;
   using tag = memory::format_tag;
-  const testing::ConvCase c = testing::make_conv_case(shape, 42);
+  const testing::ConvCase c = bench_case(shape, weight_limit);
   const ConvShape& s = c.shape;
   try {
     dnnl::engine eng(dnnl::engine::kind::cpu, 0);
@@ -155,18 +172,23 @@ void bm_onednn(benchmark::State& state, ConvShape shape) {
   }
   const double gmac = double(shape.macs()) * 1e-9;
   state.counters["GMAC/s"] = benchmark::Counter(gmac, benchmark::Counter::kIsIterationInvariantRate);
-  if (auto peak = g_peak_gmacs.find(Isa::avx512_vnni); peak != g_peak_gmacs.end()) {
-    state.counters["of_peak"] =
-        benchmark::Counter(gmac / peak->second, benchmark::Counter::kIsIterationInvariantRate);
+  // oneDNN's AVX2 int8 kernels issue vpmaddubsw + vpmaddwd + vpaddd: the ubsw peak there.
+  const double peak = g_peak_gmacs.count(Isa::avx512_vnni) ? g_peak_gmacs[Isa::avx512_vnni] : g_peak_ubsw_gmacs;
+  if (peak > 0.0) {
+    state.counters["of_peak"] = benchmark::Counter(gmac / peak, benchmark::Counter::kIsIterationInvariantRate);
   }
   state.counters["MMAC"] = double(shape.macs()) * 1e-6;
 }
 #endif
 
-void bm_peak(benchmark::State& state, Isa isa, bool ymm) {
+enum class PeakLoop { isa, avx512_ymm, avx2_ubsw };
+
+void bm_peak(benchmark::State& state, Isa isa, PeakLoop loop) {
   double gmacs = 0.0;
   for (auto _ : state) {
-    auto p = ymm ? measure_peak_avx512_ymm(120'000'000, 1) : measure_peak(isa, 120'000'000, 1);
+    auto p = loop == PeakLoop::avx512_ymm  ? measure_peak_avx512_ymm(120'000'000, 1)
+             : loop == PeakLoop::avx2_ubsw ? measure_peak_avx2_ubsw(120'000'000, 1)
+                                           : measure_peak(isa, 120'000'000, 1);
     if (!p) {
       state.SkipWithError(p.error().message.c_str());
       return;
@@ -188,15 +210,23 @@ int main(int argc, char** argv) {
     if (auto p = measure_peak(isa)) {
       g_peak_gmacs[isa] = p->gmacs;
       benchmark::AddCustomContext(std::string("peak_gmacs_") + to_string(isa), std::to_string(p->gmacs));
-      benchmark::RegisterBenchmark((std::string("peak/") + to_string(isa)).c_str(), bm_peak, isa, false)
+      benchmark::RegisterBenchmark((std::string("peak/") + to_string(isa)).c_str(), bm_peak, isa, PeakLoop::isa)
           ->Iterations(5)->Unit(benchmark::kMillisecond);
     }
+  }
+  if (isa_available(Isa::avx2_madd)) {
+    if (auto p = measure_peak_avx2_ubsw()) {
+      g_peak_ubsw_gmacs = p->gmacs;
+      benchmark::AddCustomContext("peak_gmacs_avx2-madd-ubsw", std::to_string(p->gmacs));
+    }
+    benchmark::RegisterBenchmark("peak/avx2-madd-ubsw", bm_peak, Isa::avx2_madd, PeakLoop::avx2_ubsw)
+        ->Iterations(5)->Unit(benchmark::kMillisecond);
   }
   if (isa_available(Isa::avx512_vnni)) {
     if (auto p = measure_peak_avx512_ymm()) {
       benchmark::AddCustomContext("peak_gmacs_avx512_ymm", std::to_string(p->gmacs));
     }
-    benchmark::RegisterBenchmark("peak/avx512_ymm", bm_peak, Isa::avx512_vnni, true)
+    benchmark::RegisterBenchmark("peak/avx512_ymm", bm_peak, Isa::avx512_vnni, PeakLoop::avx512_ymm)
         ->Iterations(5)->Unit(benchmark::kMillisecond);
   }
   std::vector<Layer> layers = resnet18_layers(256, 64);
@@ -206,14 +236,27 @@ int main(int argc, char** argv) {
     for (const Layer& l : layers) {
       if (isa == Isa::scalar && l.name.rfind("r96/", 0) != 0) continue;
       benchmark::RegisterBenchmark(("conv/" + std::string(to_string(isa)) + "/" + l.name).c_str(), bm_conv, isa,
-                                   l.shape)
+                                   l.shape, 0)
+          ->Unit(benchmark::kMicrosecond);
+    }
+  }
+  // 7-bit weights ([-63, 63]): avx2-madd's vpmaddubsw kernel (and oneDNN on
+  // the same weights below), on the 3x3 layers.
+  auto is_3x3 = [](const Layer& l) { return l.shape.kernel_h == 3; };
+  if (isa_available(Isa::avx2_madd)) {
+    for (const Layer& l : layers) {
+      if (!is_3x3(l)) continue;
+      benchmark::RegisterBenchmark(("conv/avx2-madd-w7/" + l.name).c_str(), bm_conv, Isa::avx2_madd, l.shape, 63)
           ->Unit(benchmark::kMicrosecond);
     }
   }
 #if defined(SPARSEFACE_HAVE_DNNL)
   for (const Layer& l : layers) {
-    benchmark::RegisterBenchmark(("conv/onednn/" + l.name).c_str(), bm_onednn, l.shape)
+    benchmark::RegisterBenchmark(("conv/onednn/" + l.name).c_str(), bm_onednn, l.shape, 0)
         ->Unit(benchmark::kMicrosecond);
+    if (is_3x3(l))
+      benchmark::RegisterBenchmark(("conv/onednn-w7/" + l.name).c_str(), bm_onednn, l.shape, 63)
+          ->Unit(benchmark::kMicrosecond);
   }
 #endif
   benchmark::Initialize(&argc, argv);

@@ -73,6 +73,15 @@ inline ConvCase make_conv_case(const ConvShape& shape, std::uint64_t seed) {
   return c;
 }
 
+// The case's weights redrawn uniformly in [-limit, limit] (limit <= 127), or
+// with `extremes` only +-limit: for the avx2-madd ubsw kernel (limit 64) and
+// 7-bit quantisation (63).
+inline void redraw_weights(ConvCase& c, int limit, std::uint64_t seed, bool extremes = false) {
+  std::mt19937_64 rng(seed);
+  std::uniform_int_distribution<int> weight(-limit, limit);
+  for (auto& w : c.weights) w = std::int8_t(extremes ? ((rng() & 1) ? limit : -limit) : weight(rng));
+}
+
 inline ConvShape conv_shape(int h, int w, int ic, int oc, int k, int stride, int pad, int dilation = 1) {
   ConvShape s;
   s.in_h = h; s.in_w = w; s.in_c = ic; s.out_c = oc;

@@ -6,7 +6,6 @@
 
 #include <cstdint>
 #include <ostream>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -22,15 +21,6 @@ void PrintTo(DotKernel kernel, std::ostream* os) { *os << to_string(kernel); }
 namespace {
 
 using testing::ConvCase;
-
-// The case's weights redrawn in [-limit, limit]; every third case only the
-// extremes +-limit.
-void redraw_weights(ConvCase& c, int limit, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_int_distribution<int> weight(-limit, limit);
-  const bool extremes = seed % 3 == 0;
-  for (auto& w : c.weights) w = std::int8_t(extremes ? ((rng() & 1) ? limit : -limit) : weight(rng));
-}
 
 // The worst case for vpmaddubsw's s16 pair sums: every input 255 (zero point
 // 0, so that all of it counts) against weights +-limit, channel by channel
@@ -83,7 +73,9 @@ TEST_F(ConvUbsw, BitExactAgainstScalarOverSweep) {
   std::uint64_t seed = 5000;
   for (const ConvShape& shape : testing::conv_sweep()) {
     ConvCase c = testing::make_conv_case(shape, seed);
-    redraw_weights(c, kUbswMaxWeight, seed++);
+    // Every third case only the extremes +-64.
+    testing::redraw_weights(c, kUbswMaxWeight, seed, seed % 3 == 0);
+    ++seed;
     SCOPED_TRACE(c.name);
     const PackedConv packed = pack(Isa::avx2_madd, c);
     ASSERT_EQ(packed.dot_kernel(), DotKernel::ubsw);
