@@ -171,7 +171,8 @@ int run_bench(const BenchArgs& a) {
           std::cerr << "sparseface bench nn: " << fp32.error().message << "\n";
           return kExitFailure;
         }
-        rows.push_back({name, "ours_fp32", median_ms([&] { (void)fp32->run(input); }, a.repeats), mmac, nullptr});
+        rows.push_back({name, "ours_fp32", median_ms([&] { (void)fp32->run(input); }, a.repeats), mmac, nullptr,
+                        nullptr, nullptr});
       }
       // Our int8 SIMD paths and oneDNN's int8 are compared with each other:
       // interleaved rounds. The scalar reference is slow by design: fewer
@@ -192,11 +193,11 @@ int run_bench(const BenchArgs& a) {
         const std::string path = std::string("ours_int8_") + to_string(net.isa());
         if (net.isa() == Isa::scalar) {
           rows.push_back({name, path, median_ms([&] { (void)net.run(input); }, std::max(1, a.repeats / 10)), mmac,
-                          nullptr});
+                          nullptr, nullptr, nullptr});
           continue;
         }
         compared.emplace_back([&net, &input] { (void)net.run(input); });
-        compared_rows.push_back({name, path, {}, mmac, nullptr});
+        compared_rows.push_back({name, path, {}, mmac, nullptr, nullptr, nullptr});
         compared_rows.back().kernels = dot_kernel_counts(net);
       }
 #if defined(SPARSEFACE_HAVE_ONEDNN)
@@ -215,7 +216,8 @@ int run_bench(const BenchArgs& a) {
         OnednnNetwork& net = onednn[k];
         compared.emplace_back([&net, &input] { (void)net.run(input); });
         compared_rows.push_back(
-            {name, k == 0 ? "onednn_int8" : "onednn_int8_binary_add", {}, mmac, implementations(net)});
+            {name, k == 0 ? "onednn_int8" : "onednn_int8_binary_add", {}, mmac, implementations(net), nullptr,
+             nullptr});
       }
 #endif
       const std::vector<Timing> times = interleaved_medians(compared, a.repeats);

@@ -78,6 +78,26 @@ TEST_F(NnQuantizeCli, TableByDefault) {
   EXPECT_NE(r.output.find("output cosine int8 vs fp32 over 4 inputs"), std::string::npos) << r.output;
 }
 
+// --weight-bits 7: the JSON says so and no layer's weights go beyond 63;
+// the layers with weights reach it (scale = max |w| / 63).
+TEST_F(NnQuantizeCli, SevenBitWeights) {
+  const CommandRun r = run_exe("nn quantize -m " + model_.string() + " -c " + calibration_.string() + " -o " +
+                               (dir_ / "q7.sfnn").string() + " --isa scalar --weight-bits 7 --json", false);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(r.output);
+  EXPECT_EQ(j["weight_bits"].get<int>(), 7);
+  int at_63 = 0;
+  for (const auto& l : j["layers"]) {
+    EXPECT_LE(l["weight_max"].get<int>(), 63) << l.dump();
+    at_63 += l["weight_max"].get<int>() == 63;
+  }
+  EXPECT_GT(at_63, 0);
+  const CommandRun table = run_exe("nn quantize -m " + model_.string() + " -c " + calibration_.string() + " -o " +
+                                   (dir_ / "q7.sfnn").string() + " --weight-bits 7");
+  ASSERT_EQ(table.exit_code, 0) << table.output;
+  EXPECT_NE(table.output.find("weights: 7-bit"), std::string::npos) << table.output;
+}
+
 TEST_F(NnQuantizeCli, BadInputIsExitCodeOneWithTheFileNamed) {
   std::ofstream(dir_ / "short.f32", std::ios::binary) << "abc";
   CommandRun r = run_exe("nn quantize -m " + model_.string() + " -c " + (dir_ / "short.f32").string() + " -o " +
@@ -95,6 +115,7 @@ TEST_F(NnQuantizeCli, BadInputIsExitCodeOneWithTheFileNamed) {
 TEST_F(NnQuantizeCli, BadCommandLineIsExitCodeTwo) {
   EXPECT_EQ(run_exe("nn quantize -m " + model_.string()).exit_code, 2);
   EXPECT_EQ(run_exe("nn quantize -m a -c b -o c --method entropy").exit_code, 2);
+  EXPECT_EQ(run_exe("nn quantize -m a -c b -o c --weight-bits 6").exit_code, 2);
   EXPECT_EQ(run_exe("nn").exit_code, 2);
 }
 
