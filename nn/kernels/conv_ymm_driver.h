@@ -1,12 +1,13 @@
 // The tiling driver of the ymm convolution kernels (avx2_vnni/, avx2_madd/):
-// output channels in blocks of two ymm of 8 (the last block has only the ymm
-// it needs), tiles of N pixels x M ymm held in N*M accumulators, in place for
+// output channels in blocks of Dot::kBlockVecs ymm of 8 (the last block has
+// only the ymm it needs), tiles of N pixels x M ymm held in N*M accumulators, in place for
 // in_c % 4 == 0 (padded taps read a row of zp_in bytes in scratch), im2col
 // otherwise (the stems), the zero point folded into the bias, AVX2
 // requantisation. Only the dot product of one group of four k differs
 // between the paths, so that is the template parameter `Dot`:
 //
 //   struct Dot {
+//     static constexpr int kBlockVecs;         // ymm per output-channel block (2, 3 or 4)
 //     static constexpr int kGroupVecBytes;     // packed weight bytes per group of four k and ymm
 //     static constexpr int kGatherPixels;      // im2col rows gathered at once (a multiple of every tile)
 //     static constexpr int tile_pixels(int m); // N for M ymm of channels (16 ymm in all)
@@ -140,13 +141,28 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
 template <class Dot, bool kLeftShifts>
 void run_blocks(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, const std::uint8_t* zp_row,
                 const std::uint8_t* cols, int p_begin, int p_end) {
+  static_assert(Dot::kBlockVecs >= 2 && Dot::kBlockVecs <= 4);
+  constexpr int kBlock = kLanes * Dot::kBlockVecs;
   const int out_c = c.shape().out_c;
-  // A full block's weights: k_padded / 4 groups x two ymm.
-  const std::size_t block_bytes = std::size_t(c.k_padded / 4) * kBlockVecs * Dot::kGroupVecBytes;
+  // A full block's weights: k_padded / 4 groups x kBlockVecs ymm.
+  const std::size_t block_bytes = std::size_t(c.k_padded / 4) * Dot::kBlockVecs * Dot::kGroupVecBytes;
   for (int oc0 = 0; oc0 < out_c; oc0 += kBlock) {
     const std::int8_t* w = c.weights.data() + std::size_t(oc0 / kBlock) * block_bytes;
-    if (block_vecs(out_c, oc0) == 1) conv_block<Dot, 1, kLeftShifts>(c, in, out, zp_row, cols, oc0, w, p_begin, p_end);
-    else conv_block<Dot, 2, kLeftShifts>(c, in, out, zp_row, cols, oc0, w, p_begin, p_end);
+    // The last block may have fewer ymm; each count is its own tile shape.
+    switch (block_vecs(out_c, oc0, Dot::kBlockVecs)) {
+      case 1: conv_block<Dot, 1, kLeftShifts>(c, in, out, zp_row, cols, oc0, w, p_begin, p_end); break;
+      case 2: conv_block<Dot, 2, kLeftShifts>(c, in, out, zp_row, cols, oc0, w, p_begin, p_end); break;
+      case 3:
+        if constexpr (Dot::kBlockVecs >= 3) {
+          conv_block<Dot, 3, kLeftShifts>(c, in, out, zp_row, cols, oc0, w, p_begin, p_end);
+        }
+        break;
+      default:
+        if constexpr (Dot::kBlockVecs >= 4) {
+          conv_block<Dot, 4, kLeftShifts>(c, in, out, zp_row, cols, oc0, w, p_begin, p_end);
+        }
+        break;
+    }
   }
 }
 
@@ -177,7 +193,11 @@ void run(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, std::by
 // The ConvKernel of a ymm path.
 template <class Dot>
 void conv_u8(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, std::byte* scratch) {
-  static_assert(Dot::kGatherPixels % Dot::tile_pixels(1) == 0 && Dot::kGatherPixels % Dot::tile_pixels(2) == 0);
+  static_assert([] {
+    for (int m = 1; m <= Dot::kBlockVecs; ++m)
+      if (Dot::kGatherPixels % Dot::tile_pixels(m) != 0) return false;
+    return true;
+  }(), "im2col gathers whole tiles of every block width");
   if (c.left_shifts) run<Dot, true>(c, in, out, scratch);
   else run<Dot, false>(c, in, out, scratch);
 }

@@ -3,8 +3,9 @@
 // microkernel), and the bias and requantisation lanes. Plain C++ with
 // internal linkage, included by each ymm kernel file.
 //
-// VNNI layout: output channels in blocks of 16 (two ymm of 8 channels; the
-// last block has only the ymm it needs), and within a block the reduction
+// VNNI layout: output channels in blocks of `max_vecs` ymm of 8 channels
+// (2, or 4 for avx2-madd's ubsw kernel; the last block has only the ymm it
+// needs), and within a block the reduction
 // index k = (kh * kernel_w + kw) * in_c + ic in groups of four, each group a
 // ymm of 8 channels x 4 bytes: [k/4][ymm][8 channels][4 bytes]. Missing
 // channels and k beyond the kernel are zero weights.
@@ -22,12 +23,13 @@ namespace sparseface {
 namespace {
 namespace ymm {
 
-constexpr int kLanes = 8;      // output channels per ymm
-constexpr int kBlockVecs = 2;  // ymm per output-channel block
-constexpr int kBlock = kLanes * kBlockVecs;
+constexpr int kLanes = 8;  // output channels per ymm
 
-// ymm in the block starting at oc0: 2, or 1 for a last block of <= 8 channels.
-inline int block_vecs(int out_c, int oc0) { return std::min(kBlockVecs, (out_c - oc0 + kLanes - 1) / kLanes); }
+// ymm in the block starting at oc0 of blocks of max_vecs ymm: max_vecs, or
+// fewer for the last block.
+inline int block_vecs(int out_c, int oc0, int max_vecs) {
+  return std::min(max_vecs, (out_c - oc0 + kLanes - 1) / kLanes);
+}
 
 // The layout fields every ymm path shares: im2col for in_c % 4 != 0, k in
 // groups of four, scratch for `gather_pixels` patches or one zp row.
@@ -41,16 +43,20 @@ inline void set_layout(PackedConv& c, int gather_pixels) {
   c.scratch_bytes_ = c.im2col ? std::size_t(gather_pixels) * c.k_padded : std::size_t(s.in_c);
 }
 
-// The weights in the VNNI layout (one byte per weight). set_layout first.
-inline void pack_s8_groups(PackedConv& c, std::span<const std::int8_t> weights_ohwi) {
+// The weights in the VNNI layout (one byte per weight), blocks of max_vecs
+// ymm. set_layout first.
+inline void pack_s8_groups(PackedConv& c, std::span<const std::int8_t> weights_ohwi, int max_vecs) {
   const ConvShape& s = c.shape();
   const int k = s.kernel_h * s.kernel_w * s.in_c;
+  const int block = kLanes * max_vecs;
   std::size_t total = 0;
-  for (int oc0 = 0; oc0 < s.out_c; oc0 += kBlock) total += std::size_t(c.k_padded) * block_vecs(s.out_c, oc0) * kLanes;
+  for (int oc0 = 0; oc0 < s.out_c; oc0 += block) {
+    total += std::size_t(c.k_padded) * block_vecs(s.out_c, oc0, max_vecs) * kLanes;
+  }
   c.weights = AlignedBuffer<std::int8_t>(total);
   std::int8_t* dst = c.weights.data();
-  for (int oc0 = 0; oc0 < s.out_c; oc0 += kBlock) {
-    const int vecs = block_vecs(s.out_c, oc0);
+  for (int oc0 = 0; oc0 < s.out_c; oc0 += block) {
+    const int vecs = block_vecs(s.out_c, oc0, max_vecs);
     for (int g = 0; g < c.k_padded / 4; ++g)
       for (int m = 0; m < vecs; ++m)
         for (int lane = 0; lane < kLanes; ++lane)

@@ -23,9 +23,12 @@
 // vpmaddubsw sums u8 x s8 in pairs into saturating s16; a pair sum is at
 // most 2 * 255 * 64 = 32640 in magnitude, inside [-32768, 32767], so nothing
 // saturates and vpmaddwd against ones adds the two pairs into int32 exactly.
-// One broadcast per pixel and group and three ops per ymm of channels,
-// against madd's three and four: 28 vector ops per 256 MACs in a 4 x 2 tile
-// instead of 44. The weights keep the VNNI byte layout (conv_ymm_pack.h).
+// One broadcast per pixel and group and three ops per ymm of channels; in
+// its 2-pixel x 4-ymm tile that is 2 + 24 = 26 vector ops per 256 MACs
+// against madd's 44 (4 x 2 tile), 16 of them multiplies (vpmaddubsw and
+// vpmaddwd), the same count as madd's, which Zen 3 issues on two pipes: the
+// ubsw peak loop (peak.h) is that ceiling. The weights keep the VNNI byte
+// layout (conv_ymm_pack.h), one byte per weight.
 // With weights up to 127 a pair reaches 64770 and saturates, hence madd.
 //
 // Exactness of the folding: as in the VNNI kernel, the accumulator is
@@ -46,6 +49,7 @@ namespace {
 constexpr int kVecBytes = 32;
 
 struct MaddDot {
+  static constexpr int kBlockVecs = 2;
   static constexpr int kGroupVecBytes = 2 * kVecBytes;  // the even and the odd s16 pairs
   static constexpr int kGatherPixels = 40;
   // Per group and pixel a broadcast and its two halves (3 ymm at most live),
@@ -82,11 +86,17 @@ struct MaddDot {
 };
 
 struct UbswDot {
+  // Blocks of 4 ymm (32 channels): one broadcast serves four ymm of
+  // channels, 2 broadcasts per 256 MACs instead of 4 with 2-ymm blocks; on
+  // Zen 3 that moved the 256 x 256 3x3 layers from about 0.8 to about 0.9 of
+  // the ubsw peak (noisy machine; bench/README.md).
+  static constexpr int kBlockVecs = 4;
   static constexpr int kGroupVecBytes = kVecBytes;  // 8 channels x 4 bytes (VNNI layout)
-  static constexpr int kGatherPixels = 40;
-  // The madd tiles: M = 2: 8 accumulators + 2 weights + ones, a broadcast
-  // and a product (13 ymm); M = 1: 10 + 1 + 3.
-  static constexpr int tile_pixels(int m) { return m == 2 ? 4 : 10; }
+  static constexpr int kGatherPixels = 60;
+  // M * N accumulators + M weights + ones, a broadcast and a product:
+  // M = 4: 2 pixels (8 + 7 ymm; 2 divides ResNet's 4^n-pixel maps);
+  // M = 3: 3 (9 + 6); M = 2: 4 (8 + 5); M = 1: 10 (10 + 4).
+  static constexpr int tile_pixels(int m) { return m == 4 ? 2 : m == 3 ? 3 : m == 2 ? 4 : 10; }
 
   template <int N, int M>
   static void accumulate(__m256i (&acc)[N][M], const std::uint8_t* const (&x)[N], const std::int8_t* w, int groups) {
@@ -115,16 +125,17 @@ void pack_s16_pairs(PackedConv& c, std::span<const std::int8_t> weights_ohwi) {
   const ConvShape& s = c.shape();
   const int k = s.kernel_h * s.kernel_w * s.in_c;
   std::size_t total = 0;
-  for (int oc0 = 0; oc0 < s.out_c; oc0 += ymm::kBlock) {
-    total += std::size_t(c.k_padded) * ymm::block_vecs(s.out_c, oc0) * ymm::kLanes * 2;
+  constexpr int kBlock = ymm::kLanes * MaddDot::kBlockVecs;
+  for (int oc0 = 0; oc0 < s.out_c; oc0 += kBlock) {
+    total += std::size_t(c.k_padded) * ymm::block_vecs(s.out_c, oc0, MaddDot::kBlockVecs) * ymm::kLanes * 2;
   }
   c.weights = AlignedBuffer<std::int8_t>(total);
   std::int8_t* dst = c.weights.data();
   auto weight = [&](int oc, int kk) -> std::int16_t {
     return (oc < s.out_c && kk < k) ? weights_ohwi[std::size_t(oc) * k + kk] : std::int16_t{0};
   };
-  for (int oc0 = 0; oc0 < s.out_c; oc0 += ymm::kBlock) {
-    const int vecs = ymm::block_vecs(s.out_c, oc0);
+  for (int oc0 = 0; oc0 < s.out_c; oc0 += kBlock) {
+    const int vecs = ymm::block_vecs(s.out_c, oc0, MaddDot::kBlockVecs);
     for (int g = 0; g < c.k_padded / 4; ++g)
       for (int m = 0; m < vecs; ++m)
         for (int half = 0; half < 2; ++half)  // even: k 0 and 2 of the group; odd: 1 and 3
@@ -146,7 +157,7 @@ void pack_conv_avx2_madd(PackedConv& c, std::span<const std::int8_t> weights_ohw
   ymm::set_layout(c, ubsw ? UbswDot::kGatherPixels : MaddDot::kGatherPixels);
   if (ubsw) {
     c.dot_kernel_ = DotKernel::ubsw;
-    ymm::pack_s8_groups(c, weights_ohwi);
+    ymm::pack_s8_groups(c, weights_ohwi, UbswDot::kBlockVecs);
     c.kernel = &ymm::conv_u8<UbswDot>;
   } else {
     c.dot_kernel_ = DotKernel::madd;

@@ -23,6 +23,7 @@ namespace sparseface {
 namespace {
 
 struct VnniDot {
+  static constexpr int kBlockVecs = 2;
   static constexpr int kGroupVecBytes = 32;  // 8 channels x 4 bytes
   static constexpr int kGatherPixels = 24;
   // 12 accumulators, leaving registers for M weights and a broadcast.
@@ -51,7 +52,7 @@ struct VnniDot {
 void pack_conv_avx2_vnni(PackedConv& c, std::span<const std::int8_t> weights_ohwi,
                          std::span<const std::int32_t> bias) {
   ymm::set_layout(c, VnniDot::kGatherPixels);
-  ymm::pack_s8_groups(c, weights_ohwi);
+  ymm::pack_s8_groups(c, weights_ohwi, VnniDot::kBlockVecs);
   ymm::pack_bias_requant(c, weights_ohwi, bias);
   c.kernel = &ymm::conv_u8<VnniDot>;
 }
