@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <deque>
 #include <fstream>
 #include <functional>
 #include <iostream>
@@ -151,105 +152,117 @@ int run_bench(const BenchArgs& a) {
   for (const nn::ResNetSpec& spec : nn::benchmark_networks()) {
     if (!a.only.empty() && spec.name != a.only) continue;
     const std::vector<float> input = nn::random_input({spec.in_channels, spec.size, spec.size}, 7);
-    // 8-bit weights, then the same network with 7-bit ones ("_w7": the
-    // AVX2-only path's vpmaddubsw kernel on every layer, and oneDNN exact).
+    // One variant per weight quantisation: 8 bits, and 7 ("_w7": the
+    // AVX2-only path's vpmaddubsw kernel on every layer, and oneDNN's
+    // vpmaddubsw exact). Deques: the timed lambdas hold references.
+    struct Variant {
+      std::string name;
+      nn::Model model;
+      double mmac = 0;
+      std::deque<nn::Int8Network> int8;  // SIMD paths, fastest last
+#if defined(SPARSEFACE_HAVE_ONEDNN)
+      std::deque<OnednnNetwork> onednn;  // sum post-ops, binary adds
+#endif
+      std::vector<std::size_t> rows;     // its entries in compared_rows
+    };
+    std::deque<Variant> variants;
+    // Every SIMD int8 network of every variant, ours and oneDNN's, in one set
+    // of interleaved rounds, so that the machine's load moves them alike. The
+    // fp32 path and the scalar reference (slow by design: fewer runs) do not
+    // depend on the weight bits: 8-bit rows only, each on its own.
+    std::vector<std::function<void()>> compared;
+    std::vector<Row> compared_rows;
+    std::vector<Row> reference_rows;
     for (int bits : a.weight_bits) {
       Result<nn::Model> quantized = nn::quantized_resnet18(spec, input, bits);
       if (!quantized) {
         std::cerr << "sparseface bench nn: " << quantized.error().message << "\n";
         return kExitFailure;
       }
-      const nn::Model& model = *quantized;
-      const std::string name = bits == 8 ? spec.name : spec.name + "_w" + std::to_string(bits);
-      const double mmac = static_cast<double>(nn::multiply_accumulates(model)) / 1e6;
-      const std::size_t first_row = rows.size();
-      // fp32 and the scalar reference do not depend on the weight bits: 8-bit rows only.
-      const bool reference_rows = bits == 8;
-      if (reference_rows) {
-        Result<nn::Network> fp32 = nn::Network::create(model);
+      Variant& v = variants.emplace_back();
+      v.model = std::move(quantized).value();
+      v.name = bits == 8 ? spec.name : spec.name + "_w" + std::to_string(bits);
+      v.mmac = static_cast<double>(nn::multiply_accumulates(v.model)) / 1e6;
+      if (bits == 8) {
+        Result<nn::Network> fp32 = nn::Network::create(v.model);
         if (!fp32) {
           std::cerr << "sparseface bench nn: " << fp32.error().message << "\n";
           return kExitFailure;
         }
-        rows.push_back({name, "ours_fp32", median_ms([&] { (void)fp32->run(input); }, a.repeats), mmac, nullptr,
-                        nullptr, nullptr});
+        reference_rows.push_back({v.name, "ours_fp32", median_ms([&] { (void)fp32->run(input); }, a.repeats), v.mmac,
+                                  nullptr, nullptr, nullptr});
       }
-      // Our int8 SIMD paths and oneDNN's int8 are compared with each other:
-      // interleaved rounds. The scalar reference is slow by design: fewer
-      // runs, on its own.
-      std::vector<nn::Int8Network> int8;
       for (Isa isa : available_isas()) {
-        if (isa == Isa::scalar && !reference_rows) continue;
-        Result<nn::Int8Network> net = nn::Int8Network::create(model, isa);
+        if (isa == Isa::scalar && bits != 8) continue;
+        Result<nn::Int8Network> net = nn::Int8Network::create(v.model, isa);
         if (!net) {
           std::cerr << "sparseface bench nn: " << net.error().message << "\n";
           return kExitFailure;
         }
-        int8.push_back(std::move(net).value());
-      }
-      std::vector<std::function<void()>> compared;
-      std::vector<Row> compared_rows;
-      for (nn::Int8Network& net : int8) {
-        const std::string path = std::string("ours_int8_") + to_string(net.isa());
-        if (net.isa() == Isa::scalar) {
-          rows.push_back({name, path, median_ms([&] { (void)net.run(input); }, std::max(1, a.repeats / 10)), mmac,
-                          nullptr, nullptr, nullptr});
+        const std::string path = std::string("ours_int8_") + to_string(isa);
+        if (isa == Isa::scalar) {
+          reference_rows.push_back({v.name, path, median_ms([&] { (void)net->run(input); }, std::max(1, a.repeats / 10)),
+                                    v.mmac, nullptr, nullptr, nullptr});
           continue;
         }
-        compared.emplace_back([&net, &input] { (void)net.run(input); });
-        compared_rows.push_back({name, path, {}, mmac, nullptr, nullptr, nullptr});
-        compared_rows.back().kernels = dot_kernel_counts(net);
+        nn::Int8Network& ours = v.int8.emplace_back(std::move(net).value());
+        compared.emplace_back([&ours, &input] { (void)ours.run(input); });
+        v.rows.push_back(compared_rows.size());
+        compared_rows.push_back({v.name, path, {}, v.mmac, nullptr, dot_kernel_counts(ours), nullptr});
       }
 #if defined(SPARSEFACE_HAVE_ONEDNN)
       // oneDNN at its best (residual adds as sum post-ops), and with one
       // binary add per residual add, as our runtime runs them.
-      std::vector<OnednnNetwork> onednn;
       for (bool fuse : {true, false}) {
-        Result<OnednnNetwork> net = OnednnNetwork::create(model, OnednnOptions{.fuse_residual_add = fuse});
+        Result<OnednnNetwork> net = OnednnNetwork::create(v.model, OnednnOptions{.fuse_residual_add = fuse});
         if (!net) {
           std::cerr << "sparseface bench nn: " << net.error().message << "\n";
           return kExitFailure;
         }
-        onednn.push_back(std::move(net).value());
-      }
-      for (std::size_t k = 0; k < onednn.size(); ++k) {
-        OnednnNetwork& net = onednn[k];
-        compared.emplace_back([&net, &input] { (void)net.run(input); });
-        compared_rows.push_back(
-            {name, k == 0 ? "onednn_int8" : "onednn_int8_binary_add", {}, mmac, implementations(net), nullptr,
-             nullptr});
-      }
-#endif
-      const std::vector<Timing> times = interleaved_medians(compared, a.repeats);
-      for (std::size_t k = 0; k < compared_rows.size(); ++k) {
-        compared_rows[k].t = times[k];
-        rows.push_back(compared_rows[k]);
-      }
-#if defined(SPARSEFACE_HAVE_ONEDNN)
-      // The same input through our fastest path and each oneDNN network: how
-      // far apart the outputs are (with 7-bit weights oneDNN's vpmaddubsw
-      // cannot saturate; its float requantisation still rounds differently).
-      if (!int8.empty()) {
-        (void)int8.back().run(input);
-        const float quantum = model.quant->tensors[model.outputs[0]].scale;
-        for (std::size_t k = 0; k < onednn.size(); ++k) {
-          (void)onednn[k].run(input);
-          rows[rows.size() - onednn.size() + k].agreement =
-              output_agreement(int8.back().output(0), onednn[k].output(0), quantum, to_string(int8.back().isa()));
-        }
-      }
-#endif
-      if (!a.json)
-        for (std::size_t i = first_row; i < rows.size(); ++i) print_row(rows[i]);
-#if defined(SPARSEFACE_HAVE_ONEDNN)
-      if (a.layers) {
-        // Against our fastest path (the last available one).
-        const StepExecutor other = step_executor(onednn[0], input);
-        print_layer_times(name + ", ours int8 " + to_string(int8.back().isa()),
-                          time_layers(model, int8.back(), input, other, a.repeats));
+        OnednnNetwork& theirs = v.onednn.emplace_back(std::move(net).value());
+        compared.emplace_back([&theirs, &input] { (void)theirs.run(input); });
+        v.rows.push_back(compared_rows.size());
+        compared_rows.push_back({v.name, fuse ? "onednn_int8" : "onednn_int8_binary_add", {}, v.mmac,
+                                 implementations(theirs), nullptr, nullptr});
       }
 #endif
     }
+    const std::vector<Timing> times = interleaved_medians(compared, a.repeats);
+    for (std::size_t k = 0; k < compared_rows.size(); ++k) compared_rows[k].t = times[k];
+#if defined(SPARSEFACE_HAVE_ONEDNN)
+    // The same input through our fastest path and each oneDNN network: how
+    // far apart the outputs are (with 7-bit weights oneDNN's vpmaddubsw
+    // cannot saturate; its float requantisation still rounds differently).
+    for (Variant& v : variants) {
+      if (v.int8.empty()) continue;
+      nn::Int8Network& ours = v.int8.back();
+      (void)ours.run(input);
+      const float quantum = v.model.quant->tensors[v.model.outputs[0]].scale;
+      const std::size_t first_onednn = v.rows.size() - v.onednn.size();
+      for (std::size_t k = 0; k < v.onednn.size(); ++k) {
+        (void)v.onednn[k].run(input);
+        compared_rows[v.rows[first_onednn + k]].agreement =
+            output_agreement(ours.output(0), v.onednn[k].output(0), quantum, to_string(ours.isa()));
+      }
+    }
+#endif
+    const std::size_t first_row = rows.size();
+    rows.insert(rows.end(), reference_rows.begin(), reference_rows.end());
+    for (const Variant& v : variants)
+      for (std::size_t k : v.rows) rows.push_back(compared_rows[k]);
+    if (!a.json)
+      for (std::size_t i = first_row; i < rows.size(); ++i) print_row(rows[i]);
+#if defined(SPARSEFACE_HAVE_ONEDNN)
+    if (a.layers) {
+      for (Variant& v : variants) {
+        if (v.int8.empty()) continue;
+        // Against our fastest path (the last available one).
+        const StepExecutor other = step_executor(v.onednn[0], input);
+        print_layer_times(v.name + ", ours int8 " + to_string(v.int8.back().isa()),
+                          time_layers(v.model, v.int8.back(), input, other, a.repeats));
+      }
+    }
+#endif
   }
 #if defined(SPARSEFACE_HAVE_ONEDNN)
   // One OpenMP thread, on the calling thread: no thread was started.
