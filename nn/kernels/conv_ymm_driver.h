@@ -11,10 +11,9 @@
 //     static constexpr int kGroupVecBytes;     // packed weight bytes per group of four k and ymm
 //     static constexpr int kGatherPixels;      // im2col rows gathered at once (a multiple of every tile)
 //     static constexpr int tile_pixels(int m); // N for M ymm of channels (16 ymm in all)
-//     template <int N, int M>                  // acc[n][m] += x[n][4g..4g+3] . w[g][m], g < groups
-//                                              // (with_local_tile keeps acc in registers)
-//     static void accumulate(__m256i (&acc)[N][M], const std::uint8_t* const (&x)[N], const std::int8_t* w,
-//                        int groups);
+//     template <int N, int M>                  // a[n][m] += x[n][k..k+3] . w[m] (one group of
+//     static void group(__m256i (&a)[N][M],    // four k; w: that group's M packed weight vectors)
+//                       const std::uint8_t* const (&x)[N], const std::int8_t* w, int k);
 //   };
 //
 // Internal linkage (as conv_gather.h): each kernel file compiles its own copy
@@ -43,17 +42,19 @@ inline std::uint32_t load_u32(const std::uint8_t* p) {
   return v;
 }
 
-// Runs step(a, g) for g < groups on a local copy `a` of the tile: on acc
-// itself (the caller's array) GCC 12 stores every accumulator back to the
-// stack each group (a review found that in the first avx2_vnni kernel).
-template <int N, int M, class Step>
-inline void with_local_tile(__m256i (&acc)[N][M], int groups, Step&& step) {
+// Runs body(a) on a local copy `a` of the tile: on acc itself (the
+// caller's array) GCC 12 stores every accumulator back to the stack each
+// group (a review found that in the first avx2_vnni kernel). The body runs
+// every tap and group of the tile, so the accumulators stay in registers
+// from the bias to the requantisation.
+template <int N, int M, class Body>
+inline void with_local_tile(__m256i (&acc)[N][M], Body&& body) {
   __m256i a[N][M];
 #pragma GCC unroll 12
   for (int n = 0; n < N; ++n)
 #pragma GCC unroll 4
     for (int m = 0; m < M; ++m) a[n][m] = acc[n][m];
-  for (int g = 0; g < groups; ++g) step(a, g);
+  body(a);
 #pragma GCC unroll 12
   for (int n = 0; n < N; ++n)
 #pragma GCC unroll 4
@@ -102,13 +103,16 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
 #pragma GCC unroll 4
       for (int m = 0; m < M; ++m) acc[n][m] = bias[m];
 
-    if (c.im2col) {
-      const std::uint8_t* x[N];
-      for (int n = 0; n < N; ++n) {
-        x[n] = cols + std::size_t(p0 + std::min(n, count - 1) - p_begin) * c.k_padded;
+    constexpr std::size_t kGroupBytes = std::size_t(M) * Dot::kGroupVecBytes;
+    with_local_tile(acc, [&](__m256i (&a)[N][M]) {
+      if (c.im2col) {
+        const std::uint8_t* x[N];
+        for (int n = 0; n < N; ++n) {
+          x[n] = cols + std::size_t(p0 + std::min(n, count - 1) - p_begin) * c.k_padded;
+        }
+        for (int g = 0; g < groups_per_tap; ++g) Dot::template group<N, M>(a, x, w_block + g * kGroupBytes, 4 * g);
+        return;
       }
-      Dot::template accumulate<N, M>(acc, x, w_block, groups_per_tap);
-    } else {
       const std::int8_t* w = w_block;
       for (int kh = 0; kh < s.kernel_h; ++kh) {
         for (int kw = 0; kw < s.kernel_w; ++kw, w += tap_stride) {
@@ -118,10 +122,10 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
             const bool inside = unsigned(ih) < unsigned(s.in_h) && unsigned(iw) < unsigned(s.in_w);
             x[n] = inside ? in + (std::size_t(ih) * s.in_w + iw) * s.in_c : zp_row;
           }
-          Dot::template accumulate<N, M>(acc, x, w, groups_per_tap);
+          for (int g = 0; g < groups_per_tap; ++g) Dot::template group<N, M>(a, x, w + g * kGroupBytes, 4 * g);
         }
       }
-    }
+    });
 
     // Constant trip counts everywhere acc is indexed (here a test, not a
     // shorter loop) let the compiler keep the whole tile in registers.

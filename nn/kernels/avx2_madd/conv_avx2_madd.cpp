@@ -59,29 +59,27 @@ struct MaddDot {
   static constexpr int tile_pixels(int m) { return m == 2 ? 4 : 10; }
 
   template <int N, int M>
-  static void accumulate(__m256i (&acc)[N][M], const std::uint8_t* const (&x)[N], const std::int8_t* w, int groups) {
+  static void group(__m256i (&a)[N][M], const std::uint8_t* const (&x)[N], const std::int8_t* w, int k) {
     const __m256i even_bytes = _mm256_set1_epi32(0x00ff00ff);
-    ymm::with_local_tile(acc, groups, [&](__m256i (&a)[N][M], int g) {
-      __m256i w_even[M], w_odd[M];
+    __m256i w_even[M], w_odd[M];
+#pragma GCC unroll 4
+    for (int m = 0; m < M; ++m) {
+      const std::int8_t* p = w + m * kGroupVecBytes;
+      w_even[m] = _mm256_load_si256(reinterpret_cast<const __m256i*>(p));
+      w_odd[m] = _mm256_load_si256(reinterpret_cast<const __m256i*>(p + kVecBytes));
+    }
+#pragma GCC unroll 12
+    for (int n = 0; n < N; ++n) {
+      const __m256i xb = _mm256_set1_epi32(int(ymm::load_u32(x[n] + k)));
+      const __m256i x_even = _mm256_and_si256(xb, even_bytes);
+      const __m256i x_odd = _mm256_srli_epi16(xb, 8);
 #pragma GCC unroll 4
       for (int m = 0; m < M; ++m) {
-        const std::int8_t* p = w + (g * M + m) * kGroupVecBytes;
-        w_even[m] = _mm256_load_si256(reinterpret_cast<const __m256i*>(p));
-        w_odd[m] = _mm256_load_si256(reinterpret_cast<const __m256i*>(p + kVecBytes));
+        const __m256i dot = _mm256_add_epi32(_mm256_madd_epi16(x_even, w_even[m]),
+                                             _mm256_madd_epi16(x_odd, w_odd[m]));
+        a[n][m] = _mm256_add_epi32(a[n][m], dot);
       }
-#pragma GCC unroll 12
-      for (int n = 0; n < N; ++n) {
-        const __m256i xb = _mm256_set1_epi32(int(ymm::load_u32(x[n] + 4 * g)));
-        const __m256i x_even = _mm256_and_si256(xb, even_bytes);
-        const __m256i x_odd = _mm256_srli_epi16(xb, 8);
-#pragma GCC unroll 4
-        for (int m = 0; m < M; ++m) {
-          const __m256i dot = _mm256_add_epi32(_mm256_madd_epi16(x_even, w_even[m]),
-                                               _mm256_madd_epi16(x_odd, w_odd[m]));
-          a[n][m] = _mm256_add_epi32(a[n][m], dot);
-        }
-      }
-    });
+    }
   }
 };
 
@@ -99,24 +97,20 @@ struct UbswDot {
   static constexpr int tile_pixels(int m) { return m == 4 ? 2 : m == 3 ? 3 : m == 2 ? 4 : 10; }
 
   template <int N, int M>
-  static void accumulate(__m256i (&acc)[N][M], const std::uint8_t* const (&x)[N], const std::int8_t* w, int groups) {
+  static void group(__m256i (&a)[N][M], const std::uint8_t* const (&x)[N], const std::int8_t* w, int k) {
     const __m256i ones = _mm256_set1_epi16(1);
-    ymm::with_local_tile(acc, groups, [&](__m256i (&a)[N][M], int g) {
-      __m256i wv[M];
+    __m256i wv[M];
+#pragma GCC unroll 4
+    for (int m = 0; m < M; ++m) wv[m] = _mm256_load_si256(reinterpret_cast<const __m256i*>(w + m * kGroupVecBytes));
+#pragma GCC unroll 12
+    for (int n = 0; n < N; ++n) {
+      const __m256i xb = _mm256_set1_epi32(int(ymm::load_u32(x[n] + k)));
 #pragma GCC unroll 4
       for (int m = 0; m < M; ++m) {
-        wv[m] = _mm256_load_si256(reinterpret_cast<const __m256i*>(w + (g * M + m) * kGroupVecBytes));
+        const __m256i pairs = _mm256_maddubs_epi16(xb, wv[m]);  // u8 first, s8 second
+        a[n][m] = _mm256_add_epi32(a[n][m], _mm256_madd_epi16(pairs, ones));
       }
-#pragma GCC unroll 12
-      for (int n = 0; n < N; ++n) {
-        const __m256i xb = _mm256_set1_epi32(int(ymm::load_u32(x[n] + 4 * g)));
-#pragma GCC unroll 4
-        for (int m = 0; m < M; ++m) {
-          const __m256i pairs = _mm256_maddubs_epi16(xb, wv[m]);  // u8 first, s8 second
-          a[n][m] = _mm256_add_epi32(a[n][m], _mm256_madd_epi16(pairs, ones));
-        }
-      }
-    });
+    }
   }
 };
 

@@ -30,20 +30,16 @@ struct VnniDot {
   static constexpr int tile_pixels(int m) { return m == 2 ? 6 : 12; }
 
   template <int N, int M>
-  static void accumulate(__m256i (&acc)[N][M], const std::uint8_t* const (&x)[N], const std::int8_t* w, int groups) {
-    ymm::with_local_tile(acc, groups, [&](__m256i (&a)[N][M], int g) {
-      __m256i wv[M];
+  static void group(__m256i (&a)[N][M], const std::uint8_t* const (&x)[N], const std::int8_t* w, int k) {
+    __m256i wv[M];
 #pragma GCC unroll 4
-      for (int m = 0; m < M; ++m) {
-        wv[m] = _mm256_load_si256(reinterpret_cast<const __m256i*>(w + (g * M + m) * kGroupVecBytes));
-      }
+    for (int m = 0; m < M; ++m) wv[m] = _mm256_load_si256(reinterpret_cast<const __m256i*>(w + m * kGroupVecBytes));
 #pragma GCC unroll 12
-      for (int n = 0; n < N; ++n) {
-        const __m256i xb = _mm256_set1_epi32(int(ymm::load_u32(x[n] + 4 * g)));
+    for (int n = 0; n < N; ++n) {
+      const __m256i xb = _mm256_set1_epi32(int(ymm::load_u32(x[n] + k)));
 #pragma GCC unroll 4
-        for (int m = 0; m < M; ++m) a[n][m] = _mm256_dpbusd_avx_epi32(a[n][m], xb, wv[m]);
-      }
-    });
+      for (int m = 0; m < M; ++m) a[n][m] = _mm256_dpbusd_avx_epi32(a[n][m], xb, wv[m]);
+    }
   }
 };
 
