@@ -130,21 +130,41 @@ TEST(BenchNnCli, JsonHasARowPerPath) {
   const CommandRun r = run_exe("bench nn --only drnet_half_6x64 --repeats 1 --json", false);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const nlohmann::json j = nlohmann::json::parse(r.output);
-  // fp32, int8 per kernel path, and oneDNN's two int8 rows when it was built.
+  // 8-bit weights: fp32, int8 per kernel path, and oneDNN's two int8 rows
+  // when it was built; 7-bit ("_w7"): the SIMD int8 paths and oneDNN's.
   const bool onednn = !j["onednn"].is_null();
-  ASSERT_EQ(j["rows"].size(), 1 + available_isas().size() + (onednn ? 2 : 0));
+  std::size_t eight = 0, seven = 0;
   for (const auto& row : j["rows"]) {
-    EXPECT_EQ(row["network"], "drnet_half_6x64");
+    const std::string network = row["network"].get<std::string>(), path = row["path"].get<std::string>();
+    ASSERT_TRUE(network == "drnet_half_6x64" || network == "drnet_half_6x64_w7") << network;
+    (network == "drnet_half_6x64" ? eight : seven) += 1;
     EXPECT_NEAR(row["mmac"].get<double>(), 44.37, 0.01);  // train/nets.py's multiply_accumulates()
     EXPECT_GT(row["ms"].get<double>(), 0.0);
-    if (row["path"].get<std::string>().rfind("onednn", 0) == 0) {
+    if (path.rfind("onednn", 0) == 0) {
       EXPECT_TRUE(row["implementations"].is_object());
+      EXPECT_TRUE(row["output_vs_ours"]["max_quanta"].is_number());
     }
+    // Every convolution of the 7-bit network on avx2-madd's vpmaddubsw kernel.
+    if (path == "ours_int8_avx2-madd") {
+      EXPECT_EQ(row["dot_kernels"].value(network == "drnet_half_6x64_w7" ? "ubsw" : "madd", 0), 21) << row.dump();
+    }
+  }
+  EXPECT_EQ(eight, 1 + available_isas().size() + (onednn ? 2 : 0));
+  EXPECT_EQ(seven, available_isas().size() - 1 + (onednn ? 2 : 0));
+  if (isa_available(Isa::avx2_madd)) {
+    EXPECT_GT(j["peak_gmacs"]["avx2-madd-ubsw"].get<double>(), 0.0);
   }
   if (onednn) {
     EXPECT_EQ(j["onednn"]["openmp_max_threads"], 1);
     EXPECT_EQ(j["onednn"]["process_threads_after"], j["onednn"]["process_threads_before"]);
   }
+}
+
+TEST(BenchNnCli, WeightBitsSelectTheRows) {
+  const CommandRun r = run_exe("bench nn --only drnet_half_6x64 --repeats 1 --weight-bits 8 --json", false);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const auto& row : nlohmann::json::parse(r.output)["rows"]) EXPECT_EQ(row["network"], "drnet_half_6x64");
+  EXPECT_EQ(run_exe("bench nn --weight-bits 6").exit_code, 2);
 }
 
 }  // namespace
