@@ -1,9 +1,9 @@
 // The tiling driver of the ymm convolution kernels (avx2_vnni/, avx2_madd/):
 // output channels in blocks of Dot::kBlockVecs ymm of 8 (the last block has
-// only the ymm it needs), tiles of N pixels x M ymm held in N*M accumulators, in place for
-// in_c % 4 == 0 (padded taps read a row of zp_in bytes in scratch), im2col
-// otherwise (the stems), the zero point folded into the bias, AVX2
-// requantisation. Only the dot product of one group of four k differs
+// only the ymm it needs), tiles of N pixels x M ymm held in N*M
+// accumulators, in place for in_c % 4 == 0 (padded taps read a row of zp_in
+// bytes in scratch), im2col otherwise (the stems), the zero point folded
+// into the bias, AVX2 requantisation. Only the dot product of one group of four k differs
 // between the paths, so that is the template parameter `Dot`:
 //
 //   struct Dot {

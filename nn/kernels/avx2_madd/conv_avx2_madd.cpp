@@ -85,9 +85,9 @@ struct MaddDot {
 
 struct UbswDot {
   // Blocks of 4 ymm (32 channels): one broadcast serves four ymm of
-  // channels, 2 broadcasts per 256 MACs instead of 4 with 2-ymm blocks; on
-  // Zen 3 that moved the 256 x 256 3x3 layers from about 0.8 to about 0.9 of
-  // the ubsw peak (noisy machine; bench/README.md).
+  // channels, 2 broadcasts per 256 MACs instead of 4 with 2-ymm blocks. On
+  // Zen 3 that gave ResNet-18 1 x 256 about 3% and the shipped DRNet nothing
+  // measurable (noisy machine; bench/README.md, "7-bit weights").
   static constexpr int kBlockVecs = 4;
   static constexpr int kGroupVecBytes = kVecBytes;  // 8 channels x 4 bytes (VNNI layout)
   static constexpr int kGatherPixels = 60;
