@@ -49,13 +49,18 @@ class LocalSurfaceFit {
     y_[count_] = y;
     w2var_[count_] = w * taper;  // w^2 variance
     taper_sum_ += taper;
-    const float phi[kTerms] = {1.0f, x, y, x * x, x * y, y * y};
-    int k = 0;
-    for (int r = 0; r < kTerms; ++r) {
-      const float wr = w * phi[r];
-      for (int c = r; c < kTerms; ++c) normal_[k++] += wr * phi[c];
-      rhs_[r] += wr * dd;
-    }
+    // The 21 products (w phi_r) phi_c, c >= r, in normal_'s order, as three
+    // 8-lane vectors of shuffled copies (the padding lanes multiply zeros):
+    // each lane rounds exactly as a loop over r and c would.
+    const Lanes phi = {1.0f, x, y, x * x, x * y, y * y, 0.0f, 0.0f};
+    const Lanes wphi = w * phi;
+    constexpr Index r0 = {0, 0, 0, 0, 0, 0, 1, 1}, c0 = {0, 1, 2, 3, 4, 5, 1, 2};
+    constexpr Index r1 = {1, 1, 1, 2, 2, 2, 2, 3}, c1 = {3, 4, 5, 2, 3, 4, 5, 3};
+    constexpr Index r2 = {3, 3, 4, 4, 5, 6, 6, 6}, c2 = {4, 5, 4, 5, 5, 6, 6, 6};
+    normal_[0] += __builtin_shuffle(wphi, r0) * __builtin_shuffle(phi, c0);
+    normal_[1] += __builtin_shuffle(wphi, r1) * __builtin_shuffle(phi, c1);
+    normal_[2] += __builtin_shuffle(wphi, r2) * __builtin_shuffle(phi, c2);
+    rhs_ += wphi * dd;
     sdd_ += w * dd * dd;
     ++count_;
   }
@@ -73,8 +78,9 @@ class LocalSurfaceFit {
     double l[kTerms][kTerms] = {};
     int k = 0;
     double a[kTerms][kTerms];
+    const auto normal = [this](int index) { return static_cast<double>(normal_[index / 8][index % 8]); };
     for (int r = 0; r < kTerms; ++r) {
-      for (int c = r; c < kTerms; ++c) a[r][c] = a[c][r] = normal_[k++];
+      for (int c = r; c < kTerms; ++c) a[r][c] = a[c][r] = normal(k++);
     }
     for (int j = 0; j < kTerms; ++j) {
       double d = a[j][j];
@@ -88,10 +94,9 @@ class LocalSurfaceFit {
         l[i][j] = s / l[j][j];
       }
     }
-    std::array<double, kTerms> params = solve(l, rhs_);
-    std::array<float, kTerms> e0{};
-    e0[0] = 1.0f;
-    const std::array<double, kTerms> z = solve(l, e0);  // p0 = z . rhs = sum_k w_k (phi_k . z) dd_k
+    // params = N^-1 rhs and z = N^-1 e0 (p0 = z . rhs = sum_k w_k (phi_k . z) dd_k).
+    std::array<double, kTerms> params, z;
+    solve_both(l, rhs_, params, z);
     // sum_k w_k (phi_k . z) = (N z)_0 = 1, so d_i + p0 = sum_k w_k (phi_k . z) d_k:
     // the dot's own value cancels, and the prediction's variance is sum_k
     // w_k^2 var_k (phi_k . z)^2 (the sandwich), not z[0] = (N^-1)_00, which is
@@ -116,25 +121,37 @@ class LocalSurfaceFit {
   }
 
  private:
-  // L L^T x = b by forward and back substitution.
-  static std::array<double, kTerms> solve(const double (&l)[kTerms][kTerms], const std::array<float, kTerms>& b) {
-    std::array<double, kTerms> y{};
+  using Lanes = float __attribute__((vector_size(32)));
+  using Index = std::int32_t __attribute__((vector_size(32)));
+
+  // L L^T x = b by forward and back substitution, for b = rhs (into params)
+  // and b = e0 (into z) side by side: two independent chains of divisions
+  // in flight instead of one after the other.
+  static void solve_both(const double (&l)[kTerms][kTerms], const Lanes& rhs, std::array<double, kTerms>& params,
+                         std::array<double, kTerms>& z) {
     for (int i = 0; i < kTerms; ++i) {
-      double s = static_cast<double>(b[i]);
-      for (int m = 0; m < i; ++m) s -= l[i][m] * y[m];
-      y[i] = s / l[i][i];
+      double s = static_cast<double>(rhs[i]), t = i == 0 ? 1.0 : 0.0;
+      for (int m = 0; m < i; ++m) {
+        s -= l[i][m] * params[m];
+        t -= l[i][m] * z[m];
+      }
+      params[i] = s / l[i][i];
+      z[i] = t / l[i][i];
     }
     for (int i = kTerms - 1; i >= 0; --i) {
-      double s = y[i];
-      for (int m = i + 1; m < kTerms; ++m) s -= l[m][i] * y[m];
-      y[i] = s / l[i][i];
+      double s = params[i], t = z[i];
+      for (int m = i + 1; m < kTerms; ++m) {
+        s -= l[m][i] * params[m];
+        t -= l[m][i] * z[m];
+      }
+      params[i] = s / l[i][i];
+      z[i] = t / l[i][i];
     }
-    return y;
   }
 
   float inv_scale_;
-  std::array<float, kTerms * (kTerms + 1) / 2> normal_{};  // upper triangle, row-major
-  std::array<float, kTerms> rhs_{};
+  Lanes normal_[3] = {};  // upper triangle, row-major: 21 of 24 lanes
+  Lanes rhs_ = {};        // 6 of 8 lanes
   float sdd_ = 0.0f;
   float taper_sum_ = 0.0f;
   std::uint32_t count_ = 0;
