@@ -153,10 +153,9 @@ DotDetector::DotDetector(const SensorConfig& config, const DotDetectorOptions& o
   }
 
   const std::size_t max_w = kIrFrameMaxWidth, max_h = kIrFrameMaxHeight;
-  const std::size_t cells = ((max_w + kCell - 1) / kCell) * ((max_h + kCell - 1) / kCell);
   const std::size_t blocks = ((max_w + kBlock - 1) / kBlock) * ((max_h + kBlock - 1) / kBlock);
   row_min_.assign(max_w + kCell, 0);
-  cell_min_.assign(cells, 0);
+  block_sum_.assign((max_w + kBlock - 1) / kBlock, 0);
   threshold_.assign(blocks, 0);
   clip_.assign(blocks, 0);
   coarse_bg_.assign(blocks, 0.0f);
@@ -231,6 +230,8 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
     // again from L1 (the frame arrives cold): 4 x 4 cell minima. Pixels are
     // compared as int16 (SSE2 has signed 16-bit min, max and compare; a
     // hostile value above 32767 only misplaces detections).
+    std::int32_t* const block_sum = block_sum_.data();
+    std::fill(block_sum, block_sum + nbx, 0);
     for (std::uint32_t cy = by * kCellsPerBlock; cy < std::min((by + 1) * kCellsPerBlock, ncy); ++cy) {
       const std::uint32_t y0 = cy * kCell;
       const std::int16_t* r0 = px16 + static_cast<std::size_t>(y0) * w;
@@ -243,10 +244,22 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
         row_min[x] = std::min(a, b);
       }
       for (std::uint32_t x = w; x < ncx * kCell; ++x) row_min[x] = row_min[w - 1];
-      std::int16_t* cells = cell_min_.data() + static_cast<std::size_t>(cy) * ncx;
-      for (std::uint32_t cx = 0; cx < ncx; ++cx) {
-        const std::int16_t* m = row_min + cx * kCell;
-        cells[cx] = std::min(std::min(m[0], m[1]), std::min(m[2], m[3]));
+      // Each block's cells in this strip: their minima, summed into the
+      // block's total (integers: the order of the sums does not matter).
+      for (std::uint32_t bx = 0; bx < nbx; ++bx) {
+        const std::uint32_t cx0 = bx * kCellsPerBlock, n_cells = std::min(kCellsPerBlock, ncx - cx0);
+        const std::int16_t* m = row_min + cx0 * kCell;
+        const auto cell = [m](std::uint32_t c) {
+          return static_cast<std::int32_t>(
+              std::min(std::min(m[c * kCell], m[c * kCell + 1]), std::min(m[c * kCell + 2], m[c * kCell + 3])));
+        };
+        std::int32_t sum = 0;
+        if (n_cells == kCellsPerBlock) {
+          sum = (cell(0) + cell(1)) + (cell(2) + cell(3));
+        } else {
+          for (std::uint32_t c = 0; c < n_cells; ++c) sum += cell(c);
+        }
+        block_sum[bx] += sum;
       }
     }
     // Per block: coarse background, threshold and clip level. First the
@@ -256,12 +269,7 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
     float* const mean_min = block_mean_min_.data();
     for (std::uint32_t bx = 0; bx < nbx; ++bx) {
       const std::uint32_t cx0 = bx * kCellsPerBlock, cx1 = std::min(cx0 + kCellsPerBlock, ncx);
-      std::int32_t sum = 0;
-      for (std::uint32_t cy = cy0; cy < cy1; ++cy) {
-        const std::int16_t* cells = cell_min_.data() + static_cast<std::size_t>(cy) * ncx;
-        for (std::uint32_t cx = cx0; cx < cx1; ++cx) sum += cells[cx];
-      }
-      mean_min[bx] = static_cast<float>(sum) / static_cast<float>((cy1 - cy0) * (cx1 - cx0));
+      mean_min[bx] = static_cast<float>(block_sum[bx]) / static_cast<float>((cy1 - cy0) * (cx1 - cx0));
     }
     {
       const std::size_t b0 = static_cast<std::size_t>(by) * nbx;

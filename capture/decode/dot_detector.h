@@ -101,7 +101,7 @@ class DotDetector {
   float min_ratio_ = 0.0f, max_ratio_ = 0.0f;     // width gate on the centre profile pixel
 
   std::vector<std::int16_t> row_min_;     // one 4-row strip's column minima
-  std::vector<std::int16_t> cell_min_;    // 4 x 4 cell minima
+  std::vector<std::int32_t> block_sum_;    // one block row's sums of its 4 x 4 cell minima, per block
   std::vector<std::int16_t> threshold_;   // per 16 x 16 block: a candidate is > this
   std::vector<std::int16_t> clip_;        // per block: background pixels are <= this
   std::vector<float> coarse_bg_;          // per block
