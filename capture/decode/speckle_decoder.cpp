@@ -139,7 +139,11 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
   // Tiles of kTile px (with a border of empty tiles, so that every 3 x 3
   // look-up is inside): the voters of a dot are the dots in its tile and the
   // eight around it. Each tile keeps a histogram of its dots' candidate
-  // disparities (bins of bin_width_ px); votes are then branch-free sums.
+  // disparities (bins of bin_width_ px), each candidate counted in its bin
+  // and the two beside it, so that the votes for a bin (candidates within
+  // one bin of it) are one entry per tile: branch-free sums of nine bytes.
+  // No entry exceeds 255: it counts at most the tile's candidates, 8 for
+  // each of at most 16 dots (strict 3 x 3 maxima are never adjacent).
   const float inv_tile = 1.0f / static_cast<float>(kTile);
   const std::uint32_t stride = tiles_x_ + 2;
   const auto max_row_px = static_cast<std::int32_t>(reference_.config.camera.height) - 1;
@@ -220,7 +224,7 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
         const float fbin = std::clamp((d - min_disparity_) * inv_bin, 0.0f, static_cast<float>(kBins - 3));
         const auto bin = static_cast<std::uint8_t>(1 + static_cast<std::uint32_t>(fbin));
         cand_bin_[n_cand] = bin;
-        hist[bin] = static_cast<std::uint8_t>(hist[bin] + keep);
+        for (std::uint32_t b = bin - 1u; b <= bin + 1u; ++b) hist[b] = static_cast<std::uint8_t>(hist[b] + keep);
         __builtin_prefetch(ref_inv_z0_.data() + j);  // read at steps 5 and 6 for the chosen one
         n_cand += keep;
       }
@@ -228,18 +232,16 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
   }
   cand_begin_[n] = n_cand;
 
-  // Sum over the 3 x 3 tiles around `tile` of bins [bin - 1, bin + 1].
+  // Sum over the 3 x 3 tiles around `tile` of bins [bin - 1, bin + 1]: one
+  // entry per tile, the histograms hold each candidate in three bins.
   const std::ptrdiff_t rows[3] = {-static_cast<std::ptrdiff_t>(stride) * kBins, 0,
                                   static_cast<std::ptrdiff_t>(stride) * kBins};
   const auto votes = [&rows](const std::uint8_t* hist, std::uint32_t tile, std::uint32_t bin) {
     const std::uint8_t* h = hist + static_cast<std::size_t>(tile) * kBins + bin;
     std::uint32_t s = 0;
     for (const std::ptrdiff_t r : rows) {
-      for (const std::ptrdiff_t t : {-static_cast<std::ptrdiff_t>(kBins), std::ptrdiff_t{0},
-                                     static_cast<std::ptrdiff_t>(kBins)}) {
-        const std::uint8_t* q = h + r + t;
-        s += static_cast<std::uint32_t>(q[-1]) + q[0] + q[1];
-      }
+      const std::uint8_t* q = h + r;
+      s += static_cast<std::uint32_t>(q[-static_cast<std::ptrdiff_t>(kBins)]) + q[0] + q[kBins];
     }
     return s;
   };
@@ -292,8 +294,10 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
   for (std::size_t i = 0; i < n; ++i) {
     if (choice_[i] < 0) continue;
     const std::uint32_t t = tile_[i];
-    std::uint8_t& h = chosen_hist[static_cast<std::size_t>(t) * kBins + cand_bin_[static_cast<std::size_t>(choice_[i])]];
-    h = static_cast<std::uint8_t>(h + 1);
+    std::uint8_t* h = chosen_hist + static_cast<std::size_t>(t) * kBins + cand_bin_[static_cast<std::size_t>(choice_[i])];
+    h[-1] = static_cast<std::uint8_t>(h[-1] + 1);  // the chosen bin and the two beside it, as above
+    h[0] = static_cast<std::uint8_t>(h[0] + 1);
+    h[1] = static_cast<std::uint8_t>(h[1] + 1);
     chosen_count[t] = static_cast<std::uint8_t>(chosen_count[t] + 1);
   }
   for (std::size_t i = 0; i < n; ++i) {
@@ -347,8 +351,9 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint32_t t = tile_[i];
     for (std::uint32_t c = cand_begin_[i]; c < cand_begin_[i + 1]; ++c) {
-      cand_hist[static_cast<std::size_t>(t) * kBins + cand_bin_[c]] = 0;
-      chosen_hist[static_cast<std::size_t>(t) * kBins + cand_bin_[c]] = 0;
+      const std::size_t at = static_cast<std::size_t>(t) * kBins + cand_bin_[c];
+      cand_hist[at - 1] = cand_hist[at] = cand_hist[at + 1] = 0;
+      chosen_hist[at - 1] = chosen_hist[at] = chosen_hist[at + 1] = 0;
     }
     chosen_count[t] = 0;
   }
