@@ -55,6 +55,12 @@ inline bool any_lane(Peaks v) {
   return ((words[0] | words[1]) | (words[2] | words[3])) != 0;
 }
 
+inline Peaks min16(Peaks a, Peaks b) { return a < b ? a : b; }
+
+// Lane permutations within each group of four: (1, 0, 3, 2), then (2, 3, 0, 1).
+constexpr Peaks kSwapPairs = {1, 0, 3, 2, 5, 4, 7, 6, 9, 8, 11, 10, 13, 12, 15, 14};
+constexpr Peaks kSwapHalves = {2, 3, 0, 1, 6, 7, 4, 5, 10, 11, 8, 9, 14, 15, 12, 13};
+
 // Bit l set where lane l is all ones: SSE2's byte mask on x86-64 (in both
 // clones' baseline), a loop elsewhere.
 inline std::uint32_t lane_bits(Peaks v) {
@@ -255,7 +261,12 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
         };
         std::int32_t sum = 0;
         if (n_cells == kCellsPerBlock) {
-          sum = (cell(0) + cell(1)) + (cell(2) + cell(3));
+          // A whole block is one 16-lane vector: two shuffled minima put
+          // each cell's minimum in its first lane.
+          const Peaks v = load16(m);
+          const Peaks m2 = min16(v, __builtin_shuffle(v, kSwapPairs));
+          const Peaks m4 = min16(m2, __builtin_shuffle(m2, kSwapHalves));
+          sum = (static_cast<std::int32_t>(m4[0]) + m4[4]) + (static_cast<std::int32_t>(m4[8]) + m4[12]);
         } else {
           for (std::uint32_t c = 0; c < n_cells; ++c) sum += cell(c);
         }
