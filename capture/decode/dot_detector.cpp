@@ -28,7 +28,7 @@ constexpr float kRatioSlackSigma = 5.5f;
 // the weights need far less), branch-free, no libm call; T is float or a
 // vector of floats.
 template <typename T>
-inline T exp_small(T a) {
+[[gnu::always_inline]] inline T exp_small(T a) {
   T r = T{} + 1.0f / 40320.0f;
   r = r * a + 1.0f / 5040.0f;
   r = r * a + 1.0f / 720.0f;
@@ -40,22 +40,27 @@ inline T exp_small(T a) {
   return r * a + 1.0f;
 }
 
+// Vectors of 16 int16 lanes. Every helper that takes or returns one is
+// always inlined: detect_pixels is built twice (x86-64-v3 and the baseline)
+// and a 256-bit vector passed by value between the AVX clone and a
+// baseline-ABI function (as an unoptimised build would call them) is
+// returned in different places by each: -Wpsabi's warning, a crash at -O0.
 using Peaks = std::int16_t __attribute__((vector_size(32)));
 
-inline Peaks load16(const std::int16_t* p) {
+[[gnu::always_inline]] inline Peaks load16(const std::int16_t* p) {
   Peaks v;
   std::memcpy(&v, p, sizeof v);
   return v;
 }
 
-inline bool any_lane(Peaks v) {
+[[gnu::always_inline]] inline bool any_lane(Peaks v) {
   using Words = std::uint64_t __attribute__((vector_size(32)));
   Words words;
   std::memcpy(&words, &v, sizeof words);  // in registers: a reinterpretation, not a store
   return ((words[0] | words[1]) | (words[2] | words[3])) != 0;
 }
 
-inline Peaks min16(Peaks a, Peaks b) { return a < b ? a : b; }
+[[gnu::always_inline]] inline Peaks min16(Peaks a, Peaks b) { return a < b ? a : b; }
 
 // Lane permutations within each group of four: (1, 0, 3, 2), then (2, 3, 0, 1).
 constexpr Peaks kSwapPairs = {1, 0, 3, 2, 5, 4, 7, 6, 9, 8, 11, 10, 13, 12, 15, 14};
@@ -63,7 +68,7 @@ constexpr Peaks kSwapHalves = {2, 3, 0, 1, 6, 7, 4, 5, 10, 11, 8, 9, 14, 15, 12,
 
 // Bit l set where lane l is all ones: SSE2's byte mask on x86-64 (in both
 // clones' baseline), a loop elsewhere.
-inline std::uint32_t lane_bits(Peaks v) {
+[[gnu::always_inline]] inline std::uint32_t lane_bits(Peaks v) {
 #if defined(__SSE2__)
   __m128i lo, hi;
   std::memcpy(&lo, &v, sizeof lo);
@@ -80,9 +85,9 @@ inline std::uint32_t lane_bits(Peaks v) {
 // above and below, at the same columns): a lane is all ones where the pixel
 // exceeds its threshold, is strictly above its neighbours before it in scan
 // order and at least the ones after (a plateau gives one peak).
-inline Peaks local_maxima_16(const std::int16_t* row, const std::int16_t* up, const std::int16_t* dn,
+[[gnu::always_inline]] inline Peaks local_maxima_16(const std::int16_t* row, const std::int16_t* up, const std::int16_t* dn,
                              const std::int16_t* thr) {
-  const auto max = [](Peaks a, Peaks b) { return a > b ? a : b; };
+  const auto max = [](Peaks a, Peaks b) __attribute__((always_inline)) { return a > b ? a : b; };
   const Peaks p = load16(row);
   const Peaks before = max(max(load16(up - 1), load16(up)), max(load16(up + 1), load16(row - 1)));
   const Peaks after = max(max(load16(row + 1), load16(dn - 1)), max(load16(dn), load16(dn + 1)));
@@ -92,7 +97,7 @@ inline Peaks local_maxima_16(const std::int16_t* row, const std::int16_t* up, co
 // Whether any of pixels [x0, x1) exceeds its threshold. A full 64-pixel chunk
 // is compared in four 16-lane vectors whose masks are OR-ed (no per-pixel
 // store or branch); a partial chunk (the frame's right edge) one by one.
-inline bool any_above(const std::int16_t* row, const std::int16_t* thr, std::uint32_t x0, std::uint32_t x1) {
+[[gnu::always_inline]] inline bool any_above(const std::int16_t* row, const std::int16_t* thr, std::uint32_t x0, std::uint32_t x1) {
   using Lanes = Peaks;
   if (x1 - x0 != kChunk) {
     bool any = false;
@@ -413,9 +418,10 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
   using Vec = float __attribute__((vector_size(32)));
   using Mask = std::int32_t __attribute__((vector_size(32)));
   constexpr int kLanes = 8;
-  const auto splat = [](float v) { return Vec{} + v; };
-  const auto select = [](Mask m, Vec a, Vec b) { return m ? a : b; };
-  const auto clamp1 = [&](Vec v) {  // std::clamp(v, -1, 1) lane by lane
+  // always_inline: a lambda is not cloned with detect_pixels (see Peaks).
+  const auto splat = [](float v) __attribute__((always_inline)) { return Vec{} + v; };
+  const auto select = [](Mask m, Vec a, Vec b) __attribute__((always_inline)) { return m ? a : b; };
+  const auto clamp1 = [&](Vec v) __attribute__((always_inline)) {  // std::clamp(v, -1, 1) lane by lane
     return select(v < -1.0f, splat(-1.0f), select(1.0f < v, splat(1.0f), v));
   };
   const float inv_gain_pixel = noise_a;  // shot-noise variance per DN of signal
@@ -467,7 +473,7 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
       std::memcpy(&p, window[tap], sizeof p);
       q[tap] = __builtin_convertvector(p, Vec) - bg;
     }
-    const auto at = [&](int j, int i) -> const Vec& { return q[j * 5 + i]; };
+    const auto at = [&](int j, int i) __attribute__((always_inline)) -> const Vec& { return q[j * 5 + i]; };
 
     // Three-point profiles of the central 3 x 3.
     const Vec sx0 = at(1, 1) + at(2, 1) + at(3, 1), sx1 = at(1, 2) + at(2, 2) + at(3, 2),

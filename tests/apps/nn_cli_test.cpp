@@ -163,7 +163,8 @@ TEST(BenchNnCli, JsonHasARowPerPath) {
 TEST(BenchNnCli, WeightBitsSelectTheRows) {
   const CommandRun r = run_exe("bench nn --only drnet_half_6x64 --repeats 1 --weight-bits 8 --json", false);
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const auto& row : nlohmann::json::parse(r.output)["rows"]) EXPECT_EQ(row["network"], "drnet_half_6x64");
+  const nlohmann::json j = nlohmann::json::parse(r.output);  // named: a range over a temporary's member dangles
+  for (const auto& row : j["rows"]) EXPECT_EQ(row["network"], "drnet_half_6x64");
   EXPECT_EQ(run_exe("bench nn --weight-bits 6").exit_code, 2);
 }
 
