@@ -85,6 +85,7 @@ void BM_DecodeFrames(benchmark::State& state) {
   us.reserve(1 << 16);
   cpu_us.reserve(1 << 16);
   std::vector<std::vector<double>> per_frame_us(f.frames.size());
+  for (std::vector<double>& t : per_frame_us) t.reserve((1 << 16) / f.frames.size() + 1);  // no allocation while timing, as above
   std::size_t next = 0;
   double points = 0.0;
   for (auto _ : state) {

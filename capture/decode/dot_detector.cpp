@@ -53,13 +53,6 @@ using Peaks = std::int16_t __attribute__((vector_size(32)));
   return v;
 }
 
-[[gnu::always_inline]] inline bool any_lane(Peaks v) {
-  using Words = std::uint64_t __attribute__((vector_size(32)));
-  Words words;
-  std::memcpy(&words, &v, sizeof words);  // in registers: a reinterpretation, not a store
-  return ((words[0] | words[1]) | (words[2] | words[3])) != 0;
-}
-
 [[gnu::always_inline]] inline Peaks min16(Peaks a, Peaks b) { return a < b ? a : b; }
 
 // Lane permutations within each group of four: (1, 0, 3, 2), then (2, 3, 0, 1).
@@ -81,32 +74,34 @@ constexpr Peaks kSwapHalves = {2, 3, 0, 1, 6, 7, 4, 5, 10, 11, 8, 9, 14, 15, 12,
 #endif
 }
 
-// The 3 x 3 local-maximum test of 16 pixels of a row (up and dn: the rows
-// above and below, at the same columns): a lane is all ones where the pixel
-// exceeds its threshold, is strictly above its neighbours before it in scan
-// order and at least the ones after (a plateau gives one peak).
-[[gnu::always_inline]] inline Peaks local_maxima_16(const std::int16_t* row, const std::int16_t* up, const std::int16_t* dn,
-                             const std::int16_t* thr) {
-  const auto max = [](Peaks a, Peaks b) __attribute__((always_inline)) { return a > b ? a : b; };
-  const Peaks p = load16(row);
-  const Peaks before = max(max(load16(up - 1), load16(up)), max(load16(up + 1), load16(row - 1)));
-  const Peaks after = max(max(load16(row + 1), load16(dn - 1)), max(load16(dn), load16(dn + 1)));
-  return (p > load16(thr)) & (p > before) & (p >= after);
+// The 3 x 3 local-maximum test at a pixel of a row (up and dn: the rows
+// above and below, at the same column): true where the pixel exceeds its
+// threshold, is strictly above its neighbours before it in scan order and at
+// least the ones after (a plateau gives one peak). T is std::int16_t (one
+// pixel; `load` dereferences) or Peaks (16 pixels; load16): the one
+// definition for both paths.
+template <typename T, typename Load>
+[[gnu::always_inline]] inline auto local_maxima(const std::int16_t* row, const std::int16_t* up,
+                                                const std::int16_t* dn, const std::int16_t* thr, Load load) {
+  const auto max = [](T a, T b) __attribute__((always_inline)) { return a > b ? a : b; };
+  const T p = load(row);
+  const T before = max(max(load(up - 1), load(up)), max(load(up + 1), load(row - 1)));
+  const T after = max(max(load(row + 1), load(dn - 1)), max(load(dn), load(dn + 1)));
+  return (p > load(thr)) & (p > before) & (p >= after);
 }
 
 // Whether any of pixels [x0, x1) exceeds its threshold. A full 64-pixel chunk
 // is compared in four 16-lane vectors whose masks are OR-ed (no per-pixel
 // store or branch); a partial chunk (the frame's right edge) one by one.
 [[gnu::always_inline]] inline bool any_above(const std::int16_t* row, const std::int16_t* thr, std::uint32_t x0, std::uint32_t x1) {
-  using Lanes = Peaks;
   if (x1 - x0 != kChunk) {
     bool any = false;
     for (std::uint32_t x = x0; x < x1; ++x) any |= row[x] > thr[x];
     return any;
   }
-  Lanes hits{};
+  Peaks hits{};
   for (std::uint32_t part = 0; part < kChunk; part += 16) hits |= load16(row + x0 + part) > load16(thr + x0 + part);
-  return any_lane(hits);
+  return lane_bits(hits) != 0;
 }
 
 // Integral of a unit Gaussian of width sigma centred at t over pixel [d - 0.5, d + 0.5].
@@ -176,8 +171,6 @@ DotDetector::DotDetector(const SensorConfig& config, const DotDetectorOptions& o
   clip_px_.assign(max_w, 0);
   col_sum_.assign(max_w, 0);
   col_count_.assign(max_w, 0);
-  mask_.assign((max_w + kChunk - 1) / kChunk * kChunk, 0);
-  block_mean_min_.assign((max_w + kBlock - 1) / kBlock, 0.0f);
   candidates_.assign(std::max<std::size_t>(options_.max_candidates, 1), 0);
 }
 
@@ -221,19 +214,16 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
   const std::uint32_t nbx = (w + kBlock - 1) / kBlock, nby = (h + kBlock - 1) / kBlock;
 
   // Pass 2: fine background (every other row) and the 3 x 3 local maxima
-  // above the threshold, row by row with per-column thresholds (vectorised),
-  // then a scan of the maxima mask eight bytes at a time.
+  // above the threshold, row by row with per-column thresholds (vectorised).
   std::int16_t* const thr_px = thr_px_.data();
   std::int16_t* const clip_px = clip_px_.data();
   std::uint16_t* const col_sum = col_sum_.data();
   std::uint16_t* const col_count = col_count_.data();
-  std::uint8_t* const mask = mask_.data();
   std::uint32_t* const candidates = candidates_.data();
   const std::size_t max_candidates = candidates_.size();
   std::size_t n_candidates = 0;
   constexpr std::uint32_t kMargin = 2;  // the 5 x 5 centroid window
   const std::uint32_t n_chunks = (w + kChunk - 1) / kChunk;
-  std::fill(mask, mask + static_cast<std::size_t>(n_chunks) * kChunk, std::uint8_t{0});
   const auto* const px16 = reinterpret_cast<const std::int16_t*>(pixels);
   std::int16_t* const row_min = row_min_.data();
   for (std::uint32_t by = 0; by < nby; ++by) {
@@ -282,11 +272,6 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
     // mean of the block's cell minima, then the noise model over the whole
     // block row in one loop without calls (sqrt without errno: vectorised).
     const std::uint32_t cy0 = by * kCellsPerBlock, cy1 = std::min(cy0 + kCellsPerBlock, ncy);
-    float* const mean_min = block_mean_min_.data();
-    for (std::uint32_t bx = 0; bx < nbx; ++bx) {
-      const std::uint32_t cx0 = bx * kCellsPerBlock, cx1 = std::min(cx0 + kCellsPerBlock, ncx);
-      mean_min[bx] = static_cast<float>(block_sum[bx]) / static_cast<float>((cy1 - cy0) * (cx1 - cx0));
-    }
     {
       const std::size_t b0 = static_cast<std::size_t>(by) * nbx;
       float* __restrict coarse_out = coarse_bg_.data() + b0;
@@ -294,7 +279,8 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
       std::int16_t* __restrict thr_out = threshold_.data() + b0;
       std::int16_t* __restrict clip_out = clip_.data() + b0;
       for (std::uint32_t bx = 0; bx < nbx; ++bx) {
-        const float m = mean_min[bx];
+        const std::uint32_t cx0 = bx * kCellsPerBlock, cx1 = std::min(cx0 + kCellsPerBlock, ncx);
+        const float m = static_cast<float>(block_sum[bx]) / static_cast<float>((cy1 - cy0) * (cx1 - cx0));
         const float s0 = sigma_at(m);
         const float coarse = m + kMinOf16Bias * sigma_at(m + kMinOf16Bias * s0);
         const float s = sigma_at(coarse);
@@ -351,13 +337,16 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
             ++counters_.overflow;
           }
         };
+        // A lambda, not load16 itself: a call through a function pointer is
+        // not inlined at -O0, and load16 returns a vector (see Peaks).
+        const auto vector16 = [](const std::int16_t* p) __attribute__((always_inline)) { return load16(p); };
         if ((chunk + 1) * kChunk <= w) {
           // A full chunk: the test on 16 pixels at a time in registers; the
           // rare group with a peak is read lane by lane. The first and last
           // groups read one pixel beyond the row (the frame's previous or next
           // row: y is inside the margin), and the margin's lanes are dropped.
           for (std::uint32_t x = chunk * kChunk; x < (chunk + 1) * kChunk; x += 16) {
-            std::uint32_t bits = lane_bits(local_maxima_16(row + x, up + x, dn + x, thr + x));
+            std::uint32_t bits = lane_bits(local_maxima<Peaks>(row + x, up + x, dn + x, thr + x, vector16));
             while (bits != 0) {
               const std::uint32_t px = x + static_cast<std::uint32_t>(std::countr_zero(bits));
               bits &= bits - 1;
@@ -366,23 +355,12 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
           }
           continue;
         }
+        // The frame's partial last chunk, one pixel at a time (a 16-pixel
+        // group could read past the frame's end on its last rows).
         const std::uint32_t x0 = std::max(chunk * kChunk, kMargin), x1 = std::min((chunk + 1) * kChunk, w - kMargin);
-        std::uint8_t* __restrict peaks = mask;
+        const auto pixel = [](const std::int16_t* p) { return *p; };
         for (std::uint32_t x = x0; x < x1; ++x) {
-          const std::int16_t p = row[x];
-          // Strictly above the neighbours before it in scan order, at least the ones after (plateaus give one peak).
-          const std::int16_t before = std::max(std::max(up[x - 1], up[x]), std::max(up[x + 1], row[x - 1]));
-          const std::int16_t after = std::max(std::max(row[x + 1], dn[x - 1]), std::max(dn[x], dn[x + 1]));
-          peaks[x] = static_cast<std::uint8_t>((p > thr[x]) & (p > before) & (p >= after));
-        }
-        for (std::uint32_t word = chunk * (kChunk / 8); word < (chunk + 1) * (kChunk / 8); ++word) {
-          std::uint64_t bits;
-          std::memcpy(&bits, mask + static_cast<std::size_t>(word) * 8, sizeof bits);
-          while (bits != 0) {
-            const auto byte = static_cast<std::uint32_t>(std::countr_zero(bits)) / 8;
-            bits &= ~(std::uint64_t{0xff} << (byte * 8));
-            push(word * 8 + byte);
-          }
+          if (local_maxima<std::int16_t>(row + x, up + x, dn + x, thr + x, pixel)) push(x);
         }
       }
     }

@@ -17,7 +17,7 @@
 //     every row one compare per pixel against the threshold, and only in the
 //     64-pixel chunks where one exceeds it the 3 x 3 local-maximum test, 16
 //     pixels at a time in registers, read as a bit mask (SSE2's byte mask on
-//     x86-64; a byte array for a frame's partial last chunk).
+//     x86-64; one pixel at a time in a frame's partial last chunk).
 //  3. Per candidate (a 5 x 5 window minus the background): a width gate on
 //     the 3-pixel profiles (centre / neighbours, widened by the noise), a
 //     separability gate (the 3 x 3 against the outer product of its profiles:
@@ -111,8 +111,6 @@ class DotDetector {
   std::vector<std::int16_t> clip_px_;
   std::vector<std::uint16_t> col_sum_;    // one block row's background accumulators, per column
   std::vector<std::uint16_t> col_count_;
-  std::vector<std::uint8_t> mask_;        // one row's local maxima in a partial last chunk
-  std::vector<float> block_mean_min_;     // one block row's mean cell minimum, per block
   std::vector<std::uint32_t> candidates_;  // y << 16 | x
 };
 
