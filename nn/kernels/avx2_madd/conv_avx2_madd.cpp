@@ -85,9 +85,9 @@ struct MaddDot {
 
 struct UbswDot {
   // Blocks of 4 ymm (32 channels): one broadcast serves four ymm of
-  // channels, 2 broadcasts per 256 MACs instead of 4 with 2-ymm blocks. On
-  // Zen 3 that gave ResNet-18 1 x 256 about 3% and the shipped DRNet nothing
-  // measurable (noisy machine; bench/README.md, "7-bit weights").
+  // channels, 2 broadcasts per 256 MACs instead of 4 with 2-ymm blocks
+  // (measured once on Zen 3 against the 2-ymm variant, which is no longer in
+  // the tree: about 3% on ResNet-18 1 x 256, nothing measurable on DRNet).
   static constexpr int kBlockVecs = 4;
   static constexpr int kGroupVecBytes = kVecBytes;  // 8 channels x 4 bytes (VNNI layout)
   static constexpr int kGatherPixels = 60;
