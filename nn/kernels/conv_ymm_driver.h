@@ -79,15 +79,14 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
   for (int m = 0; m < M; ++m) {
     const int oc = oc0 + m * kLanes;
     bias[m] = load(c.bias.data() + oc);
-    lanes[m].multiplier = load(rq + oc);
-    lanes[m].right = load(rq + c.oc_padded + oc);
-    lanes[m].left = load(rq + 2 * c.oc_padded + oc);
+    lanes[m] = avx2::make_lanes(load(rq + oc), load(rq + c.oc_padded + oc), load(rq + 2 * c.oc_padded + oc));
   }
-  const avx2::RequantOutput qout{_mm256_set1_epi32(c.requant.output_zero_point),
-                                 _mm256_set1_epi32(c.requant.output_min),
-                                 _mm256_set1_epi32(c.requant.output_max)};
-  int store_bytes[M];
-  for (int m = 0; m < M; ++m) store_bytes[m] = std::clamp(s.out_c - (oc0 + m * kLanes), 0, kLanes);
+  const avx2::RequantOutput qout =
+      avx2::make_output(c.requant.output_zero_point, c.requant.output_min, c.requant.output_max);
+  // Only the last block of a layer whose out_c is not a multiple of 8 * M
+  // stores fewer bytes than its vectors hold.
+  constexpr int kFullBytes = M * kLanes;
+  const int out_bytes = std::min(s.out_c - oc0, kFullBytes);
 
   for (int p0 = p_begin; p0 < p_end; p0 += N) {
     const int count = std::min(N, p_end - p0);
@@ -133,10 +132,9 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
     for (int n = 0; n < N; ++n) {
       if (n >= count) break;
       std::uint8_t* o = out + std::size_t(p0 + n) * s.out_c + oc0;
-      for (int m = 0; m < M; ++m) {
-        const std::uint64_t bytes = avx2::to_bytes(avx2::requantize<kLeftShifts>(acc[n][m], lanes[m], qout));
-        std::memcpy(o + m * kLanes, &bytes, std::size_t(store_bytes[m]));
-      }
+      const __m256i bytes = avx2::requantize_bytes<M, kLeftShifts>(acc[n], lanes, qout);
+      if (out_bytes == kFullBytes) std::memcpy(o, &bytes, kFullBytes);
+      else std::memcpy(o, &bytes, std::size_t(out_bytes));
     }
   }
 }

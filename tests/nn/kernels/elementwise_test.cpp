@@ -72,6 +72,12 @@ TEST(AddU8, EveryIsaEqualsScalar) {
                              0.01 + 0.1 * (rng() % 100) / 100.0, int(rng() % 256),
                              0.02 + 0.2 * (rng() % 100) / 100.0, int(rng() % 256), trial % 3 == 0)
                  .value();
+    // Every left-shift variant of the SIMD paths: an output multiplier >= 1
+    // (a tiny output scale) and, as no make_add_params result has them,
+    // input multipliers >= 1 set by hand.
+    if (trial % 4 == 1) p.out_multiplier = quantize_multiplier(1.0 + 40.0 * (rng() % 100) / 100.0).value();
+    if (trial % 4 == 2) p.a_multiplier = quantize_multiplier(1.0 + 3.0 * (rng() % 100) / 100.0).value();
+    if (trial % 4 == 3) p.b_multiplier = quantize_multiplier(2.0).value();
     const std::size_t n = rng() % 1000;
     const auto a = random_bytes(n, rng()), b = random_bytes(n, rng());
     std::vector<std::uint8_t> expected(n);
