@@ -112,16 +112,44 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
         for (int g = 0; g < groups_per_tap; ++g) Dot::template group<N, M>(a, x, w_block + g * kGroupBytes, 4 * g);
         return;
       }
+      // A tap that lies in the padding for a pixel adds zp_in * w there,
+      // which is that tap's correction (pack_bias_requant): added instead of
+      // running its groups. On a 2 x 2 map 5 of a 3 x 3 kernel's 9 taps are
+      // padding for every pixel; on 8 x 8, 16% of all.
       const std::int8_t* w = w_block;
+      const std::int32_t* correction = c.tap_corrections.data() + oc0;
       for (int kh = 0; kh < s.kernel_h; ++kh) {
-        for (int kw = 0; kw < s.kernel_w; ++kw, w += tap_stride) {
+        for (int kw = 0; kw < s.kernel_w; ++kw, w += tap_stride, correction += c.oc_padded) {
           const std::uint8_t* x[N];
+          bool inside[N];
+          int inside_count = 0;
+#pragma GCC unroll 12
           for (int n = 0; n < N; ++n) {
             const int ih = ih0[n] + kh * s.dilation_h, iw = iw0[n] + kw * s.dilation_w;
-            const bool inside = unsigned(ih) < unsigned(s.in_h) && unsigned(iw) < unsigned(s.in_w);
-            x[n] = inside ? in + (std::size_t(ih) * s.in_w + iw) * s.in_c : zp_row;
+            inside[n] = unsigned(ih) < unsigned(s.in_h) && unsigned(iw) < unsigned(s.in_w);
+            x[n] = inside[n] ? in + (std::size_t(ih) * s.in_w + iw) * s.in_c : zp_row;
+            inside_count += inside[n];
           }
-          for (int g = 0; g < groups_per_tap; ++g) Dot::template group<N, M>(a, x, w + g * kGroupBytes, 4 * g);
+          if (inside_count == N) {
+            for (int g = 0; g < groups_per_tap; ++g) Dot::template group<N, M>(a, x, w + g * kGroupBytes, 4 * g);
+            continue;
+          }
+#pragma GCC unroll 12
+          for (int n = 0; n < N; ++n) {
+            if (inside[n]) {
+              // One pixel alone (the others of the tile are in the padding).
+              const std::uint8_t* const x1[1] = {x[n]};
+              __m256i one[1][M];
+#pragma GCC unroll 4
+              for (int m = 0; m < M; ++m) one[0][m] = a[n][m];
+              for (int g = 0; g < groups_per_tap; ++g) Dot::template group<1, M>(one, x1, w + g * kGroupBytes, 4 * g);
+#pragma GCC unroll 4
+              for (int m = 0; m < M; ++m) a[n][m] = one[0][m];
+            } else {
+#pragma GCC unroll 4
+              for (int m = 0; m < M; ++m) a[n][m] = _mm256_add_epi32(a[n][m], load(correction + m * kLanes));
+            }
+          }
         }
       }
     });

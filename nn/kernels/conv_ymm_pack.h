@@ -69,8 +69,9 @@ inline void pack_s8_groups(PackedConv& c, std::span<const std::int8_t> weights_o
 
 // bias - zp_in * sum(w) per channel (the kernels then add q * w over every
 // tap, padded ones reading zp_in, which is exact: pack_conv bounds every
-// partial sum within int32), and the requantisation lanes
-// [multiplier | right shift | left shift] x oc_padded.
+// partial sum within int32), the requantisation lanes
+// [multiplier | right shift | left shift] x oc_padded, and each tap's
+// padding correction.
 inline void pack_bias_requant(PackedConv& c, std::span<const std::int8_t> weights_ohwi,
                               std::span<const std::int32_t> bias) {
   const ConvShape& s = c.shape();
@@ -85,6 +86,22 @@ inline void pack_bias_requant(PackedConv& c, std::span<const std::int8_t> weight
     c.requant_lanes[std::size_t(c.oc_padded + oc)] = q.shift < 0 ? -q.shift : 0;
     c.requant_lanes[std::size_t(2 * c.oc_padded + oc)] = q.shift > 0 ? q.shift : 0;
     c.left_shifts = c.left_shifts || q.shift > 0;
+  }
+  // What a padded tap adds (zp_in * w over its in_c weights), for the
+  // direct kernels to add instead of running the tap (im2col gathers zp_in).
+  if (!c.im2col) {
+    const int taps = s.kernel_h * s.kernel_w;
+    c.tap_corrections = AlignedBuffer<std::int32_t>(std::size_t(taps) * c.oc_padded);
+    for (int t = 0; t < taps; ++t) {
+      for (int oc = 0; oc < c.oc_padded; ++oc) {
+        std::int32_t sum = 0;
+        if (oc < s.out_c) {
+          const std::int8_t* w = weights_ohwi.data() + std::size_t(oc) * k + std::size_t(t) * s.in_c;
+          for (int ic = 0; ic < s.in_c; ++ic) sum += w[ic];
+        }
+        c.tap_corrections[std::size_t(t) * c.oc_padded + oc] = c.input_zero_point * sum;
+      }
+    }
   }
 }
 
