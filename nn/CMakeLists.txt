@@ -20,7 +20,7 @@ target_include_directories(sparseface_nn PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sparseface_nn
   PUBLIC sparseface_common sparseface_nn_kernels
   PRIVATE sparseface_warnings ZLIB::ZLIB)
-# The fp32 GEMM wants fused multiply-adds where the target has them (ISO C++
-# mode turns contraction off); the fp32 path is a reference to 1e-4, not bits.
+# The fp32 GEMM wants fused multiply-adds where the target has them, whatever
+# the compiler's default; the fp32 path is a reference to 1e-4, not bits.
 set_source_files_properties(fp32/gemm_f32.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=fast")
 # --- end graph runtime ---

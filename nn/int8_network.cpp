@@ -13,17 +13,8 @@ namespace {
 
 Error invalid(const std::string& what) { return Error{ErrorCode::kInvalidArgument, "int8 network: " + what}; }
 
-// q = clamp(x / scale + zp, 0, 255) rounded half up: after the clamp the
-// value is not negative, so adding 0.5 and truncating rounds it, in a loop
-// the compiler vectorises (nearbyint would be a libm call per value on
-// baseline x86-64).
-std::uint8_t quantize_value(float x, float inverse_scale, float zero_point) {
-  const float v = std::clamp(x * inverse_scale + zero_point, 0.0f, 255.0f);
-  return static_cast<std::uint8_t>(static_cast<std::int32_t>(v + 0.5f));
-}
-
 std::uint8_t quantize_value(float x, const TensorQuant& q) {
-  return quantize_value(x, 1.0f / q.scale, static_cast<float>(q.zero_point));
+  return quantize_u8_value(x, 1.0f / q.scale, static_cast<float>(q.zero_point));
 }
 
 float dequantize_value(std::uint8_t v, const TensorQuant& q) {
@@ -203,7 +194,7 @@ std::span<const std::uint8_t> Int8Network::tensor(std::size_t t) const {
 void Int8Network::set_tensor(std::size_t t, std::span<const float> hwc) {
   std::uint8_t* dst = arena_.data() + offsets_[t];
   const float inverse_scale = 1.0f / quant_[t].scale, zero_point = static_cast<float>(quant_[t].zero_point);
-  for (std::size_t i = 0; i < hwc.size(); ++i) dst[i] = quantize_value(hwc[i], inverse_scale, zero_point);
+  quantize_u8(isa_, inverse_scale, zero_point, hwc.data(), dst, hwc.size());
 }
 
 void Int8Network::dequantize_tensor(std::size_t t, std::span<float> hwc) const {
@@ -274,7 +265,7 @@ Result<std::span<const float>> Int8Network::run(std::span<const float> input) {
   const std::size_t pixels = std::size_t{s.h} * s.w;
   const float inverse_scale = 1.0f / quant_[0].scale, zero_point = static_cast<float>(quant_[0].zero_point);
   std::uint8_t* planar = input_planar_.data();
-  for (std::size_t i = 0; i < input.size(); ++i) planar[i] = quantize_value(input[i], inverse_scale, zero_point);
+  quantize_u8(isa_, inverse_scale, zero_point, input.data(), planar, input.size());
   std::uint8_t* in = arena_.data() + offsets_[0];
   if (s.c == 1) {
     std::memcpy(in, planar, pixels);

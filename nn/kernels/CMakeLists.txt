@@ -34,11 +34,13 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
     sparseface_nn_isa(AVX512_VNNI "-mavx512f;-mavx512bw;-mavx512vl;-mavx512vnni;-Wno-maybe-uninitialized"
                       ${SPARSEFACE_NN_AVX512_FILES})
   endif()
-  # avx2/: what both ymm paths share (the residual add, requantisation), built
-  # with plain AVX2 so that CPUs without AVX-VNNI may run it.
+  # avx2/: what both ymm paths share (the residual add, requantisation, the
+  # float input's quantisation), built with plain AVX2 so that CPUs without
+  # AVX-VNNI may run it. GCC 12 fuses a*b + c into an FMA even in ISO C++
+  # mode; the quantisation must round as its scalar definition does.
   file(GLOB SPARSEFACE_NN_AVX2_SHARED_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/avx2/*.cpp)
   if(SPARSEFACE_NN_AVX2_SHARED_FILES)
-    sparseface_nn_isa(AVX2 "-mavx2;-mfma" ${SPARSEFACE_NN_AVX2_SHARED_FILES})
+    sparseface_nn_isa(AVX2 "-mavx2;-mfma;-ffp-contract=off" ${SPARSEFACE_NN_AVX2_SHARED_FILES})
   endif()
   # avx2_madd/: the dot products as vpmaddwd (Zen 2/3, Intel before Ice Lake).
   # Never -mavxvnni here: this path is for the CPUs that lack it.

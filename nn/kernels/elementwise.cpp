@@ -109,6 +109,19 @@ void add_u8(Isa isa, const AddParams& params, const std::uint8_t* a, const std::
   }
 }
 
+void quantize_u8(Isa isa, float inverse_scale, float zero_point, const float* in, std::uint8_t* out,
+                 std::size_t count) {
+  switch (isa) {
+#if defined(SPARSEFACE_NN_HAVE_AVX2)
+    // Float arithmetic only: the AVX2 kernel serves every x86 SIMD path.
+    case Isa::avx512_vnni:
+    case Isa::avx2_madd:
+    case Isa::avx2_vnni: quantize_u8_avx2(inverse_scale, zero_point, in, out, count); return;
+#endif
+    default: quantize_u8_scalar(inverse_scale, zero_point, in, out, count); return;
+  }
+}
+
 // Pooling is memory-bound byte max/sum; the compiler vectorises the plain
 // loops for every target, so one implementation serves all paths.
 void maxpool_u8(Isa, const PoolShape& shape, const std::uint8_t* in, std::uint8_t* out) {

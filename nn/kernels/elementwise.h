@@ -35,6 +35,22 @@ Result<AddParams> make_add_params(double a_scale, std::int32_t a_zero_point, dou
 void add_u8(Isa isa, const AddParams& params, const std::uint8_t* a, const std::uint8_t* b,
             std::uint8_t* out, std::size_t count);
 
+// Float to uint8 with a tensor's scale: q = round(clamp(x * inverse_scale +
+// zero_point, 0, 255)), half up, in float exactly in that order (a multiply,
+// then an add: never fused, so every path gives the same bytes). NaN gives 0.
+inline std::uint8_t quantize_u8_value(float x, float inverse_scale, float zero_point) {
+  float v = x * inverse_scale;
+  v = v + zero_point;
+  v = v > 0.0f ? v : 0.0f;  // NaN fails the test: 0
+  v = v < 255.0f ? v : 255.0f;
+  // Not negative after the clamp, so truncating v + 0.5 rounds half up.
+  return static_cast<std::uint8_t>(static_cast<std::int32_t>(v + 0.5f));
+}
+
+// out[i] = quantize_u8_value(in[i], inverse_scale, zero_point) for i < count.
+void quantize_u8(Isa isa, float inverse_scale, float zero_point, const float* in, std::uint8_t* out,
+                 std::size_t count);
+
 // Max pooling; padded taps are ignored (as -infinity), the output keeps the
 // input's scale and zero point.
 struct PoolShape {

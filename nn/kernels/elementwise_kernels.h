@@ -19,6 +19,11 @@ void add_u8_avx2(const AddParams& p, const std::uint8_t* a, const std::uint8_t* 
 void add_u8_neon_dot(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b, std::uint8_t* out,
                      std::size_t count);
 
+void quantize_u8_scalar(float inverse_scale, float zero_point, const float* in, std::uint8_t* out,
+                        std::size_t count);
+void quantize_u8_avx2(float inverse_scale, float zero_point, const float* in, std::uint8_t* out,
+                      std::size_t count);
+
 void maxpool_u8_scalar(const PoolShape& shape, const std::uint8_t* in, std::uint8_t* out);
 void global_avgpool_u8_scalar(const AvgPoolParams& p, const std::uint8_t* in, std::uint8_t* out);
 

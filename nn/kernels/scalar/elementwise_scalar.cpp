@@ -18,6 +18,11 @@ void add_u8_scalar(const AddParams& p, const std::uint8_t* a, const std::uint8_t
   }
 }
 
+void quantize_u8_scalar(float inverse_scale, float zero_point, const float* in, std::uint8_t* out,
+                        std::size_t count) {
+  for (std::size_t i = 0; i < count; ++i) out[i] = quantize_u8_value(in[i], inverse_scale, zero_point);
+}
+
 void maxpool_u8_scalar(const PoolShape& s, const std::uint8_t* in, std::uint8_t* out) {
   const int out_h = s.out_h(), out_w = s.out_w(), c = s.channels;
   for (int oh = 0; oh < out_h; ++oh) {
