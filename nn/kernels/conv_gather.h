@@ -15,6 +15,20 @@
 namespace sparseface {
 namespace {
 
+// memcpy of n bytes as 16-byte moves, the last one overlapping the one
+// before it when n is not a multiple of 16: a stem's kernel row is 21 to 42
+// bytes, and memcpy with a variable size was a libc call per row (perf:
+// about a third of DRNet's 7 x 7 stem went to the gather).
+inline void copy_run(std::uint8_t* dst, const std::uint8_t* src, std::size_t n) {
+  if (n < 16) {
+    std::memcpy(dst, src, n);
+    return;
+  }
+  std::size_t i = 0;
+  for (; i + 16 <= n; i += 16) std::memcpy(dst + i, src + i, 16);
+  if (i < n) std::memcpy(dst + n - 16, src + n - 16, 16);
+}
+
 // Gathers one output pixel's patch (k order kh, kw, ic) into row, padded
 // taps and the k tail as zp_in. A kernel row lying wholly inside the input
 // is one copy (dilation 1), which is the common case.
@@ -30,7 +44,7 @@ void gather_patch(const ConvShape& s, const std::uint8_t* in, int oh, int ow, st
     if (ih < 0 || ih >= s.in_h) {
       std::memset(r, zp, run);
     } else if (row_inside) {
-      std::memcpy(r, in + (std::size_t(ih) * s.in_w + iw0) * c, run);
+      copy_run(r, in + (std::size_t(ih) * s.in_w + iw0) * c, run);
     } else {
       for (int kw = 0; kw < s.kernel_w; ++kw) {
         const int iw = iw0 + kw * s.dilation_w;
