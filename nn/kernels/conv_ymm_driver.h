@@ -71,6 +71,8 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
   const int out_w = s.out_w();
   const int groups_per_tap = c.im2col ? c.k_padded / 4 : s.in_c / 4;
   const std::size_t tap_stride = std::size_t(groups_per_tap) * M * Dot::kGroupVecBytes;
+  // The last tap's offset from a pixel's top-left input position.
+  const int kh_reach = (s.kernel_h - 1) * s.dilation_h, kw_reach = (s.kernel_w - 1) * s.dilation_w;
 
   auto load = [](const std::int32_t* p) { return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)); };
   __m256i bias[M];
@@ -110,6 +112,29 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
           x[n] = cols + std::size_t(p0 + std::min(n, count - 1) - p_begin) * c.k_padded;
         }
         for (int g = 0; g < groups_per_tap; ++g) Dot::template group<N, M>(a, x, w_block + g * kGroupBytes, 4 * g);
+        return;
+      }
+      // Every tap of every pixel inside the input (most tiles of a large
+      // map): the taps' pointers are the pixels' top-left plus one offset
+      // per tap, with no bounds tests.
+      bool interior = true;
+      for (int n = 0; n < N; ++n) {
+        interior = interior && ih0[n] >= 0 && iw0[n] >= 0 && ih0[n] + kh_reach < s.in_h &&
+                   iw0[n] + kw_reach < s.in_w;
+      }
+      if (interior) {
+        const std::uint8_t* x0[N];
+        for (int n = 0; n < N; ++n) x0[n] = in + (std::size_t(ih0[n]) * s.in_w + iw0[n]) * s.in_c;
+        const std::int8_t* w = w_block;
+        for (int kh = 0; kh < s.kernel_h; ++kh) {
+          const std::size_t row = std::size_t(kh) * s.dilation_h * s.in_w * s.in_c;
+          for (int kw = 0; kw < s.kernel_w; ++kw, w += tap_stride) {
+            const std::size_t offset = row + std::size_t(kw) * s.dilation_w * s.in_c;
+            const std::uint8_t* x[N];
+            for (int n = 0; n < N; ++n) x[n] = x0[n] + offset;
+            for (int g = 0; g < groups_per_tap; ++g) Dot::template group<N, M>(a, x, w + g * kGroupBytes, 4 * g);
+          }
+        }
         return;
       }
       // A tap that lies in the padding for a pixel adds zp_in * w there,
