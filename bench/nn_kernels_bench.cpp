@@ -21,11 +21,13 @@
 #include <cstdio>
 #include <cstdlib>
 #include <map>
+#include <random>
 #include <string>
 #include <unordered_map>
 #include <vector>
 
 #include "nn/kernels/conv.h"
+#include "nn/kernels/elementwise.h"
 #include "nn/kernels/isa.h"
 #include "nn/kernels/peak.h"
 #include "tests/nn/kernels/conv_cases.h"
@@ -181,6 +183,39 @@ void bm_onednn(benchmark::State& state, ConvShape shape, int weight_limit) {
 }
 #endif
 
+// The residual add (TFLite quantized add, in place as the runtime runs it)
+// and the float input's quantisation over `count` elements: bytes per second
+// of output, and nanoseconds per element.
+void bm_add(benchmark::State& state, Isa isa, std::size_t count) {
+  std::mt19937 rng(7);
+  std::vector<std::uint8_t> a(count), b(count);
+  for (auto& v : a) v = std::uint8_t(rng());
+  for (auto& v : b) v = std::uint8_t(rng());
+  const AddParams p = make_add_params(0.031, 12, 0.047, 140, 0.06, 3, true).value();
+  for (auto _ : state) {
+    add_u8(isa, p, a.data(), b.data(), a.data(), count);
+    benchmark::ClobberMemory();
+  }
+  state.SetBytesProcessed(std::int64_t(state.iterations()) * std::int64_t(count));
+  state.counters["ns_per_element"] =
+      benchmark::Counter(double(count), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+
+void bm_quantize(benchmark::State& state, Isa isa, std::size_t count) {
+  std::mt19937 rng(8);
+  std::normal_distribution<float> value(0.0f, 1.0f);
+  std::vector<float> x(count);
+  for (float& v : x) v = value(rng);
+  std::vector<std::uint8_t> out(count);
+  for (auto _ : state) {
+    quantize_u8(isa, 40.0f, 128.0f, x.data(), out.data(), count);
+    benchmark::ClobberMemory();
+  }
+  state.SetBytesProcessed(std::int64_t(state.iterations()) * std::int64_t(count));
+  state.counters["ns_per_element"] =
+      benchmark::Counter(double(count), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+
 enum class PeakLoop { isa, avx512_ymm, avx2_ubsw };
 
 void bm_peak(benchmark::State& state, Isa isa, PeakLoop loop) {
@@ -259,6 +294,20 @@ int main(int argc, char** argv) {
           ->Unit(benchmark::kMicrosecond);
   }
 #endif
+  // ResNet-18's residual adds at 256 x 256 (64 x 64 x 64) and DRNet's first
+  // (16 x 16 x 32); its 6 x 64 x 64 and FRNet's 1 x 256 x 256 inputs.
+  for (Isa isa : available_isas()) {
+    for (std::size_t n : {std::size_t{64 * 64 * 64}, std::size_t{16 * 16 * 32}}) {
+      benchmark::RegisterBenchmark(("add/" + std::string(to_string(isa)) + "/" + std::to_string(n)).c_str(),
+                                   bm_add, isa, n)
+          ->Unit(benchmark::kMicrosecond);
+    }
+    for (std::size_t n : {std::size_t{6 * 64 * 64}, std::size_t{256 * 256}}) {
+      benchmark::RegisterBenchmark(("quantize/" + std::string(to_string(isa)) + "/" + std::to_string(n)).c_str(),
+                                   bm_quantize, isa, n)
+          ->Unit(benchmark::kMicrosecond);
+    }
+  }
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

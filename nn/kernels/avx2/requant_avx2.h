@@ -65,17 +65,24 @@ inline RequantOutput make_output(std::int32_t zero_point, std::int32_t min, std:
 }
 
 // SaturatingRoundingDoublingHighMul for multipliers in [0, 2^31): bits
-// 31..62 of a*b + 2^30 (see the AVX-512 version); logical shifts give them.
+// 31..62 of a*b + 2^30 (see the AVX-512 version). Doubling each 64-bit
+// product (an add) moves those bits to 32..63, the high dword, which a
+// shuffle (even lanes) or the blend (odd lanes) then picks: no shifts, which
+// Zen 3 runs on fewer pipes than adds and shuffles (the residual add, three
+// of these per 8 lanes, was bound by its shifts).
 inline __m256i srdhm(__m256i a, const RequantLanes& q) {
   const __m256i nudge = _mm256_set1_epi64x(std::int64_t{1} << 30);
-  const __m256i even = _mm256_add_epi64(_mm256_mul_epi32(a, q.multiplier), nudge);
-  const __m256i odd = _mm256_add_epi64(_mm256_mul_epi32(_mm256_srli_epi64(a, 32), q.multiplier_odd), nudge);
-  return _mm256_blend_epi32(_mm256_srli_epi64(even, 31), _mm256_slli_epi64(odd, 1), 0xAA);
+  __m256i even = _mm256_add_epi64(_mm256_mul_epi32(a, q.multiplier), nudge);
+  __m256i odd = _mm256_add_epi64(_mm256_mul_epi32(_mm256_shuffle_epi32(a, 0xF5), q.multiplier_odd), nudge);
+  even = _mm256_add_epi64(even, even);
+  odd = _mm256_add_epi64(odd, odd);
+  return _mm256_blend_epi32(_mm256_shuffle_epi32(even, 0xF5), odd, 0xAA);
 }
 
 inline __m256i rounding_divide_by_pot(__m256i x, const RequantLanes& q) {
   const __m256i remainder = _mm256_and_si256(x, q.round_mask);
-  const __m256i threshold = _mm256_add_epi32(q.half_mask, _mm256_srli_epi32(x, 31));
+  // half_mask + 1 where x < 0 (cmpgt gives -1 there).
+  const __m256i threshold = _mm256_sub_epi32(q.half_mask, _mm256_cmpgt_epi32(_mm256_setzero_si256(), x));
   const __m256i shifted = _mm256_srav_epi32(x, q.right);
   // cmpgt gives -1 where the remainder passes the threshold: subtract it.
   return _mm256_sub_epi32(shifted, _mm256_cmpgt_epi32(remainder, threshold));
