@@ -90,13 +90,25 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
   constexpr int kFullBytes = M * kLanes;
   const int out_bytes = std::min(s.out_c - oc0, kFullBytes);
 
+  // The tile's first output pixel as (row, column), stepped from tile to
+  // tile: two integer divisions per tile were 3% of a 64-channel 3x3 layer.
+  int tile_oh = p_begin / out_w, tile_ow = p_begin % out_w;
   for (int p0 = p_begin; p0 < p_end; p0 += N) {
     const int count = std::min(N, p_end - p0);
     int ih0[N], iw0[N];  // the tile's top-left input positions
+    int oh = tile_oh, ow = tile_ow;
     for (int n = 0; n < N; ++n) {
-      const int p = p0 + std::min(n, count - 1);  // the tail repeats the last pixel, unstored
-      ih0[n] = (p / out_w) * s.stride_h - s.pad_top;
-      iw0[n] = (p % out_w) * s.stride_w - s.pad_left;
+      ih0[n] = oh * s.stride_h - s.pad_top;
+      iw0[n] = ow * s.stride_w - s.pad_left;
+      if (n + 1 < count && ++ow == out_w) {  // the tail repeats the last pixel, unstored
+        ow = 0;
+        ++oh;
+      }
+    }
+    tile_ow += N;
+    while (tile_ow >= out_w) {
+      tile_ow -= out_w;
+      ++tile_oh;
     }
     __m256i acc[N][M];
 #pragma GCC unroll 12
