@@ -28,11 +28,12 @@ class DrnetMethod final : public RegistrationMethod {
 }  // namespace
 
 Result<std::unique_ptr<RegistrationMethod>> make_drnet_method(const MethodContext& context, int passes, bool refine,
-                                                              bool int8) {
+                                                              NetworkPrecision precision) {
   std::string name = passes == 1 ? "drnet" : "drnet2";
   if (refine) name += "+icp";
-  if (int8) name += "-int8";
-  auto network = open_pose_network(context.drnet_model, int8 ? NetworkPrecision::kInt8 : NetworkPrecision::kFp32);
+  if (precision == NetworkPrecision::kInt8) name += "-int8";
+  if (precision == NetworkPrecision::kInt8SevenBit) name += "-int8w7";
+  auto network = open_pose_network(context.drnet_model, precision);
   if (!network)
     return Error{network.error().code, name + ": " + context.drnet_model.string() + ": " + network.error().message +
                                            " (--drnet-model or SPARSEFACE_DRNET_MODEL)"};

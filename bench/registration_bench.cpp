@@ -47,11 +47,13 @@ FrameRegistration make(NetworkPrecision precision, int passes, bool refine) {
   return FrameRegistration::create(std::move(net).value(), o).value();
 }
 
-// One frame against a prepared reference: args precision (0 fp32, 1 int8),
-// passes, refine.
+// One frame against a prepared reference: args precision (0 fp32, 1 int8,
+// 2 int8 with 7-bit weights), passes, refine.
 void BM_RegisterFrame(benchmark::State& state) {
-  FrameRegistration reg = make(state.range(0) ? NetworkPrecision::kInt8 : NetworkPrecision::kFp32,
-                               static_cast<int>(state.range(1)), state.range(2) != 0);
+  constexpr NetworkPrecision kPrecisions[] = {NetworkPrecision::kFp32, NetworkPrecision::kInt8,
+                                              NetworkPrecision::kInt8SevenBit};
+  constexpr const char* kNames[] = {"fp32", "int8", "int8 7-bit weights"};
+  FrameRegistration reg = make(kPrecisions[state.range(0)], static_cast<int>(state.range(1)), state.range(2) != 0);
   const auto& p = pairs();
   std::size_t k = 0;
   for (auto _ : state) {
@@ -62,11 +64,12 @@ void BM_RegisterFrame(benchmark::State& state) {
     auto r = reg.register_frame(pair.source);
     benchmark::DoNotOptimize(r);
   }
-  state.SetLabel(std::string(state.range(0) ? "int8" : "fp32") + (state.range(1) == 2 ? ", 2 passes" : ", 1 pass") +
+  state.SetLabel(std::string(kNames[state.range(0)]) + (state.range(1) == 2 ? ", 2 passes" : ", 1 pass") +
                  (state.range(2) ? " + ICP + quality" : " + quality"));
 }
 BENCHMARK(BM_RegisterFrame)
     ->Args({1, 2, 1})
+    ->Args({2, 2, 1})
     ->Args({1, 2, 0})
     ->Args({1, 1, 0})
     ->Args({0, 2, 1})

@@ -7,6 +7,7 @@
 
 #include "nn/arena_plan.h"
 #include "nn/model_file.h"
+#include "nn/quantize.h"
 
 namespace sparseface::nn {
 namespace {
@@ -104,7 +105,12 @@ Result<Int8Network> Int8Network::create(const Model& model, Isa isa, NetworkOpti
   if (Status s = validate_model(model); !s) return invalid(s.error().message);
   if (!model.quant) return invalid("the model has no int8 section (run sparseface nn quantize)");
   if (!isa_available(isa)) return invalid(std::string("kernel path ") + to_string(isa) + " is not available here");
-  const QuantParams& qp = *model.quant;
+  QuantParams qp = *model.quant;
+  if (options.weight_bits != 0) {
+    Result<std::vector<std::vector<float>>> scales = weight_scales(model, options.weight_bits);
+    if (!scales) return invalid(scales.error().message);
+    qp.weight_scales = std::move(scales).value();
+  }
   Int8Network net;
   net.isa_ = isa;
   net.tensors_ = model.tensors;

@@ -24,6 +24,11 @@ struct NetworkOptions {
   // Give every tensor bytes of its own so that tensor() can read any of them
   // after a run (calibration and per-layer error reports); costs memory.
   bool keep_every_tensor = false;
+  // Int8Network only: 0 uses the file's int8 weight scales; 7 or 8
+  // re-derives them from the fp32 weights at that width (weight_scales() in
+  // quantize.h), the activation parameters unchanged. 7 lets the AVX2-only
+  // path run every layer on its vpmaddubsw kernel (nn/kernels/README.md).
+  int weight_bits = 0;
 };
 
 class Network {

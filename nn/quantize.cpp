@@ -82,9 +82,8 @@ Result<QuantParams> calibrate(const Model& model, std::span<const float> inputs,
     return Error{ErrorCode::kInvalidArgument, "calibration data is not a whole number of inputs of the model's shape"};
   if (options.method == RangeMethod::kPercentile && !(options.percentile > 50.0 && options.percentile <= 100.0))
     return Error{ErrorCode::kInvalidArgument, "percentile must lie in (50, 100]"};
-  if (options.weight_bits != 7 && options.weight_bits != 8)
-    return Error{ErrorCode::kInvalidArgument, "weight bits must be 7 or 8"};
-  const float levels = static_cast<float>(weight_levels(options.weight_bits));
+  Result<std::vector<std::vector<float>>> scales = weight_scales(model, options.weight_bits);
+  if (!scales) return scales.error();
   Result<Network> net = Network::create(model, NetworkOptions{.keep_every_tensor = true});
   if (!net) return net.error();
   const std::size_t tensors = model.tensors.size();
@@ -138,6 +137,17 @@ Result<QuantParams> calibrate(const Model& model, std::span<const float> inputs,
     const Layer& layer = model.layers[i];
     if (layer.kind == LayerKind::kMaxPool || layer.kind == LayerKind::kFlatten)
       q.tensors[layer.output] = q.tensors[layer.inputs[0]];
+  }
+  q.weight_scales = std::move(scales).value();
+  return q;
+}
+
+Result<std::vector<std::vector<float>>> weight_scales(const Model& model, int weight_bits) {
+  if (weight_bits != 7 && weight_bits != 8)
+    return Error{ErrorCode::kInvalidArgument, "weight bits must be 7 or 8"};
+  const float levels = static_cast<float>(weight_levels(weight_bits));
+  std::vector<std::vector<float>> all;
+  for (const Layer& layer : model.layers) {
     std::vector<float> scales;
     if (layer.kind == LayerKind::kConv2d || layer.kind == LayerKind::kFullyConnected) {
       const std::size_t out_c = model.tensors[layer.output].c;
@@ -149,9 +159,9 @@ Result<QuantParams> calibrate(const Model& model, std::span<const float> inputs,
         scales.push_back(peak > 0.0f ? peak / levels : 1.0f);
       }
     }
-    q.weight_scales.push_back(std::move(scales));
+    all.push_back(std::move(scales));
   }
-  return q;
+  return all;
 }
 
 Result<QuantizationReport> measure_quantization_error(const Model& quantized, std::span<const float> inputs, Isa isa) {

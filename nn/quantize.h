@@ -40,6 +40,13 @@ struct CalibrationOptions {
 // The largest int8 weight level for `weight_bits` (127 or 63).
 constexpr int weight_levels(int weight_bits) { return (1 << (weight_bits - 1)) - 1; }
 
+// Every layer's weight scales (QuantParams::weight_scales) for weight_bits 8
+// or 7: per output channel of a convolution or fully connected layer
+// max |w| / weight_levels(bits) (1 for an all-zero channel), empty for the
+// other layers. What calibrate() stores, and what Int8Network uses to
+// re-derive a model's weights at another width (NetworkOptions::weight_bits).
+Result<std::vector<std::vector<float>>> weight_scales(const Model& model, int weight_bits);
+
 // inputs: N planar C x H x W inputs back to back (N >= 1).
 Result<QuantParams> calibrate(const Model& model, std::span<const float> inputs, const CalibrationOptions& options);
 

@@ -31,6 +31,8 @@ Result<std::unique_ptr<PoseNetwork>> wrap(Result<Executor> executor) {
 Result<std::unique_ptr<PoseNetwork>> open_pose_network(const std::filesystem::path& model,
                                                        NetworkPrecision precision) {
   if (precision == NetworkPrecision::kInt8) return wrap(nn::Int8Network::open(model));
+  if (precision == NetworkPrecision::kInt8SevenBit)
+    return wrap(nn::Int8Network::open(model, nn::NetworkOptions{.weight_bits = 7}));
   return wrap(nn::Network::open(model));
 }
 

@@ -11,10 +11,14 @@
 
 namespace sparseface {
 
-enum class NetworkPrecision { kFp32, kInt8 };
+// kInt8SevenBit: the int8 section's activation parameters with the weights
+// re-derived from the fp32 ones in [-63, 63] (nn::NetworkOptions::
+// weight_bits), which CPUs without AVX-VNNI run about 1.4x faster.
+enum class NetworkPrecision { kFp32, kInt8, kInt8SevenBit };
 
-// kInt8 needs a model with an int8 section (`sparseface nn quantize`); its
-// instruction set comes from SPARSEFACE_NN_ISA or the CPU's best.
+// The int8 precisions need a model with an int8 section (`sparseface nn
+// quantize`); their instruction set comes from SPARSEFACE_NN_ISA or the
+// CPU's best.
 Result<std::unique_ptr<PoseNetwork>> open_pose_network(const std::filesystem::path& model,
                                                        NetworkPrecision precision);
 

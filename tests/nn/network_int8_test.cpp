@@ -110,6 +110,40 @@ TEST(Calibration, SevenBitWeightsLieWithinPlusMinus63) {
   }
 }
 
+// NetworkOptions::weight_bits re-derives the weights at load from the fp32
+// ones: 8 on an 8-bit-calibrated model changes no byte (the same scales as
+// the calibration's), 7 gives exactly the network a 7-bit calibration gives
+// (same activations, same weights), and other widths are refused.
+TEST(NetworkInt8, WeightBitsAtLoadEqualTheCalibratedWidths) {
+  const Quantized q8 = quantized_fixture("drnet", RangeMethod::kMinMax, 8);
+  const Quantized q7 = quantized_fixture("drnet", RangeMethod::kMinMax, 7);
+  const std::vector<float> inputs = random_inputs(q8.model.tensors[0], 2, q8.input_range, 300);
+  const std::size_t per = q8.model.tensors[0].elements();
+  Result<Int8Network> file8 = Int8Network::create(q8.model);
+  Result<Int8Network> load8 = Int8Network::create(q8.model, NetworkOptions{.weight_bits = 8});
+  Result<Int8Network> file7 = Int8Network::create(q7.model);
+  Result<Int8Network> load7 = Int8Network::create(q8.model, NetworkOptions{.weight_bits = 7});
+  ASSERT_TRUE(file8 && load8 && file7 && load7);
+  for (std::size_t k = 0; k < 2; ++k) {
+    const std::span<const float> x = std::span(inputs).subspan(k * per, per);
+    const std::vector<float> a((*file8->run(x)).begin(), (*file8->run(x)).end());
+    EXPECT_EQ(a, std::vector<float>((*load8->run(x)).begin(), (*load8->run(x)).end()));
+    const std::vector<float> b((*file7->run(x)).begin(), (*file7->run(x)).end());
+    EXPECT_EQ(b, std::vector<float>((*load7->run(x)).begin(), (*load7->run(x)).end()));
+    EXPECT_NE(a, b);  // the widths differ somewhere
+  }
+  if (isa_available(Isa::avx2_madd)) {
+    Result<Int8Network> net = Int8Network::create(q8.model, Isa::avx2_madd, NetworkOptions{.weight_bits = 7});
+    ASSERT_TRUE(net);
+    for (const PackedConv& c : net->convolutions()) EXPECT_EQ(c.dot_kernel(), DotKernel::ubsw);
+  }
+  for (int bits : {6, 9, -1}) {
+    Result<Int8Network> bad = Int8Network::create(q8.model, NetworkOptions{.weight_bits = bits});
+    ASSERT_FALSE(bad) << bits;
+    EXPECT_EQ(bad.error().code, ErrorCode::kInvalidArgument);
+  }
+}
+
 TEST(Calibration, WeightBitsOtherThanSevenOrEightAreRefused) {
   Result<Model> m = read_model(test::torch_fixture("drnet").model);
   ASSERT_TRUE(m);
