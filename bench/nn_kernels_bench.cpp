@@ -10,7 +10,7 @@
 // largest output difference from our kernel. DRNet and FRNet are
 // ResNet-18s on 256 x 256 inputs (6 and 1 channels); the shipped sizes are
 // 96 x 96 ones. The scalar reference runs on the 96 x 96 shapes only. The
-// -w7 rows rerun the 3x3 layers with weights in [-63, 63] (7-bit
+// -w7 rows rerun the layers with weights in [-63, 63] (7-bit
 // quantisation): avx2-madd on its vpmaddubsw kernel, oneDNN on the same
 // weights (exact then too); the label names our kernel.
 //
@@ -276,11 +276,9 @@ int main(int argc, char** argv) {
     }
   }
   // 7-bit weights ([-63, 63]): avx2-madd's vpmaddubsw kernel (and oneDNN on
-  // the same weights below), on the 3x3 layers.
-  auto is_3x3 = [](const Layer& l) { return l.shape.kernel_h == 3; };
+  // the same weights below), on every layer.
   if (isa_available(Isa::avx2_madd)) {
     for (const Layer& l : layers) {
-      if (!is_3x3(l)) continue;
       benchmark::RegisterBenchmark(("conv/avx2-madd-w7/" + l.name).c_str(), bm_conv, Isa::avx2_madd, l.shape, 63)
           ->Unit(benchmark::kMicrosecond);
     }
@@ -289,9 +287,8 @@ int main(int argc, char** argv) {
   for (const Layer& l : layers) {
     benchmark::RegisterBenchmark(("conv/onednn/" + l.name).c_str(), bm_onednn, l.shape, 0)
         ->Unit(benchmark::kMicrosecond);
-    if (is_3x3(l))
-      benchmark::RegisterBenchmark(("conv/onednn-w7/" + l.name).c_str(), bm_onednn, l.shape, 63)
-          ->Unit(benchmark::kMicrosecond);
+    benchmark::RegisterBenchmark(("conv/onednn-w7/" + l.name).c_str(), bm_onednn, l.shape, 63)
+        ->Unit(benchmark::kMicrosecond);
   }
 #endif
   // ResNet-18's residual adds at 256 x 256 (64 x 64 x 64) and DRNet's first

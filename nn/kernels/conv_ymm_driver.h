@@ -1,9 +1,11 @@
 // The tiling driver of the ymm convolution kernels (avx2_vnni/, avx2_madd/):
 // output channels in blocks of Dot::kBlockVecs ymm of 8 (the last block has
 // only the ymm it needs), tiles of N pixels x M ymm held in N*M
-// accumulators, in place for in_c % 4 == 0 (padded taps read a row of zp_in
-// bytes in scratch), im2col otherwise (the stems), the zero point folded
-// into the bias, AVX2 requantisation. Only the dot product of one group of four k differs
+// accumulators, in place for in_c % 4 == 0, and for the stems either whole
+// kernel rows in place (row taps, gathered at the borders) or im2col
+// (conv_ymm_pack.h's set_layout); padded taps are skipped (their zp_in * w
+// added from tap_corrections), the zero point folded into the bias, AVX2
+// requantisation. Only the dot product of one group of four k differs
 // between the paths, so that is the template parameter `Dot`:
 //
 //   struct Dot {
@@ -62,17 +64,43 @@ inline void with_local_tile(__m256i (&acc)[N][M], Body&& body) {
 }
 
 // One block of M vectors of output channels starting at oc0, over the pixels
-// [p_begin, p_end). In im2col mode `cols` holds those pixels' patches.
+// [p_begin, p_end). In im2col mode `cols` holds those pixels' patches; in
+// row-tap mode it is room for one gathered row per tile pixel.
 template <class Dot, int M, bool kLeftShifts>
 void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, const std::uint8_t* zp_row,
                 const std::uint8_t* cols, int oc0, const std::int8_t* w_block, int p_begin, int p_end) {
   constexpr int N = Dot::tile_pixels(M);
   const ConvShape& s = c.shape();
   const int out_w = s.out_w();
-  const int groups_per_tap = c.im2col ? c.k_padded / 4 : s.in_c / 4;
+  static_assert(N <= kMaxTilePixels, "a row-tap gather slot per tile pixel");
+  const int groups_per_tap = c.tap_bytes / 4;
   const std::size_t tap_stride = std::size_t(groups_per_tap) * M * Dot::kGroupVecBytes;
   // The last tap's offset from a pixel's top-left input position.
   const int kh_reach = (s.kernel_h - 1) * s.dilation_h, kw_reach = (s.kernel_w - 1) * s.dilation_w;
+  const int taps_w = c.row_taps ? 1 : s.kernel_w;  // taps per kernel row
+  const std::size_t input_size = s.input_size();
+  // Row taps: the kernel row at input row ih (inside) for the pixel whose
+  // window starts at column iw0: in place when all of it and its read of
+  // tap_bytes lie inside, else gathered into slot n of `cols` (scratch).
+  // Fixed-size moves only (conv_gather.h): a library call here would make
+  // the compiler keep the tile's accumulators in memory.
+  const int row_bytes = s.kernel_w * s.in_c;
+  auto row_tap = [&](int ih, int iw0, int n) -> const std::uint8_t* {
+    const std::size_t start = std::size_t(ih) * s.in_w * s.in_c;
+    if (iw0 >= 0 && iw0 + s.kernel_w <= s.in_w &&
+        start + std::size_t(iw0) * s.in_c + std::size_t(c.tap_bytes) <= input_size) {
+      return in + start + std::size_t(iw0) * s.in_c;
+    }
+    std::uint8_t* slot = const_cast<std::uint8_t*>(cols) + std::size_t(n) * c.tap_bytes;
+    const std::uint8_t zp = std::uint8_t(c.input_zero_point);
+    for (int kw = 0; kw < s.kernel_w; ++kw) {
+      const int iw = iw0 + kw;
+      if (iw >= 0 && iw < s.in_w) copy_run(slot + kw * s.in_c, in + start + std::size_t(iw) * s.in_c, std::size_t(s.in_c));
+      else fill_run(slot + kw * s.in_c, zp, std::size_t(s.in_c));
+    }
+    fill_run(slot + row_bytes, zp, std::size_t(c.tap_bytes - row_bytes));
+    return slot;
+  };
 
   auto load = [](const std::int32_t* p) { return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)); };
   __m256i bias[M];
@@ -126,13 +154,19 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
         for (int g = 0; g < groups_per_tap; ++g) Dot::template group<N, M>(a, x, w_block + g * kGroupBytes, 4 * g);
         return;
       }
-      // Every tap of every pixel inside the input (most tiles of a large
-      // map): the taps' pointers are the pixels' top-left plus one offset
-      // per tap, with no bounds tests.
+      // Every tap of every pixel inside the input, and (row taps) every row's
+      // read of tap_bytes within the tensor (most tiles of a large map): the
+      // taps' pointers are the pixels' top-left plus one offset per tap,
+      // with no bounds tests.
       bool interior = true;
       for (int n = 0; n < N; ++n) {
         interior = interior && ih0[n] >= 0 && iw0[n] >= 0 && ih0[n] + kh_reach < s.in_h &&
                    iw0[n] + kw_reach < s.in_w;
+      }
+      if (interior && c.row_taps) {
+        // The furthest read: the last pixel's last row (pixels only move forward).
+        const std::size_t last = (std::size_t(ih0[N - 1] + kh_reach) * s.in_w + iw0[N - 1]) * s.in_c;
+        interior = last + std::size_t(c.tap_bytes) <= input_size;
       }
       if (interior) {
         const std::uint8_t* x0[N];
@@ -140,7 +174,7 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
         const std::int8_t* w = w_block;
         for (int kh = 0; kh < s.kernel_h; ++kh) {
           const std::size_t row = std::size_t(kh) * s.dilation_h * s.in_w * s.in_c;
-          for (int kw = 0; kw < s.kernel_w; ++kw, w += tap_stride) {
+          for (int kw = 0; kw < taps_w; ++kw, w += tap_stride) {
             const std::size_t offset = row + std::size_t(kw) * s.dilation_w * s.in_c;
             const std::uint8_t* x[N];
             for (int n = 0; n < N; ++n) x[n] = x0[n] + offset;
@@ -152,19 +186,26 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
       // A tap that lies in the padding for a pixel adds zp_in * w there,
       // which is that tap's correction (pack_bias_requant): added instead of
       // running its groups. On a 2 x 2 map 5 of a 3 x 3 kernel's 9 taps are
-      // padding for every pixel; on 8 x 8, 16% of all.
+      // padding for every pixel; on 8 x 8, 16% of all. A row tap is in the
+      // padding when its row is; one that crosses the left or right border
+      // is gathered into the pixel's slot in scratch (zp_in outside).
       const std::int8_t* w = w_block;
       const std::int32_t* correction = c.tap_corrections.data() + oc0;
       for (int kh = 0; kh < s.kernel_h; ++kh) {
-        for (int kw = 0; kw < s.kernel_w; ++kw, w += tap_stride, correction += c.oc_padded) {
+        for (int kw = 0; kw < taps_w; ++kw, w += tap_stride, correction += c.oc_padded) {
           const std::uint8_t* x[N];
           bool inside[N];
           int inside_count = 0;
 #pragma GCC unroll 12
           for (int n = 0; n < N; ++n) {
             const int ih = ih0[n] + kh * s.dilation_h, iw = iw0[n] + kw * s.dilation_w;
-            inside[n] = unsigned(ih) < unsigned(s.in_h) && unsigned(iw) < unsigned(s.in_w);
-            x[n] = inside[n] ? in + (std::size_t(ih) * s.in_w + iw) * s.in_c : zp_row;
+            if (!c.row_taps) {
+              inside[n] = unsigned(ih) < unsigned(s.in_h) && unsigned(iw) < unsigned(s.in_w);
+              x[n] = inside[n] ? in + (std::size_t(ih) * s.in_w + iw) * s.in_c : zp_row;
+            } else {
+              inside[n] = unsigned(ih) < unsigned(s.in_h);
+              x[n] = inside[n] ? row_tap(ih, iw0[n], n) : zp_row;
+            }
             inside_count += inside[n];
           }
           if (inside_count == N) {
@@ -242,8 +283,9 @@ void run(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, std::by
   const int pixels = s.out_h() * s.out_w();
   auto* const buffer = reinterpret_cast<std::uint8_t*>(scratch);
   if (!c.im2col) {
-    std::memset(buffer, c.input_zero_point, std::size_t(s.in_c));
-    run_blocks<Dot, kLeftShifts>(c, in, out, buffer, nullptr, 0, pixels);
+    // A zp_in tap for padded taps; in row-tap mode, gather slots after it.
+    std::memset(buffer, c.input_zero_point, std::size_t(c.tap_bytes));
+    run_blocks<Dot, kLeftShifts>(c, in, out, buffer, buffer + c.tap_bytes, 0, pixels);
     return;
   }
   const std::uint8_t zp = std::uint8_t(c.input_zero_point);

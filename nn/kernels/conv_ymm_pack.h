@@ -31,23 +31,57 @@ inline int block_vecs(int out_c, int oc0, int max_vecs) {
   return std::min(max_vecs, (out_c - oc0 + kLanes - 1) / kLanes);
 }
 
-// The layout fields every ymm path shares: im2col for in_c % 4 != 0, k in
-// groups of four, scratch for `gather_pixels` patches or one zp row.
-inline void set_layout(PackedConv& c, int gather_pixels) {
+// The most pixels a ymm tile has (avx2_vnni's one-ymm tiles): the row-tap
+// gather slots in scratch.
+constexpr int kMaxTilePixels = 12;
+
+// The layout fields every ymm path shares. The reduction is walked as taps
+// of tap_bytes (a multiple of 4):
+// - in_c % 4 == 0: a tap is one kernel position, in_c bytes, read in place;
+// - the stems (in_c 1, 3 or 6) with dilation_w 1, where the kernel asks for
+//   it (row_taps): a tap is a whole kernel
+//   row, kernel_w * in_c contiguous input bytes padded to a multiple of 4
+//   (the padding reads the next pixel's bytes against zero weights), read in
+//   place where the row lies inside the input and gathered at the borders;
+// - otherwise im2col: one tap of k bytes padded, every patch gathered.
+// Scratch holds gather_pixels patches (im2col), or a zp_in row of tap_bytes
+// and the border rows' slots.
+inline void set_layout(PackedConv& c, int gather_pixels, bool row_taps) {
   const ConvShape& s = c.shape();
   const int k = s.kernel_h * s.kernel_w * s.in_c;
-  c.im2col = s.in_c % 4 != 0;
-  c.k_padded = (k + 3) / 4 * 4;
-  c.taps = c.im2col ? 1 : s.kernel_h * s.kernel_w;
+  c.row_taps = row_taps && s.in_c % 4 != 0 && s.dilation_w == 1;
+  c.im2col = s.in_c % 4 != 0 && !c.row_taps;
+  if (c.row_taps) {
+    c.taps = s.kernel_h;
+    c.tap_bytes = (s.kernel_w * s.in_c + 3) / 4 * 4;
+  } else if (c.im2col) {
+    c.taps = 1;
+    c.tap_bytes = (k + 3) / 4 * 4;
+  } else {
+    c.taps = s.kernel_h * s.kernel_w;
+    c.tap_bytes = s.in_c;
+  }
+  c.k_padded = c.taps * c.tap_bytes;
   c.oc_padded = (s.out_c + kLanes - 1) / kLanes * kLanes;
-  c.scratch_bytes_ = c.im2col ? std::size_t(gather_pixels) * c.k_padded : std::size_t(s.in_c);
+  c.scratch_bytes_ = c.im2col ? std::size_t(gather_pixels) * c.k_padded
+                              : std::size_t(1 + (c.row_taps ? kMaxTilePixels : 0)) * c.tap_bytes;
+}
+
+// Channel oc's weight at packed reduction index kk (tap kk / tap_bytes,
+// byte kk % tap_bytes of it), 0 for the padding. set_layout first.
+inline std::int8_t packed_weight(const PackedConv& c, std::span<const std::int8_t> weights_ohwi, int oc, int kk) {
+  const ConvShape& s = c.shape();
+  const int k = s.kernel_h * s.kernel_w * s.in_c;
+  if (oc >= s.out_c) return 0;
+  const int run = c.row_taps ? s.kernel_w * s.in_c : c.im2col ? k : s.in_c;
+  const int tap = kk / c.tap_bytes, r = kk % c.tap_bytes;
+  return r < run ? weights_ohwi[std::size_t(oc) * k + std::size_t(tap) * run + r] : std::int8_t{0};
 }
 
 // The weights in the VNNI layout (one byte per weight), blocks of max_vecs
 // ymm. set_layout first.
 inline void pack_s8_groups(PackedConv& c, std::span<const std::int8_t> weights_ohwi, int max_vecs) {
   const ConvShape& s = c.shape();
-  const int k = s.kernel_h * s.kernel_w * s.in_c;
   const int block = kLanes * max_vecs;
   std::size_t total = 0;
   for (int oc0 = 0; oc0 < s.out_c; oc0 += block) {
@@ -60,10 +94,7 @@ inline void pack_s8_groups(PackedConv& c, std::span<const std::int8_t> weights_o
     for (int g = 0; g < c.k_padded / 4; ++g)
       for (int m = 0; m < vecs; ++m)
         for (int lane = 0; lane < kLanes; ++lane)
-          for (int j = 0; j < 4; ++j) {
-            const int oc = oc0 + m * kLanes + lane, kk = g * 4 + j;
-            *dst++ = (oc < s.out_c && kk < k) ? weights_ohwi[std::size_t(oc) * k + kk] : std::int8_t{0};
-          }
+          for (int j = 0; j < 4; ++j) *dst++ = packed_weight(c, weights_ohwi, oc0 + m * kLanes + lane, g * 4 + j);
   }
 }
 
@@ -87,18 +118,14 @@ inline void pack_bias_requant(PackedConv& c, std::span<const std::int8_t> weight
     c.requant_lanes[std::size_t(2 * c.oc_padded + oc)] = q.shift > 0 ? q.shift : 0;
     c.left_shifts = c.left_shifts || q.shift > 0;
   }
-  // What a padded tap adds (zp_in * w over its in_c weights), for the
-  // direct kernels to add instead of running the tap (im2col gathers zp_in).
+  // What a padded tap adds (zp_in * w over its weights), for the direct and
+  // row-tap kernels to add instead of running the tap (im2col gathers zp_in).
   if (!c.im2col) {
-    const int taps = s.kernel_h * s.kernel_w;
-    c.tap_corrections = AlignedBuffer<std::int32_t>(std::size_t(taps) * c.oc_padded);
-    for (int t = 0; t < taps; ++t) {
+    c.tap_corrections = AlignedBuffer<std::int32_t>(std::size_t(c.taps) * c.oc_padded);
+    for (int t = 0; t < c.taps; ++t) {
       for (int oc = 0; oc < c.oc_padded; ++oc) {
         std::int32_t sum = 0;
-        if (oc < s.out_c) {
-          const std::int8_t* w = weights_ohwi.data() + std::size_t(oc) * k + std::size_t(t) * s.in_c;
-          for (int ic = 0; ic < s.in_c; ++ic) sum += w[ic];
-        }
+        for (int r = 0; r < c.tap_bytes; ++r) sum += packed_weight(c, weights_ohwi, oc, t * c.tap_bytes + r);
         c.tap_corrections[std::size_t(t) * c.oc_padded + oc] = c.input_zero_point * sum;
       }
     }

@@ -47,7 +47,9 @@ struct VnniDot {
 
 void pack_conv_avx2_vnni(PackedConv& c, std::span<const std::int8_t> weights_ohwi,
                          std::span<const std::int32_t> bias) {
-  ymm::set_layout(c, VnniDot::kGatherPixels);
+  // im2col for the stems, as before row taps came to the ymm driver: the
+  // choice has not been measured on an AVX-VNNI CPU (avx512_vnni reads rows).
+  ymm::set_layout(c, VnniDot::kGatherPixels, /*row_taps=*/false);
   ymm::pack_s8_groups(c, weights_ohwi, VnniDot::kBlockVecs);
   ymm::pack_bias_requant(c, weights_ohwi, bias);
   c.kernel = &ymm::conv_u8<VnniDot>;
