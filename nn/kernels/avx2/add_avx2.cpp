@@ -18,7 +18,26 @@ struct AddLanes {
   __m256i a_zp, b_zp;
   avx2::RequantLanes a, b, out;
   avx2::RequantOutput o;
+  __m256i a_hi, a_lo, b_hi, b_lo;  // the input multipliers split at bit 11 (input_side)
 };
+
+// One input's MultiplyByQuantizedMultiplier((q - zp) << 20, m) for a
+// multiplier without left shift, in 32-bit lanes. SRDHM of d * 2^20 by m is
+// floor((d * 2^20 * m + 2^30) / 2^31) (the AVX2 srdhm, equal to gemmlowp's)
+// = floor((d * m + 2^10) / 2^11); with m = m_hi * 2^11 + m_lo, m_lo < 2^11,
+// that is d * m_hi + ((d * m_lo + 2^10) >> 11), exactly: |d| <= 255, so
+// d * m_hi < 2^28 and d * m_lo < 2^19 fit int32, and d * m_hi * 2^11 is a
+// whole multiple of 2^11. Five ops where the 64-bit products took ten.
+static_assert(AddParams::kLeftShift == 20, "input_side splits the multiplier at 31 - 20 bits");
+inline __m256i input_side(__m256i q, __m256i zp, __m256i m_hi, __m256i m_lo, const avx2::RequantLanes& lanes) {
+  const __m256i d = _mm256_sub_epi32(q, zp);
+  const __m256i hi = _mm256_mullo_epi32(d, m_hi);
+  // vpmaddwd: low half of d (d itself, |d| <= 255) times m_lo, plus d's
+  // sign-extension half times m_lo's high half, which is 0.
+  const __m256i lo = _mm256_madd_epi16(d, m_lo);
+  const __m256i x = _mm256_add_epi32(hi, _mm256_srai_epi32(_mm256_add_epi32(lo, _mm256_set1_epi32(1 << 10)), 11));
+  return avx2::rounding_divide_by_pot(x, lanes);
+}
 
 // make_add_params keeps the input multipliers at or below 1/2, so their left
 // shifts are 0 (kInLeftShift false) unless the parameters came from
@@ -29,12 +48,17 @@ inline __m256i add32(const std::uint8_t* pa, const std::uint8_t* pb, const AddLa
   for (int j = 0; j < 4; ++j) {
     const __m256i qa = _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(pa + 8 * j)));
     const __m256i qb = _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(pb + 8 * j)));
-    const __m256i a = _mm256_slli_epi32(_mm256_sub_epi32(qa, l.a_zp), AddParams::kLeftShift);
-    const __m256i b = _mm256_slli_epi32(_mm256_sub_epi32(qb, l.b_zp), AddParams::kLeftShift);
-    sum[j] = avx2::multiply_by_quantized_multiplier<kOutLeftShift>(
-        _mm256_add_epi32(avx2::multiply_by_quantized_multiplier<kInLeftShift>(a, l.a),
-                         avx2::multiply_by_quantized_multiplier<kInLeftShift>(b, l.b)),
-        l.out);
+    __m256i a, b;
+    if constexpr (kInLeftShift) {
+      a = avx2::multiply_by_quantized_multiplier<true>(
+          _mm256_slli_epi32(_mm256_sub_epi32(qa, l.a_zp), AddParams::kLeftShift), l.a);
+      b = avx2::multiply_by_quantized_multiplier<true>(
+          _mm256_slli_epi32(_mm256_sub_epi32(qb, l.b_zp), AddParams::kLeftShift), l.b);
+    } else {
+      a = input_side(qa, l.a_zp, l.a_hi, l.a_lo, l.a);
+      b = input_side(qb, l.b_zp, l.b_hi, l.b_lo, l.b);
+    }
+    sum[j] = avx2::multiply_by_quantized_multiplier<kOutLeftShift>(_mm256_add_epi32(a, b), l.out);
   }
   return avx2::pack_bytes(sum[0], sum[1], sum[2], sum[3], l.o);
 }
@@ -58,6 +82,18 @@ void add_lanes(const AddLanes& l, const std::uint8_t* a, const std::uint8_t* b, 
 
 }  // namespace
 
+void add_input_side_avx2(const AddParams& p, const std::uint8_t* q, std::int32_t* out, std::size_t count) {
+  const __m256i zp = _mm256_set1_epi32(p.a_zero_point);
+  const __m256i hi = _mm256_set1_epi32(p.a_multiplier.multiplier >> 11);
+  const __m256i lo = _mm256_set1_epi32(p.a_multiplier.multiplier & 0x7ff);
+  const avx2::RequantLanes lanes = avx2::broadcast_lanes(p.a_multiplier.multiplier, p.a_multiplier.shift);
+  for (std::size_t i = 0; i + 8 <= count; i += 8) {
+    const __m256i v = input_side(_mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(q + i))), zp,
+                                 hi, lo, lanes);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + i), v);
+  }
+}
+
 void add_u8_avx2(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b, std::uint8_t* out,
                  std::size_t count) {
   const AddLanes l{_mm256_set1_epi32(p.a_zero_point),
@@ -65,7 +101,11 @@ void add_u8_avx2(const AddParams& p, const std::uint8_t* a, const std::uint8_t* 
                    avx2::broadcast_lanes(p.a_multiplier.multiplier, p.a_multiplier.shift),
                    avx2::broadcast_lanes(p.b_multiplier.multiplier, p.b_multiplier.shift),
                    avx2::broadcast_lanes(p.out_multiplier.multiplier, p.out_multiplier.shift),
-                   avx2::make_output(p.output_zero_point, p.output_min, p.output_max)};
+                   avx2::make_output(p.output_zero_point, p.output_min, p.output_max),
+                   _mm256_set1_epi32(p.a_multiplier.multiplier >> 11),
+                   _mm256_set1_epi32(p.a_multiplier.multiplier & 0x7ff),
+                   _mm256_set1_epi32(p.b_multiplier.multiplier >> 11),
+                   _mm256_set1_epi32(p.b_multiplier.multiplier & 0x7ff)};
   const bool in_left = p.a_multiplier.shift > 0 || p.b_multiplier.shift > 0;
   const bool out_left = p.out_multiplier.shift > 0;
   if (in_left) {

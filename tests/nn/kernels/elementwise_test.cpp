@@ -11,6 +11,7 @@
 #include <random>
 #include <vector>
 
+#include "nn/kernels/elementwise_kernels.h"
 #include "nn/kernels/isa.h"
 
 namespace sparseface {
@@ -94,6 +95,65 @@ TEST(AddU8, EveryIsaEqualsScalar) {
     }
   }
 }
+
+// Every (a, b) byte pair, for multipliers whose low 11 bits sit at the
+// rounding's edges (the AVX2 kernel splits the input multipliers there, so
+// d * m_lo lands exactly on a half for some d), against the scalar add.
+TEST(AddU8, EveryIsaEqualsScalarOnEveryBytePair) {
+  std::vector<std::uint8_t> a(256 * 256), b(256 * 256);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    a[i] = std::uint8_t(i >> 8);
+    b[i] = std::uint8_t(i & 255);
+  }
+  std::mt19937_64 rng(41);
+  for (std::int32_t low : {0, 1, 512, 1023, 1024, 1025, 2047}) {
+    for (int trial = 0; trial < 3; ++trial) {
+      AddParams p = make_add_params(0.02 + 0.05 * trial, int(rng() % 256), 0.03, int(rng() % 256), 0.05 + 0.02 * trial,
+                                    int(rng() % 256), trial == 1)
+                        .value();
+      p.a_multiplier.multiplier = (p.a_multiplier.multiplier & ~0x7ff) | low;
+      p.b_multiplier.multiplier = (p.b_multiplier.multiplier & ~0x7ff) | (2047 - low);
+      std::vector<std::uint8_t> expected(a.size());
+      add_u8(Isa::scalar, p, a.data(), b.data(), expected.data(), a.size());
+      for (Isa isa : available_isas()) {
+        SCOPED_TRACE(to_string(isa));
+        std::vector<std::uint8_t> out(a.size());
+        add_u8(isa, p, a.data(), b.data(), out.data(), a.size());
+        ASSERT_EQ(out, expected) << "low bits " << low << ", trial " << trial;
+      }
+    }
+  }
+}
+
+#if defined(__x86_64__)  // avx2/ is built into every x86-64 build (nn/kernels/CMakeLists.txt)
+// The AVX2 add's 32-bit form of an input's term (add_avx2.cpp, input_side)
+// against the reference's 64-bit multiply_by_quantized_multiplier, for every
+// byte and multipliers whose low 11 bits put d * m_lo on a half.
+TEST(AddU8, Avx2InputTermEqualsTheReferenceForEveryByte) {
+  if (!isa_available(Isa::avx2_madd)) GTEST_SKIP() << "no AVX2";
+  std::vector<std::uint8_t> q(256);
+  for (int i = 0; i < 256; ++i) q[std::size_t(i)] = std::uint8_t(i);
+  std::mt19937_64 rng(43);
+  int checked = 0;
+  for (std::int32_t low : {0, 1, 512, 1023, 1024, 1025, 2047}) {
+    for (int trial = 0; trial < 20; ++trial) {
+      AddParams p = make_add_params(0.01 + 0.3 * double(rng() % 1000) / 1000.0, int(rng() % 256), 0.3, 0, 0.1, 0, false)
+                        .value();
+      ASSERT_LE(p.a_multiplier.shift, 0);
+      p.a_multiplier.multiplier = (p.a_multiplier.multiplier & ~0x7ff) | low;
+      std::vector<std::int32_t> got(256);
+      add_input_side_avx2(p, q.data(), got.data(), q.size());
+      for (int v = 0; v < 256; ++v, ++checked) {
+        const std::int32_t want =
+            multiply_by_quantized_multiplier((v - p.a_zero_point) * (1 << AddParams::kLeftShift), p.a_multiplier);
+        ASSERT_EQ(got[std::size_t(v)], want) << "q " << v << ", zp " << p.a_zero_point << ", multiplier "
+                                             << p.a_multiplier.multiplier << " shift " << p.a_multiplier.shift;
+      }
+    }
+  }
+  EXPECT_EQ(checked, 7 * 20 * 256);
+}
+#endif
 
 TEST(QuantizeU8, RoundsHalfUpClampsAndEveryIsaEqualsScalar) {
   // The definition against the real value: nearest, ties up, clamped; NaN 0.
