@@ -18,29 +18,6 @@ std::uint8_t quantize_value(float x, const TensorQuant& q) {
   return quantize_u8_value(x, 1.0f / q.scale, static_cast<float>(q.zero_point));
 }
 
-// C planes of `pixels` bytes to pixels x C (HWC). Locals, not members, and C
-// a constant for the usual counts: a byte store may alias anything, so with
-// the channel count read through `this` every store reloaded it (perf: the
-// 6-channel input's interleave was a third of DRNet's input cost).
-template <std::size_t C>
-void interleave_planes_fixed(const std::uint8_t* planar, std::size_t pixels, std::uint8_t* hwc) {
-  for (std::size_t p = 0; p < pixels; ++p)
-    for (std::size_t c = 0; c < C; ++c) hwc[p * C + c] = planar[c * pixels + p];
-}
-
-void interleave_planes(const std::uint8_t* planar, std::size_t pixels, std::size_t channels, std::uint8_t* hwc) {
-  switch (channels) {
-    case 1: std::memcpy(hwc, planar, pixels); return;
-    case 2: interleave_planes_fixed<2>(planar, pixels, hwc); return;
-    case 3: interleave_planes_fixed<3>(planar, pixels, hwc); return;
-    case 4: interleave_planes_fixed<4>(planar, pixels, hwc); return;
-    case 6: interleave_planes_fixed<6>(planar, pixels, hwc); return;
-    default:
-      for (std::size_t p = 0; p < pixels; ++p)
-        for (std::size_t c = 0; c < channels; ++c) hwc[p * channels + c] = planar[c * pixels + p];
-  }
-}
-
 float dequantize_value(std::uint8_t v, const TensorQuant& q) {
   return q.scale * static_cast<float>(static_cast<std::int32_t>(v) - q.zero_point);
 }
@@ -296,7 +273,7 @@ Result<std::span<const float>> Int8Network::run(std::span<const float> input) {
   std::uint8_t* planar = input_planar_.data();
   quantize_u8(isa_, inverse_scale, zero_point, input.data(), planar, input.size());
   std::uint8_t* in = arena_.data() + offsets_[0];
-  interleave_planes(planar, pixels, s.c, in);
+  interleave_u8(isa_, planar, pixels, s.c, in);
   for (std::size_t i = 0; i < steps_.size(); ++i) run_layer(i);
   for (std::size_t o = 0; o < outputs_.size(); ++o) {
     const std::uint32_t t = outputs_[o];

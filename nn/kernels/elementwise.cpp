@@ -122,6 +122,17 @@ void quantize_u8(Isa isa, float inverse_scale, float zero_point, const float* in
   }
 }
 
+void interleave_u8(Isa isa, const std::uint8_t* planar, std::size_t pixels, std::size_t channels, std::uint8_t* hwc) {
+#if defined(SPARSEFACE_NN_HAVE_AVX2)
+  if ((isa == Isa::avx2_madd || isa == Isa::avx2_vnni || isa == Isa::avx512_vnni) && channels == 6 && pixels > 16) {
+    interleave6_u8_avx2(planar, pixels, hwc);
+    return;
+  }
+#endif
+  (void)isa;
+  interleave_u8_scalar(planar, pixels, channels, hwc);
+}
+
 // Pooling is memory-bound byte max/sum; the compiler vectorises the plain
 // loops for every target, so one implementation serves all paths.
 void maxpool_u8(Isa, const PoolShape& shape, const std::uint8_t* in, std::uint8_t* out) {

@@ -51,6 +51,10 @@ inline std::uint8_t quantize_u8_value(float x, float inverse_scale, float zero_p
 void quantize_u8(Isa isa, float inverse_scale, float zero_point, const float* in, std::uint8_t* out,
                  std::size_t count);
 
+// channels planes of `pixels` bytes each to pixels x channels (HWC), the
+// network input's layout. out must not overlap planar.
+void interleave_u8(Isa isa, const std::uint8_t* planar, std::size_t pixels, std::size_t channels, std::uint8_t* hwc);
+
 // Max pooling; padded taps are ignored (as -infinity), the output keeps the
 // input's scale and zero point.
 struct PoolShape {

@@ -29,6 +29,10 @@ void quantize_u8_scalar(float inverse_scale, float zero_point, const float* in, 
 void quantize_u8_avx2(float inverse_scale, float zero_point, const float* in, std::uint8_t* out,
                       std::size_t count);
 
+void interleave_u8_scalar(const std::uint8_t* planar, std::size_t pixels, std::size_t channels, std::uint8_t* hwc);
+// Six planes (DRNet's input) with SSSE3 byte shuffles; pixels at least 17.
+void interleave6_u8_avx2(const std::uint8_t* planar, std::size_t pixels, std::uint8_t* hwc);
+
 void maxpool_u8_scalar(const PoolShape& shape, const std::uint8_t* in, std::uint8_t* out);
 void global_avgpool_u8_scalar(const AvgPoolParams& p, const std::uint8_t* in, std::uint8_t* out);
 

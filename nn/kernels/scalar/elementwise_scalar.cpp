@@ -1,5 +1,6 @@
 // Reference residual add, max pooling and global average pooling.
 #include <algorithm>
+#include <cstring>
 
 #include "nn/kernels/elementwise_kernels.h"
 
@@ -21,6 +22,32 @@ void add_u8_scalar(const AddParams& p, const std::uint8_t* a, const std::uint8_t
 void quantize_u8_scalar(float inverse_scale, float zero_point, const float* in, std::uint8_t* out,
                         std::size_t count) {
   for (std::size_t i = 0; i < count; ++i) out[i] = quantize_u8_value(in[i], inverse_scale, zero_point);
+}
+
+namespace {
+// The channel count a constant for the usual ones, locals throughout: a byte
+// store may alias anything, so a count read through a pointer would be
+// reloaded after every store.
+template <std::size_t C>
+void interleave_fixed(const std::uint8_t* planar, std::size_t pixels, std::uint8_t* hwc) {
+  for (std::size_t p = 0; p < pixels; ++p)
+    for (std::size_t c = 0; c < C; ++c) hwc[p * C + c] = planar[c * pixels + p];
+}
+}  // namespace
+
+void interleave_u8_scalar(const std::uint8_t* planar, std::size_t pixels, std::size_t channels, std::uint8_t* hwc) {
+  switch (channels) {
+    case 1:
+      if (pixels > 0) std::memcpy(hwc, planar, pixels);  // memcpy takes no null pointer, even for 0 bytes
+      return;
+    case 2: interleave_fixed<2>(planar, pixels, hwc); return;
+    case 3: interleave_fixed<3>(planar, pixels, hwc); return;
+    case 4: interleave_fixed<4>(planar, pixels, hwc); return;
+    case 6: interleave_fixed<6>(planar, pixels, hwc); return;
+    default:
+      for (std::size_t p = 0; p < pixels; ++p)
+        for (std::size_t c = 0; c < channels; ++c) hwc[p * channels + c] = planar[c * pixels + p];
+  }
 }
 
 void maxpool_u8_scalar(const PoolShape& s, const std::uint8_t* in, std::uint8_t* out) {

@@ -197,6 +197,29 @@ TEST(QuantizeU8, RoundsHalfUpClampsAndEveryIsaEqualsScalar) {
   }
 }
 
+// Planes to HWC: the scalar path against the definition, every path against
+// the scalar one, for counts around the 16-pixel steps (the AVX2 six-plane
+// path stores 4 bytes past each 12; the output buffer is exact-sized here, so
+// a store past its end shows under ASan).
+TEST(InterleaveU8, EveryIsaEqualsTheDefinition) {
+  std::mt19937_64 rng(47);
+  for (std::size_t channels : {std::size_t{1}, std::size_t{2}, std::size_t{3}, std::size_t{5}, std::size_t{6}}) {
+    for (std::size_t pixels : {std::size_t{0}, std::size_t{1}, std::size_t{15}, std::size_t{16}, std::size_t{17},
+                               std::size_t{32}, std::size_t{33}, std::size_t{4096}, std::size_t{4097}}) {
+      const std::vector<std::uint8_t> planar = random_bytes(pixels * channels, rng());
+      std::vector<std::uint8_t> want(pixels * channels);
+      for (std::size_t p = 0; p < pixels; ++p)
+        for (std::size_t c = 0; c < channels; ++c) want[p * channels + c] = planar[c * pixels + p];
+      for (Isa isa : available_isas()) {
+        SCOPED_TRACE(to_string(isa));
+        std::vector<std::uint8_t> got(pixels * channels, 0x5A);
+        interleave_u8(isa, planar.data(), pixels, channels, got.data());
+        ASSERT_EQ(got, want) << channels << " channels, " << pixels << " pixels";
+      }
+    }
+  }
+}
+
 TEST(MaxPoolU8, MatchesBruteForceOverShapes) {
   std::uint64_t seed = 20;
   for (int k : {1, 2, 3}) {
