@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 
@@ -69,6 +70,14 @@ Result<std::vector<std::int32_t>> quantize_bias(std::span<const float> bias, dou
 Result<Int8Network> Int8Network::create(const Model& model, NetworkOptions options) {
   Result<Isa> isa = isa_from_environment();
   if (!isa) return isa.error();
+  if (options.weight_bits == 0) {
+    const char* bits = std::getenv("SPARSEFACE_NN_WEIGHT_BITS");
+    if (bits != nullptr && *bits != '\0') {
+      if (std::strcmp(bits, "7") != 0 && std::strcmp(bits, "8") != 0)
+        return invalid(std::string("SPARSEFACE_NN_WEIGHT_BITS=") + bits + ": must be 7 or 8");
+      options.weight_bits = bits[0] - '0';
+    }
+  }
   return create(model, *isa, options);
 }
 

@@ -38,7 +38,9 @@ class Int8Network {
  public:
   // The model must carry an int8 section (sparseface nn quantize adds it).
   static Result<Int8Network> create(const Model& model, Isa isa, NetworkOptions options = {});
-  // Isa from SPARSEFACE_NN_ISA, else the CPU's best.
+  // Isa from SPARSEFACE_NN_ISA, else the CPU's best; with options.weight_bits
+  // 0, SPARSEFACE_NN_WEIGHT_BITS=7|8 (if set) re-derives the weights at that
+  // width (NetworkOptions::weight_bits); another value is an error.
   static Result<Int8Network> create(const Model& model, NetworkOptions options = {});
   static Result<Int8Network> open(const std::filesystem::path& path, NetworkOptions options = {});
 

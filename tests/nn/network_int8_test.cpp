@@ -144,6 +144,33 @@ TEST(NetworkInt8, WeightBitsAtLoadEqualTheCalibratedWidths) {
   }
 }
 
+// SPARSEFACE_NN_WEIGHT_BITS does for the executor what
+// NetworkOptions::weight_bits does; explicit options win; a bad value is an
+// error naming the variable.
+TEST(NetworkInt8, WeightBitsFromTheEnvironment) {
+  const Quantized q8 = quantized_fixture("drnet", RangeMethod::kMinMax, 8);
+  const std::vector<float> x = random_inputs(q8.model.tensors[0], 1, q8.input_range, 301);
+  auto output = [&](Result<Int8Network>& net) {
+    EXPECT_TRUE(net) << (net ? "" : net.error().message);
+    return std::vector<float>((*net->run(x)).begin(), (*net->run(x)).end());
+  };
+  Result<Int8Network> seven = Int8Network::create(q8.model, NetworkOptions{.weight_bits = 7});
+  Result<Int8Network> eight = Int8Network::create(q8.model, NetworkOptions{.weight_bits = 8});
+  const std::vector<float> want7 = output(seven), want8 = output(eight);
+  ASSERT_EQ(setenv("SPARSEFACE_NN_WEIGHT_BITS", "7", 1), 0);
+  Result<Int8Network> from_env = Int8Network::create(q8.model);
+  Result<Int8Network> explicit8 = Int8Network::create(q8.model, NetworkOptions{.weight_bits = 8});
+  EXPECT_EQ(output(from_env), want7);
+  EXPECT_EQ(output(explicit8), want8);
+  ASSERT_EQ(setenv("SPARSEFACE_NN_WEIGHT_BITS", "6", 1), 0);
+  Result<Int8Network> bad = Int8Network::create(q8.model);
+  unsetenv("SPARSEFACE_NN_WEIGHT_BITS");
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("SPARSEFACE_NN_WEIGHT_BITS"), std::string::npos) << bad.error().message;
+  Result<Int8Network> unset = Int8Network::create(q8.model);
+  EXPECT_EQ(output(unset), want8);
+}
+
 TEST(Calibration, WeightBitsOtherThanSevenOrEightAreRefused) {
   Result<Model> m = read_model(test::torch_fixture("drnet").model);
   ASSERT_TRUE(m);
