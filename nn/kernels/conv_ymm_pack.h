@@ -39,10 +39,10 @@ constexpr int kMaxTilePixels = 12;
 // of tap_bytes (a multiple of 4):
 // - in_c % 4 == 0: a tap is one kernel position, in_c bytes, read in place;
 // - the stems (in_c 1, 3 or 6) with dilation_w 1, where the kernel asks for
-//   it (row_taps): a tap is a whole kernel
-//   row, kernel_w * in_c contiguous input bytes padded to a multiple of 4
-//   (the padding reads the next pixel's bytes against zero weights), read in
-//   place where the row lies inside the input and gathered at the borders;
+//   it (row_taps): a tap is a whole kernel row, kernel_w * in_c contiguous
+//   input bytes padded to a multiple of 4 (the padding reads the next
+//   pixel's bytes against zero weights), read in place where the row lies
+//   inside the input and gathered at the borders;
 // - otherwise im2col: one tap of k bytes padded, every patch gathered.
 // Scratch holds gather_pixels patches (im2col), or a zp_in row of tap_bytes
 // and the border rows' slots.
