@@ -67,8 +67,7 @@ inline void with_local_tile(__m256i (&acc)[N][M], Body&& body) {
 // [p_begin, p_end). In im2col mode `cols` holds those pixels' patches; in
 // row-tap mode it is room for one gathered row per tile pixel.
 template <class Dot, int M, bool kLeftShifts>
-void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, const std::uint8_t* zp_row,
-                const std::uint8_t* cols, int oc0, const std::int8_t* w_block, int p_begin, int p_end) {
+void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, const std::uint8_t* cols, int oc0, const std::int8_t* w_block, int p_begin, int p_end) {
   constexpr int N = Dot::tile_pixels(M);
   const ConvShape& s = c.shape();
   const int out_w = s.out_w();
@@ -201,10 +200,10 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
             const int ih = ih0[n] + kh * s.dilation_h, iw = iw0[n] + kw * s.dilation_w;
             if (!c.row_taps) {
               inside[n] = unsigned(ih) < unsigned(s.in_h) && unsigned(iw) < unsigned(s.in_w);
-              x[n] = inside[n] ? in + (std::size_t(ih) * s.in_w + iw) * s.in_c : zp_row;
+              x[n] = inside[n] ? in + (std::size_t(ih) * s.in_w + iw) * s.in_c : nullptr;
             } else {
               inside[n] = unsigned(ih) < unsigned(s.in_h);
-              x[n] = inside[n] ? row_tap(ih, iw0[n], n) : zp_row;
+              x[n] = inside[n] ? row_tap(ih, iw0[n], n) : nullptr;
             }
             inside_count += inside[n];
           }
@@ -247,8 +246,7 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
 
 // Every block over the pixels [p_begin, p_end).
 template <class Dot, bool kLeftShifts>
-void run_blocks(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, const std::uint8_t* zp_row,
-                const std::uint8_t* cols, int p_begin, int p_end) {
+void run_blocks(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, const std::uint8_t* cols, int p_begin, int p_end) {
   static_assert(Dot::kBlockVecs >= 2 && Dot::kBlockVecs <= 4);
   constexpr int kBlock = kLanes * Dot::kBlockVecs;
   const int out_c = c.shape().out_c;
@@ -258,16 +256,16 @@ void run_blocks(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
     const std::int8_t* w = c.weights.data() + std::size_t(oc0 / kBlock) * block_bytes;
     // The last block may have fewer ymm; each count is its own tile shape.
     switch (block_vecs(out_c, oc0, Dot::kBlockVecs)) {
-      case 1: conv_block<Dot, 1, kLeftShifts>(c, in, out, zp_row, cols, oc0, w, p_begin, p_end); break;
-      case 2: conv_block<Dot, 2, kLeftShifts>(c, in, out, zp_row, cols, oc0, w, p_begin, p_end); break;
+      case 1: conv_block<Dot, 1, kLeftShifts>(c, in, out, cols, oc0, w, p_begin, p_end); break;
+      case 2: conv_block<Dot, 2, kLeftShifts>(c, in, out, cols, oc0, w, p_begin, p_end); break;
       case 3:
         if constexpr (Dot::kBlockVecs >= 3) {
-          conv_block<Dot, 3, kLeftShifts>(c, in, out, zp_row, cols, oc0, w, p_begin, p_end);
+          conv_block<Dot, 3, kLeftShifts>(c, in, out, cols, oc0, w, p_begin, p_end);
         }
         break;
       default:
         if constexpr (Dot::kBlockVecs >= 4) {
-          conv_block<Dot, 4, kLeftShifts>(c, in, out, zp_row, cols, oc0, w, p_begin, p_end);
+          conv_block<Dot, 4, kLeftShifts>(c, in, out, cols, oc0, w, p_begin, p_end);
         }
         break;
     }
@@ -283,9 +281,9 @@ void run(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, std::by
   const int pixels = s.out_h() * s.out_w();
   auto* const buffer = reinterpret_cast<std::uint8_t*>(scratch);
   if (!c.im2col) {
-    // A zp_in tap for padded taps; in row-tap mode, gather slots after it.
-    std::memset(buffer, c.input_zero_point, std::size_t(c.tap_bytes));
-    run_blocks<Dot, kLeftShifts>(c, in, out, buffer, buffer + c.tap_bytes, 0, pixels);
+    // Padded taps never read the input (their corrections are added), so
+    // scratch holds only the row-tap gather slots.
+    run_blocks<Dot, kLeftShifts>(c, in, out, buffer, 0, pixels);
     return;
   }
   const std::uint8_t zp = std::uint8_t(c.input_zero_point);
@@ -295,7 +293,7 @@ void run(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, std::by
       gather_patch(s, in, p / s.out_w(), p % s.out_w(), zp, c.k_padded,
                    buffer + std::size_t(p - p0) * c.k_padded);
     }
-    run_blocks<Dot, kLeftShifts>(c, in, out, nullptr, buffer, p0, p1);
+    run_blocks<Dot, kLeftShifts>(c, in, out, buffer, p0, p1);
   }
 }
 

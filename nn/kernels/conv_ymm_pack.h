@@ -44,8 +44,8 @@ constexpr int kMaxTilePixels = 12;
 //   pixel's bytes against zero weights), read in place where the row lies
 //   inside the input and gathered at the borders;
 // - otherwise im2col: one tap of k bytes padded, every patch gathered.
-// Scratch holds gather_pixels patches (im2col), or a zp_in row of tap_bytes
-// and the border rows' slots.
+// Scratch holds gather_pixels patches (im2col) or the border rows' slots
+// (row taps); direct layers need none (padded taps add their corrections).
 inline void set_layout(PackedConv& c, int gather_pixels, bool row_taps) {
   const ConvShape& s = c.shape();
   const int k = s.kernel_h * s.kernel_w * s.in_c;
@@ -63,8 +63,9 @@ inline void set_layout(PackedConv& c, int gather_pixels, bool row_taps) {
   }
   c.k_padded = c.taps * c.tap_bytes;
   c.oc_padded = (s.out_c + kLanes - 1) / kLanes * kLanes;
-  c.scratch_bytes_ = c.im2col ? std::size_t(gather_pixels) * c.k_padded
-                              : std::size_t(1 + (c.row_taps ? kMaxTilePixels : 0)) * c.tap_bytes;
+  c.scratch_bytes_ = c.im2col     ? std::size_t(gather_pixels) * c.k_padded
+                     : c.row_taps ? std::size_t(kMaxTilePixels) * c.tap_bytes
+                                  : 0;
 }
 
 // Channel oc's weight at packed reduction index kk (tap kk / tap_bytes,

@@ -14,11 +14,22 @@ namespace {
 
 constexpr std::size_t kStep = 32;
 
+// One input's constants: its zero point, its multiplier split at bit 11
+// (input_side) and its rounding lanes (also the 64-bit path's).
+struct InputLanes {
+  __m256i zp, m_hi, m_lo;
+  avx2::RequantLanes lanes;
+};
+
+InputLanes make_input_lanes(std::int32_t zero_point, QuantizedMultiplier m) {
+  return {_mm256_set1_epi32(zero_point), _mm256_set1_epi32(m.multiplier >> 11),
+          _mm256_set1_epi32(m.multiplier & 0x7ff), avx2::broadcast_lanes(m.multiplier, m.shift)};
+}
+
 struct AddLanes {
-  __m256i a_zp, b_zp;
-  avx2::RequantLanes a, b, out;
+  InputLanes a, b;
+  avx2::RequantLanes out;
   avx2::RequantOutput o;
-  __m256i a_hi, a_lo, b_hi, b_lo;  // the input multipliers split at bit 11 (input_side)
 };
 
 // One input's MultiplyByQuantizedMultiplier((q - zp) << 20, m) for a
@@ -29,14 +40,14 @@ struct AddLanes {
 // d * m_hi < 2^28 and d * m_lo < 2^19 fit int32, and d * m_hi * 2^11 is a
 // whole multiple of 2^11. Five ops where the 64-bit products took ten.
 static_assert(AddParams::kLeftShift == 20, "input_side splits the multiplier at 31 - 20 bits");
-inline __m256i input_side(__m256i q, __m256i zp, __m256i m_hi, __m256i m_lo, const avx2::RequantLanes& lanes) {
-  const __m256i d = _mm256_sub_epi32(q, zp);
-  const __m256i hi = _mm256_mullo_epi32(d, m_hi);
+inline __m256i input_side(__m256i q, const InputLanes& in) {
+  const __m256i d = _mm256_sub_epi32(q, in.zp);
+  const __m256i hi = _mm256_mullo_epi32(d, in.m_hi);
   // vpmaddwd: low half of d (d itself, |d| <= 255) times m_lo, plus d's
   // sign-extension half times m_lo's high half, which is 0.
-  const __m256i lo = _mm256_madd_epi16(d, m_lo);
+  const __m256i lo = _mm256_madd_epi16(d, in.m_lo);
   const __m256i x = _mm256_add_epi32(hi, _mm256_srai_epi32(_mm256_add_epi32(lo, _mm256_set1_epi32(1 << 10)), 11));
-  return avx2::rounding_divide_by_pot(x, lanes);
+  return avx2::rounding_divide_by_pot(x, in.lanes);
 }
 
 // make_add_params keeps the input multipliers at or below 1/2, so their left
@@ -51,12 +62,12 @@ inline __m256i add32(const std::uint8_t* pa, const std::uint8_t* pb, const AddLa
     __m256i a, b;
     if constexpr (kInLeftShift) {
       a = avx2::multiply_by_quantized_multiplier<true>(
-          _mm256_slli_epi32(_mm256_sub_epi32(qa, l.a_zp), AddParams::kLeftShift), l.a);
+          _mm256_slli_epi32(_mm256_sub_epi32(qa, l.a.zp), AddParams::kLeftShift), l.a.lanes);
       b = avx2::multiply_by_quantized_multiplier<true>(
-          _mm256_slli_epi32(_mm256_sub_epi32(qb, l.b_zp), AddParams::kLeftShift), l.b);
+          _mm256_slli_epi32(_mm256_sub_epi32(qb, l.b.zp), AddParams::kLeftShift), l.b.lanes);
     } else {
-      a = input_side(qa, l.a_zp, l.a_hi, l.a_lo, l.a);
-      b = input_side(qb, l.b_zp, l.b_hi, l.b_lo, l.b);
+      a = input_side(qa, l.a);
+      b = input_side(qb, l.b);
     }
     sum[j] = avx2::multiply_by_quantized_multiplier<kOutLeftShift>(_mm256_add_epi32(a, b), l.out);
   }
@@ -83,29 +94,18 @@ void add_lanes(const AddLanes& l, const std::uint8_t* a, const std::uint8_t* b, 
 }  // namespace
 
 void add_input_side_avx2(const AddParams& p, const std::uint8_t* q, std::int32_t* out, std::size_t count) {
-  const __m256i zp = _mm256_set1_epi32(p.a_zero_point);
-  const __m256i hi = _mm256_set1_epi32(p.a_multiplier.multiplier >> 11);
-  const __m256i lo = _mm256_set1_epi32(p.a_multiplier.multiplier & 0x7ff);
-  const avx2::RequantLanes lanes = avx2::broadcast_lanes(p.a_multiplier.multiplier, p.a_multiplier.shift);
+  const InputLanes a = make_input_lanes(p.a_zero_point, p.a_multiplier);
   for (std::size_t i = 0; i + 8 <= count; i += 8) {
-    const __m256i v = input_side(_mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(q + i))), zp,
-                                 hi, lo, lanes);
+    const __m256i v = input_side(_mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(q + i))), a);
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + i), v);
   }
 }
 
 void add_u8_avx2(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b, std::uint8_t* out,
                  std::size_t count) {
-  const AddLanes l{_mm256_set1_epi32(p.a_zero_point),
-                   _mm256_set1_epi32(p.b_zero_point),
-                   avx2::broadcast_lanes(p.a_multiplier.multiplier, p.a_multiplier.shift),
-                   avx2::broadcast_lanes(p.b_multiplier.multiplier, p.b_multiplier.shift),
+  const AddLanes l{make_input_lanes(p.a_zero_point, p.a_multiplier), make_input_lanes(p.b_zero_point, p.b_multiplier),
                    avx2::broadcast_lanes(p.out_multiplier.multiplier, p.out_multiplier.shift),
-                   avx2::make_output(p.output_zero_point, p.output_min, p.output_max),
-                   _mm256_set1_epi32(p.a_multiplier.multiplier >> 11),
-                   _mm256_set1_epi32(p.a_multiplier.multiplier & 0x7ff),
-                   _mm256_set1_epi32(p.b_multiplier.multiplier >> 11),
-                   _mm256_set1_epi32(p.b_multiplier.multiplier & 0x7ff)};
+                   avx2::make_output(p.output_zero_point, p.output_min, p.output_max)};
   const bool in_left = p.a_multiplier.shift > 0 || p.b_multiplier.shift > 0;
   const bool out_left = p.out_multiplier.shift > 0;
   if (in_left) {
