@@ -123,7 +123,8 @@ TEST(NetworkInt8, WeightBitsAtLoadEqualTheCalibratedWidths) {
   Result<Int8Network> load8 = Int8Network::create(q8.model, NetworkOptions{.weight_bits = 8});
   Result<Int8Network> file7 = Int8Network::create(q7.model);
   Result<Int8Network> load7 = Int8Network::create(q8.model, NetworkOptions{.weight_bits = 7});
-  ASSERT_TRUE(file8 && load8 && file7 && load7);
+  Result<Network> fp32 = Network::create(q8.model);
+  ASSERT_TRUE(file8 && load8 && file7 && load7 && fp32);
   for (std::size_t k = 0; k < 2; ++k) {
     const std::span<const float> x = std::span(inputs).subspan(k * per, per);
     const std::vector<float> a((*file8->run(x)).begin(), (*file8->run(x)).end());
@@ -131,6 +132,11 @@ TEST(NetworkInt8, WeightBitsAtLoadEqualTheCalibratedWidths) {
     const std::vector<float> b((*file7->run(x)).begin(), (*file7->run(x)).end());
     EXPECT_EQ(b, std::vector<float>((*load7->run(x)).begin(), (*load7->run(x)).end()));
     EXPECT_NE(a, b);  // the widths differ somewhere
+    // Both widths against the fp32 network (the ground truth the two load
+    // paths share nothing with): the tolerance of expect_close_to_fp32.
+    const std::vector<float> want((*fp32->run(x)).begin(), (*fp32->run(x)).end());
+    EXPECT_GE(cosine(a, want), 0.99);
+    EXPECT_GE(cosine(b, want), 0.99);
   }
   if (isa_available(Isa::avx2_madd)) {
     Result<Int8Network> net = Int8Network::create(q8.model, Isa::avx2_madd, NetworkOptions{.weight_bits = 7});
