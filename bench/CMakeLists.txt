@@ -8,6 +8,8 @@ target_compile_definitions(synth_bench PRIVATE SPARSEFACE_DEFAULT_FACEMODEL="${S
 
 # Speckle decoding (capture/decode) of a simulated frame.
 add_executable(capture_bench capture_bench.cpp)
+# BM_LocalSurfaceFit's x86-64-v3 clone compiled as the decoder's (capture/CMakeLists.txt): no FMA contraction.
+set_source_files_properties(capture_bench.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-Wno-psabi")
 target_include_directories(capture_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(capture_bench PRIVATE sparseface_capture sparseface_warnings benchmark::benchmark)
 

@@ -8,12 +8,16 @@
 // the caches, so each arrives cold, as a frame the camera's DMA just wrote
 // would; the decoder's own tables stay warm, as in a capture thread that does
 // nothing else. BM_DecodeSameFrame decodes one frame again and again (all
-// warm: the lower bound); BM_DetectDots is detection alone.
+// warm: the lower bound); BM_DetectDots is detection alone. BM_LocalSurfaceFit
+// is the refinement's quadratic alone (add the neighbours, predict), at the
+// neighbour counts of the 3 x 3 and the 5 x 5 tiles (most of the 400 and
+// 500 mm frames' decode time beyond detection).
 #include <benchmark/benchmark.h>
 #include <time.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <iostream>
 #include <map>
@@ -22,10 +26,12 @@
 
 #include "bench/bench_face_model.h"
 #include "capture/decode/dot_detector.h"
+#include "capture/decode/local_surface_fit.h"
 #include "capture/decode/speckle_decoder.h"
 #include "capture/dot_pattern.h"
 #include "capture/sim/sensor_scene.h"
 #include "capture/sim/structured_light_simulator.h"
+#include "common/target_clones.h"
 #include "synth/registration_sets.h"
 
 namespace sparseface {
@@ -150,6 +156,48 @@ void BM_DetectDots(benchmark::State& state) {
   state.counters["dots"] = static_cast<double>(n);
 }
 BENCHMARK(BM_DetectDots)->Unit(benchmark::kMicrosecond);
+
+struct FitNeighbour {
+  float du, dv, dd, inv_var, taper;  // inv_var: 1 / variance, px^-2
+};
+
+// Cloned for x86-64-v3 like the decoder that inlines the fit (its 8-lane vectors are one ymm there).
+SPARSEFACE_X86_64_V3_CLONE __attribute__((noinline)) LocalSurfaceFit::Prediction fit_neighbours(
+    const std::vector<FitNeighbour>& neighbours) {
+  LocalSurfaceFit fit(6.0f);
+  for (const FitNeighbour& n : neighbours) fit.add(n.du, n.dv, n.dd, n.inv_var, n.taper);
+  return fit.predict();
+}
+
+void BM_LocalSurfaceFit(benchmark::State& state) {
+  // 64 neighbourhoods of a jittered 6 px grid on a curved surface with noise,
+  // fitted in turn (so that the branch predictor cannot learn one), as the
+  // decoder calls it: offsets in px, 1 / variance, taper at 6 px.
+  const auto neighbours = static_cast<std::size_t>(state.range(0));
+  struct Neighbour { float du, dv, dd, inv_var, taper; };  // inv_var: 1 / variance, px^-2
+  std::vector<std::vector<FitNeighbour>> sets(64);
+  std::uint32_t seed = 12345;
+  const auto uniform = [&seed] {  // a small LCG: the figures must not depend on a library's generator
+    seed = seed * 1664525u + 1013904223u;
+    return static_cast<float>(seed >> 8) / 16777216.0f;
+  };
+  const float half = 6.0f * std::sqrt(static_cast<float>(neighbours)) / 2.0f;
+  for (auto& set : sets) {
+    for (std::size_t k = 0; k < neighbours; ++k) {
+      const float du = (2.0f * uniform() - 1.0f) * half, dv = (2.0f * uniform() - 1.0f) * half;
+      const float sigma = 0.05f + 0.2f * uniform();
+      const float dd = 0.02f * du - 0.01f * dv + 4e-4f * du * du + 3e-4f * dv * dv + sigma * (uniform() - 0.5f);
+      set.push_back({du, dv, dd, 1.0f / (sigma * sigma), 1.0f / (1.0f + (du * du + dv * dv) / 36.0f)});
+    }
+  }
+  std::size_t next = 0;
+  for (auto _ : state) {
+    const LocalSurfaceFit::Prediction p = fit_neighbours(sets[next]);
+    benchmark::DoNotOptimize(p);
+    next = (next + 1) & 63;
+  }
+}
+BENCHMARK(BM_LocalSurfaceFit)->Arg(30)->Arg(85)->Unit(benchmark::kNanosecond);
 
 }  // namespace
 }  // namespace sparseface

@@ -39,29 +39,17 @@ class LocalSurfaceFit {
 
   static constexpr std::uint32_t kMaxNeighbours = 128;  // more are left out (3 x 3 tiles hold ~30, 5 x 5 ~85)
 
-  // One neighbour at offset (du, dv) px with value offset dd, its variance
-  // and a taper in (0, 1] (its weight is taper / variance).
-  [[gnu::always_inline]] void add(float du, float dv, float dd, float variance, float taper) {
+  // One neighbour at offset (du, dv) px with value offset dd, the inverse of
+  // its variance (the caller has it per dot: one division per dot, not per
+  // use) and a taper in (0, 1] (its weight is taper / variance). Only
+  // stored: predict() sums eight neighbours at a time.
+  [[gnu::always_inline]] void add(float du, float dv, float dd, float inverse_variance, float taper) {
     if (count_ == kMaxNeighbours) return;
-    const float w = taper / variance;
-    const float x = du * inv_scale_, y = dv * inv_scale_;
-    x_[count_] = x;
-    y_[count_] = y;
-    w2var_[count_] = w * taper;  // w^2 variance
-    taper_sum_ += taper;
-    // The 21 products (w phi_r) phi_c, c >= r, in normal_'s order, as three
-    // 8-lane vectors of shuffled copies (the padding lanes multiply zeros):
-    // each lane rounds exactly as a loop over r and c would.
-    const Lanes phi = {1.0f, x, y, x * x, x * y, y * y, 0.0f, 0.0f};
-    const Lanes wphi = w * phi;
-    constexpr Index r0 = {0, 0, 0, 0, 0, 0, 1, 1}, c0 = {0, 1, 2, 3, 4, 5, 1, 2};
-    constexpr Index r1 = {1, 1, 1, 2, 2, 2, 2, 3}, c1 = {3, 4, 5, 2, 3, 4, 5, 3};
-    constexpr Index r2 = {3, 3, 4, 4, 5, 6, 6, 6}, c2 = {4, 5, 4, 5, 5, 6, 6, 6};
-    normal_[0] += __builtin_shuffle(wphi, r0) * __builtin_shuffle(phi, c0);
-    normal_[1] += __builtin_shuffle(wphi, r1) * __builtin_shuffle(phi, c1);
-    normal_[2] += __builtin_shuffle(wphi, r2) * __builtin_shuffle(phi, c2);
-    rhs_ += wphi * dd;
-    sdd_ += w * dd * dd;
+    x_[count_] = du * inv_scale_;
+    y_[count_] = dv * inv_scale_;
+    d_[count_] = dd;
+    w_[count_] = taper * inverse_variance;
+    taper_[count_] = taper;
     ++count_;
   }
 
@@ -73,49 +61,85 @@ class LocalSurfaceFit {
   [[gnu::always_inline]] Prediction predict() const {
     Prediction p;
     if (count_ < kTerms + 2) return p;
-    // Cholesky in double: the quadratic terms make the matrix's entries span
-    // several orders of magnitude.
-    double l[kTerms][kTerms] = {};
-    int k = 0;
-    double a[kTerms][kTerms];
-    const auto normal = [this](int index) { return static_cast<double>(normal_[index / 8][index % 8]); };
-    for (int r = 0; r < kTerms; ++r) {
-      for (int c = r; c < kTerms; ++c) a[r][c] = a[c][r] = normal(k++);
-    }
+    // N = L L^T (Cholesky) in double: the quadratic terms make the matrix's
+    // entries span several orders of magnitude. The diagonal's reciprocals
+    // are taken once, so that the substitutions below multiply: a division
+    // in each of their steps had been the longest chain of the refinement.
+    const Sums sums = sum_neighbours();
+    // The matrices' entries read from the moments (the loops unroll, so the
+    // table's look-ups are constants); no 6 x 6 copies on the stack.
+    const auto a = [&sums](int r, int c) { return static_cast<double>(sums.normal[kMonomialOf[r][c]]); };
+    const auto spread = [&sums](int r, int c) { return static_cast<double>(sums.spread[kMonomialOf[r][c]]); };
+    double l[kTerms][kTerms];  // lower triangle only
+    double inv_diag[kTerms];
+    #pragma GCC unroll 6
     for (int j = 0; j < kTerms; ++j) {
-      double d = a[j][j];
+      double d = a(j, j);
+      #pragma GCC unroll 6
       for (int m = 0; m < j; ++m) d -= l[j][m] * l[j][m];
       // Relative to the diagonal, above the float accumulation's rounding (~1e-7).
-      if (!(d > 1e-6 * a[j][j]) || !(d > 0.0)) return p;
+      if (!(d > 1e-6 * a(j, j)) || !(d > 0.0)) return p;
       l[j][j] = std::sqrt(d);
+      inv_diag[j] = 1.0 / l[j][j];
+      #pragma GCC unroll 6
       for (int i = j + 1; i < kTerms; ++i) {
-        double s = a[i][j];
+        double s = a(i, j);
+        #pragma GCC unroll 6
         for (int m = 0; m < j; ++m) s -= l[i][m] * l[j][m];
-        l[i][j] = s / l[j][j];
+        l[i][j] = s * inv_diag[j];
       }
     }
-    // params = N^-1 rhs and z = N^-1 e0 (p0 = z . rhs = sum_k w_k (phi_k . z) dd_k).
-    std::array<double, kTerms> params, z;
-    solve_both(l, rhs_, params, z);
-    // sum_k w_k (phi_k . z) = (N z)_0 = 1, so d_i + p0 = sum_k w_k (phi_k . z) d_k:
-    // the dot's own value cancels, and the prediction's variance is sum_k
-    // w_k^2 var_k (phi_k . z)^2 (the sandwich), not z[0] = (N^-1)_00, which is
-    // right only for untapered inverse-variance weights and overstates it by
-    // up to ~2x here.
-    double variance = 0.0;
-    for (std::uint32_t q = 0; q < count_; ++q) {
-      const double x = x_[q], y = y_[q];
-      const double g = z[0] + x * z[1] + y * z[2] + x * x * z[3] + x * y * z[4] + y * y * z[5];
-      variance += static_cast<double>(w2var_[q]) * g * g;
+    // Forward substitution only, for b = L^-1 rhs and e = L^-1 e0 side by
+    // side: the intercept p0 = e0^T N^-1 rhs = e . b, and the misfit's
+    // params . rhs = rhs^T N^-1 rhs = b . b.
+    double b[kTerms], e[kTerms];
+    #pragma GCC unroll 6
+    for (int i = 0; i < kTerms; ++i) {
+      double s = static_cast<double>(sums.rhs[i]), t = i == 0 ? 1.0 : 0.0;
+      #pragma GCC unroll 6
+      for (int m = 0; m < i; ++m) {
+        s -= l[i][m] * b[m];
+        t -= l[i][m] * e[m];
+      }
+      b[i] = s * inv_diag[i];
+      e[i] = t * inv_diag[i];
     }
+    // z = N^-1 e0 = L^-T e: the intercept is sum_k w_k (phi_k . z) dd_k, and
+    // sum_k w_k (phi_k . z) = (N z)_0 = 1, so d_i + p0 = sum_k w_k (phi_k .
+    // z) d_k: the dot's own value cancels, and the prediction's variance is
+    // sum_k w_k^2 var_k (phi_k . z)^2 = z^T S z (the sandwich, S the spread
+    // matrix), not z[0] = (N^-1)_00, which is right only for untapered
+    // inverse-variance weights and overstates it by up to ~2x here.
+    double z[kTerms];
+    #pragma GCC unroll 6
+    for (int i = kTerms - 1; i >= 0; --i) {
+      double t = e[i];
+      #pragma GCC unroll 6
+      for (int m = i + 1; m < kTerms; ++m) t -= l[m][i] * z[m];
+      z[i] = t * inv_diag[i];
+    }
+    double variance = 0.0;
+    #pragma GCC unroll 6
+    for (int r = 0; r < kTerms; ++r) {
+      double row = 0.5 * spread(r, r) * z[r];  // S is symmetric: the upper triangle twice
+      #pragma GCC unroll 6
+      for (int c = r + 1; c < kTerms; ++c) row += spread(r, c) * z[c];
+      variance += z[r] * row;
+    }
+    variance *= 2.0;
     // Misfit: chi^2 over its expectation under the model, sum_k taper_k (1 -
     // leverage_k), with the mean leverage kTerms / count for each.
-    double chi2 = static_cast<double>(sdd_);
-    for (int r = 0; r < kTerms; ++r) chi2 -= params[r] * static_cast<double>(rhs_[r]);
-    const double expected = static_cast<double>(taper_sum_) * static_cast<double>(count_ - kTerms) / count_;
+    double intercept = 0.0, explained = 0.0;
+    #pragma GCC unroll 6
+    for (int i = 0; i < kTerms; ++i) {
+      intercept += e[i] * b[i];
+      explained += b[i] * b[i];
+    }
+    const double chi2 = static_cast<double>(sums.sdd) - explained;
+    const double expected = static_cast<double>(sums.taper) * static_cast<double>(count_ - kTerms) / count_;
     const double inflate = std::max(1.0, chi2 / expected);
     p.ok = variance > 0.0;
-    p.value = static_cast<float>(params[0]);
+    p.value = static_cast<float>(intercept);
     p.variance = static_cast<float>(variance * inflate);
     return p;
   }
@@ -123,39 +147,75 @@ class LocalSurfaceFit {
  private:
   using Lanes = float __attribute__((vector_size(32)));
   using Index = std::int32_t __attribute__((vector_size(32)));
+  using Half = float __attribute__((vector_size(16)));
 
-  // L L^T x = b by forward and back substitution, for b = rhs (into params)
-  // and b = e0 (into z) side by side: two independent chains of divisions
-  // in flight instead of one after the other.
-  static void solve_both(const double (&l)[kTerms][kTerms], const Lanes& rhs, std::array<double, kTerms>& params,
-                         std::array<double, kTerms>& z) {
-    for (int i = 0; i < kTerms; ++i) {
-      double s = static_cast<double>(rhs[i]), t = i == 0 ? 1.0 : 0.0;
-      for (int m = 0; m < i; ++m) {
-        s -= l[i][m] * params[m];
-        t -= l[i][m] * z[m];
+  // phi = (1, x, y, x^2, xy, y^2), so N_rc = sum_k w_k phi_r phi_c takes only
+  // the 15 moments sum_k w_k x^a y^b, a + b <= 4, in this order:
+  // 1, x, y, x^2, xy, y^2, x^3, x^2y, xy^2, y^3, x^4, x^3y, x^2y^2, xy^3, y^4.
+  static constexpr int kMoments = 15;
+  static constexpr std::uint8_t kMonomialOf[kTerms][kTerms] = {
+      {0, 1, 2, 3, 4, 5},     {1, 3, 4, 6, 7, 8},      {2, 4, 5, 7, 8, 9},
+      {3, 6, 7, 10, 11, 12},  {4, 7, 8, 11, 12, 13},  {5, 8, 9, 12, 13, 14}};
+
+  struct Sums {
+    float normal[kMoments];  // sum_k w_k m(x_k, y_k)
+    float spread[kMoments];  // sum_k w_k^2 var_k m(x_k, y_k) = sum_k w_k taper_k m(...)
+    float rhs[kTerms];       // sum_k w_k phi_k dd_k
+    float sdd, taper;        // sum_k w_k dd_k^2, sum_k taper_k
+  };
+
+  static float horizontal_sum(Lanes v) {
+    const Half h = __builtin_shufflevector(v, v, 0, 1, 2, 3) + __builtin_shufflevector(v, v, 4, 5, 6, 7);
+    return (h[0] + h[2]) + (h[1] + h[3]);
+  }
+
+  // The sums over the neighbours, eight a step, one per lane (the last step's
+  // lanes past count_ masked to zero weight): plain vector products, no
+  // shuffles, where a neighbour at a time had to build its products' lanes.
+  [[gnu::always_inline]] Sums sum_neighbours() const {
+    Lanes normal[kMoments] = {}, spread[kMoments] = {}, rhs[kTerms] = {}, sdd = {}, taper_sum = {};
+    const Index lane = {0, 1, 2, 3, 4, 5, 6, 7};
+    for (std::uint32_t q = 0; q < count_; q += 8) {
+      const Index live = lane < static_cast<std::int32_t>(count_ - q);  // all ones, or zero past the end
+      // Every input masked: a lane past the end holds whatever was there, a NaN perhaps, and 0 * NaN is no zero.
+      Lanes x, y, d, w, t;
+      const auto load = [&](const std::array<float, kMaxNeighbours>& from, Lanes& v) {
+        __builtin_memcpy(&v, from.data() + q, sizeof v);
+        v = reinterpret_cast<Lanes>(reinterpret_cast<Index>(v) & live);
+      };
+      load(x_, x);
+      load(y_, y);
+      load(d_, d);
+      load(w_, w);
+      load(taper_, t);
+      const Lanes x2 = x * x, xy = x * y, y2 = y * y;
+      const Lanes m[kMoments] = {Lanes{} + 1.0f, x,      y,       x2,      xy,      y2,      x2 * x,  x2 * y,
+                                 x * y2,         y2 * y, x2 * x2, x2 * xy, x2 * y2, xy * y2, y2 * y2};
+      const Lanes wt = w * t, wd = w * d;
+      for (int k = 0; k < kMoments; ++k) {
+        normal[k] += w * m[k];
+        spread[k] += wt * m[k];
       }
-      params[i] = s / l[i][i];
-      z[i] = t / l[i][i];
+      for (int k = 0; k < kTerms; ++k) rhs[k] += wd * m[k];
+      sdd += wd * d;
+      taper_sum += t;
     }
-    for (int i = kTerms - 1; i >= 0; --i) {
-      double s = params[i], t = z[i];
-      for (int m = i + 1; m < kTerms; ++m) {
-        s -= l[m][i] * params[m];
-        t -= l[m][i] * z[m];
-      }
-      params[i] = s / l[i][i];
-      z[i] = t / l[i][i];
+    Sums s;
+    for (int k = 0; k < kMoments; ++k) {
+      s.normal[k] = horizontal_sum(normal[k]);
+      s.spread[k] = horizontal_sum(spread[k]);
     }
+    for (int k = 0; k < kTerms; ++k) s.rhs[k] = horizontal_sum(rhs[k]);
+    s.sdd = horizontal_sum(sdd);
+    s.taper = horizontal_sum(taper_sum);
+    return s;
   }
 
   float inv_scale_;
-  Lanes normal_[3] = {};  // upper triangle, row-major: 21 of 24 lanes
-  Lanes rhs_ = {};        // 6 of 8 lanes
-  float sdd_ = 0.0f;
-  float taper_sum_ = 0.0f;
   std::uint32_t count_ = 0;
-  std::array<float, kMaxNeighbours> x_, y_, w2var_;  // for the variance (predict())
+  // The neighbours, x and y in units of the scale; padded to whole 8-lane
+  // steps (lanes past count_ are read and masked, never used).
+  alignas(32) std::array<float, kMaxNeighbours> x_, y_, d_, w_, taper_;
 };
 
 }  // namespace sparseface

@@ -77,7 +77,7 @@ SpeckleDecoder::SpeckleDecoder(ReferencePattern reference, const SpeckleDecoderO
   tiles_y_ = (height + kTile - 1) / kTile;
   // The refinement's neighbours: the tiles within its taper radius (3 x 3 at
   // 6 px). Farther ones would weigh little and cost most of the refinement's
-  // time (a quadratic's 28 products each), and they let more of the bias of
+  // time (a quadratic's 36 moment products each), and they let more of the bias of
   // a curved surface through; the 5 x 5 serve only as a second try (step 5).
   refine_tiles_ = static_cast<std::uint32_t>(std::clamp(std::ceil(options_.refine_radius_px / kTile), 1.0f, 4.0f));
   wide_tiles_ = std::min(refine_tiles_ + 1, 4u);
@@ -97,6 +97,7 @@ SpeckleDecoder::SpeckleDecoder(ReferencePattern reference, const SpeckleDecoderO
   tile_items_.resize(kMaxDots);
   disp_.resize(kMaxDots);
   var_.resize(kMaxDots);
+  inv_var_.resize(kMaxDots);
   refined_.resize(kMaxDots);
   refined_var_.resize(kMaxDots);
   choice_.resize(kMaxDots);
@@ -466,6 +467,7 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
     disp_[i] = cand_disp_[c];
     const float snr = dots[i].noise > 0.0f ? std::max(dots[i].amplitude / dots[i].noise, 1.0f) : 1e3f;
     var_[i] = (c_noise / snr) * (c_noise / snr) + ref_var;
+    inv_var_[i] = 1.0f / var_[i];  // the fit's weights: one division per dot, not per use
   }
   const float refine_var_z = options_.refine_sigma_z_mm * options_.refine_sigma_z_mm;
   const float max_var_z = options_.max_sigma_z_mm * options_.max_sigma_z_mm;
@@ -493,7 +495,7 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
         if (k == i || !(std::fabs(dd) <= agree_px)) continue;
         // Inverse variance, tapered with distance (the quadratic is a local model).
         const float taper = 1.0f / (1.0f + (du * du + dv * dv) * inv_taper2);
-        fit.add(du, dv, dd, var_[k], taper);
+        fit.add(du, dv, dd, inv_var_[k], taper);
       }
     }
     const LocalSurfaceFit::Prediction prediction = fit.predict();

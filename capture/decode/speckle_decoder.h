@@ -178,6 +178,7 @@ class SpeckleDecoder {
   std::vector<std::uint32_t> tile_count_;  // decoded dots per tile, then their start
   std::vector<std::uint32_t> tile_items_;
   std::vector<float> disp_, var_, refined_, refined_var_;  // per dot: disparity and its variance (px^2), raw and refined
+  std::vector<float> inv_var_;                            // 1 / var_
 };
 
 }  // namespace sparseface
