@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <numeric>
 
 #include "capture/decode/local_surface_fit.h"
@@ -348,15 +349,16 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
       outcome_[i] = DotOutcome::kInconsistent;
     }
   }
-  // Leave the histograms empty for the next frame (touched bins only).
+  // Leave the histograms empty for the next frame: a dot's candidates went
+  // only into its own tile's bins, so its tile's line (kBins bytes) is
+  // cleared whole, a fixed-size store per dot (a loop over the candidates'
+  // bins had a trip count the branch predictor could not know).
+  static_assert(kBins == 64, "one 64-byte line per tile and histogram");
   for (std::size_t i = 0; i < n; ++i) {
-    const std::uint32_t t = tile_[i];
-    for (std::uint32_t c = cand_begin_[i]; c < cand_begin_[i + 1]; ++c) {
-      const std::size_t at = static_cast<std::size_t>(t) * kBins + cand_bin_[c];
-      cand_hist[at - 1] = cand_hist[at] = cand_hist[at + 1] = 0;
-      chosen_hist[at - 1] = chosen_hist[at] = chosen_hist[at + 1] = 0;
-    }
-    chosen_count[t] = 0;
+    const std::size_t at = static_cast<std::size_t>(tile_[i]) * kBins;
+    std::memset(cand_hist + at, 0, kBins);
+    std::memset(chosen_hist + at, 0, kBins);
+    chosen_count[tile_[i]] = 0;
   }
   std::fill(owner_.begin(), owner_.begin() + static_cast<std::ptrdiff_t>(n_ref), -1);
   for (std::size_t i = 0; i < n; ++i) {
