@@ -11,7 +11,7 @@
 #include "baselines/onednn/onednn_threads.h"
 #include "nn/arena_plan.h"
 #include "nn/int8_network.h"
-#include "nn/kernels/aligned_buffer.h"
+#include "common/aligned_buffer.h"
 
 namespace sparseface {
 namespace {

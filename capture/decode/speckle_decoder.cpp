@@ -91,8 +91,8 @@ SpeckleDecoder::SpeckleDecoder(ReferencePattern reference, const SpeckleDecoderO
   cand_ref_.resize(kMaxDots * kMaxCandidates);
   cand_disp_.resize(kMaxDots * kMaxCandidates);
   cand_bin_.resize(kMaxDots * kMaxCandidates);
-  cand_hist_.assign(tiles * kBins, 0);
-  chosen_hist_.assign(tiles * kBins, 0);
+  cand_hist_ = AlignedBuffer<std::uint8_t>(tiles * kBins);  // zero-filled
+  chosen_hist_ = AlignedBuffer<std::uint8_t>(tiles * kBins);
   chosen_count_.assign(tiles, 0);
   tile_count_.assign(tiles + 1, 0);
   tile_items_.resize(kMaxDots);

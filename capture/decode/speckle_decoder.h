@@ -56,6 +56,7 @@
 #include "capture/decode/dot_detector.h"
 #include "capture/decode/reference_pattern.h"
 #include "capture/ir_frame.h"
+#include "common/aligned_buffer.h"
 #include "common/result.h"
 #include "geometry/sparse_frame.h"
 
@@ -165,8 +166,10 @@ class SpeckleDecoder {
   std::vector<std::uint32_t> cand_ref_;
   std::vector<float> cand_disp_;
   std::vector<std::uint8_t> cand_bin_;
-  std::vector<std::uint8_t> cand_hist_;    // per tile and bin: candidates (zero between frames)
-  std::vector<std::uint8_t> chosen_hist_;  // per tile and bin: first-round choices
+  // Per tile and bin, a tile's bins on one cache line (its votes read three
+  // lines, its prefetches fetch those): candidates and first-round choices
+  // (zero between frames).
+  AlignedBuffer<std::uint8_t> cand_hist_, chosen_hist_;
   std::vector<std::uint8_t> chosen_count_;  // per tile
   std::vector<std::int32_t> choice_;  // round 1: candidate index (global), -1 none
   std::vector<std::uint16_t> support_;

@@ -21,7 +21,7 @@
 #include <span>
 
 #include "common/result.h"
-#include "nn/kernels/aligned_buffer.h"
+#include "common/aligned_buffer.h"
 #include "nn/kernels/isa.h"
 #include "nn/kernels/requant.h"
 

@@ -1,6 +1,7 @@
 // An owning, 64-byte aligned, fixed-size array: packed weights are loaded a
-// cache line (one zmm) at a time, so they start on a line. Allocated once at
-// pack time; move-only.
+// cache line (one zmm) at a time, so they start on a line; the speckle
+// decoder's per-tile histograms are one line per tile. Allocated once (at
+// pack time, at construction); move-only.
 #pragma once
 
 #include <cstddef>
