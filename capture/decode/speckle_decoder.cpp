@@ -184,6 +184,20 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
   const float inv_bin = 1.0f / bin_width_;
   std::uint8_t* const cand_hist = cand_hist_.data();
   std::uint32_t n_cand = 0;
+  // The tables as local pointers: the histogram's byte stores may alias
+  // anything, so member vectors' data pointers would be reloaded from `this`
+  // after each one (they were, in every iteration of the loop below).
+  const float* const ref_u = ref_u_.data();
+  const float* const ref_v = ref_v_.data();
+  const float* const ref_inv_z0 = ref_inv_z0_.data();
+  const std::uint32_t* const ref_bucket = ref_bucket_.data();
+  const std::uint32_t* const row_begin = row_begin_.data();
+  const std::uint32_t* const dot_tile = tile_.data();
+  std::uint32_t* const cand_begin = cand_begin_.data();
+  std::uint32_t* const cand_ref = cand_ref_.data();
+  float* const cand_disp = cand_disp_.data();
+  std::uint8_t* const cand_bin = cand_bin_.data();
+  const float min_disparity = min_disparity_, max_disparity = max_disparity_;
   // Also cold: the reference rows. A dot kLookahead ahead gets its first
   // reference dots prefetched (its bucket entries were prefetched with the tiles).
   constexpr std::size_t kLookahead = 8;
@@ -191,43 +205,45 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
     if (i + kLookahead < n) {
       const DetectedDot& a = dots[i + kLookahead];
       const auto coarse_a =
-          static_cast<std::uint32_t>(std::clamp((a.u - max_disparity_) * kRefBucketScale, 0.0f, kRefBucketMax));
+          static_cast<std::uint32_t>(std::clamp((a.u - max_disparity) * kRefBucketScale, 0.0f, kRefBucketMax));
       const std::int32_t ra0 = std::max(static_cast<std::int32_t>(a.v - 0.5f), 0);
       const std::int32_t ra1 = std::min(static_cast<std::int32_t>(a.v + 1.5f), max_row);
       for (std::int32_t r = ra0; r <= ra1; ++r) {
-        const std::uint32_t j = ref_bucket_[static_cast<std::size_t>(r) * kRefBuckets + coarse_a];
-        __builtin_prefetch(ref_u_.data() + j);
-        __builtin_prefetch(ref_v_.data() + j);
+        const std::uint32_t j = ref_bucket[static_cast<std::size_t>(r) * kRefBuckets + coarse_a];
+        __builtin_prefetch(ref_u + j);
+        __builtin_prefetch(ref_v + j);
       }
     }
-    cand_begin_[i] = n_cand;
+    cand_begin[i] = n_cand;
     const float u = dots[i].u, v = dots[i].v;
-    const float u_lo = u - max_disparity_, u_hi = u - min_disparity_;
+    const float u_lo = u - max_disparity, u_hi = u - min_disparity;
     // Row tolerance: the option, or 3.5 sigma of a weak dot's row and the reference's, at most 1 px.
     const float snr = dots[i].noise > 0.0f ? std::max(dots[i].amplitude / dots[i].noise, 1.0f) : 1e3f;
     const float row_tol = std::min(std::max(row_tol_min, 3.5f * (c_noise / snr + ref_sigma)), 1.0f);
     const std::int32_t r0 = std::max(static_cast<std::int32_t>(v - row_tol + 0.5f), 0);
     const std::int32_t r1 = std::min(static_cast<std::int32_t>(v + row_tol + 0.5f), max_row);
     const std::uint32_t limit = n_cand + static_cast<std::uint32_t>(kMaxCandidates);
-    std::uint8_t* const hist = cand_hist + static_cast<std::size_t>(tile_[i]) * kBins;
+    std::uint8_t* const hist = cand_hist + static_cast<std::size_t>(dot_tile[i]) * kBins;
     const auto coarse = static_cast<std::uint32_t>(std::clamp(u_lo * kRefBucketScale, 0.0f, kRefBucketMax));
     for (std::int32_t r = r0; r <= r1; ++r) {
-      const std::uint32_t e = row_begin_[static_cast<std::size_t>(r) + 1];
-      std::uint32_t j = ref_bucket_[static_cast<std::size_t>(r) * kRefBuckets + coarse];
-      while (j < e && ref_u_[j] < u_lo) ++j;
-      for (; j < e && ref_u_[j] <= u_hi && n_cand < limit; ++j) {
+      const std::uint32_t e = row_begin[static_cast<std::size_t>(r) + 1];
+      std::uint32_t j = ref_bucket[static_cast<std::size_t>(r) * kRefBuckets + coarse];
+      while (j < e && ref_u[j] < u_lo) ++j;
+      for (; j < e && ref_u[j] <= u_hi && n_cand < limit; ++j) {
         // Branch-free: the slot is written either way and kept only if the
         // row matches (which it does about as often as not: no pattern for
         // the branch predictor between frames).
-        const std::uint32_t keep = std::fabs(ref_v_[j] - v) <= row_tol ? 1u : 0u;
-        const float d = u - ref_u_[j];
-        cand_ref_[n_cand] = j;
-        cand_disp_[n_cand] = d;
-        const float fbin = std::clamp((d - min_disparity_) * inv_bin, 0.0f, static_cast<float>(kBins - 3));
-        const auto bin = static_cast<std::uint8_t>(1 + static_cast<std::uint32_t>(fbin));
-        cand_bin_[n_cand] = bin;
-        for (std::uint32_t b = bin - 1u; b <= bin + 1u; ++b) hist[b] = static_cast<std::uint8_t>(hist[b] + keep);
-        __builtin_prefetch(ref_inv_z0_.data() + j);  // read at steps 5 and 6 for the chosen one
+        const std::uint32_t keep = std::fabs(ref_v[j] - v) <= row_tol ? 1u : 0u;
+        const float d = u - ref_u[j];
+        cand_ref[n_cand] = j;
+        cand_disp[n_cand] = d;
+        const float fbin = std::clamp((d - min_disparity) * inv_bin, 0.0f, static_cast<float>(kBins - 3));
+        const std::uint32_t bin = 1 + static_cast<std::uint32_t>(fbin);
+        cand_bin[n_cand] = static_cast<std::uint8_t>(bin);
+        hist[bin - 1] = static_cast<std::uint8_t>(hist[bin - 1] + keep);  // the bin and the two beside it
+        hist[bin] = static_cast<std::uint8_t>(hist[bin] + keep);
+        hist[bin + 1] = static_cast<std::uint8_t>(hist[bin + 1] + keep);
+        __builtin_prefetch(ref_inv_z0 + j);  // read at steps 5 and 6 for the chosen one
         n_cand += keep;
       }
     }
