@@ -7,6 +7,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <zlib.h>
 
 #include "apps/opencv_stereo.h"
 #include "apps/previews.h"
@@ -140,6 +141,7 @@ Result<SensorEvalReport> evaluate_sensor(const FaceModel& model, const SensorEva
     Tally ours, tally_sgbm, tally_bm;
     std::uint64_t visible = 0;
     MissedDots missed;
+    std::uint32_t decoded_crc = static_cast<std::uint32_t>(crc32(0L, Z_NULL, 0));
     for (std::uint32_t i = 0; i < o.frames; ++i) {
       const std::uint64_t s = o.first_identity + i;
       const RenderMesh scene = sensor_scene(synth, s, distance);
@@ -154,6 +156,9 @@ Result<SensorEvalReport> evaluate_sensor(const FaceModel& model, const SensorEva
       const auto t1 = Clock::now();
       if (!decode_status) return decode_status.error();
       count_missed_dots(truth, *decoded, decoder.last_dots(), decoder.last_outcomes(), c.camera, missed);
+      decoded_crc = static_cast<std::uint32_t>(
+          crc32(decoded_crc, reinterpret_cast<const Bytef*>(decoded->xyz), static_cast<uInt>(decoded->count * sizeof decoded->xyz[0])));
+      decoded_crc = static_cast<std::uint32_t>(crc32(decoded_crc, decoded->confidence, static_cast<uInt>(decoded->count)));
       ours.ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
       for (std::uint32_t k = 0; k < decoded->count; ++k) {
         ours.add_point(caster, Eigen::Vector3d(decoded->xyz[k][0], decoded->xyz[k][1], decoded->xyz[k][2]));
@@ -185,6 +190,7 @@ Result<SensorEvalReport> evaluate_sensor(const FaceModel& model, const SensorEva
     figures.visible_dots_mean = static_cast<double>(visible) / o.frames;
     figures.visible = visible;
     figures.missed = missed;
+    figures.decoded_crc32 = decoded_crc;
     figures.methods.push_back(summarise("sparseface", ours, visible));
     if (sgbm) figures.methods.push_back(summarise(to_string(StereoMatcher::kSgbm), tally_sgbm, visible));
     if (bm) figures.methods.push_back(summarise(to_string(StereoMatcher::kBm), tally_bm, visible));
@@ -236,6 +242,7 @@ std::string format_json(const SensorEvalReport& r, const SensorConfig& c) {
                  {"bits_per_pixel", c.photometry.bits_per_pixel}};
   for (const DistanceFigures& d : r.distances) {
     nlohmann::json jd{{"distance_mm", d.distance_mm}, {"visible_dots_mean", d.visible_dots_mean}};
+    jd["sparseface_decoded_crc32"] = d.decoded_crc32;
     const MissedDots& missed = d.missed;
     jd["missed_visible_dots"] = {{"visible", d.visible},
                                  {"undetected_dim", missed.undetected_dim},
