@@ -264,18 +264,26 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
     return s;
   };
 
+  // Per-dot scratch as local pointers too (see step 2): the byte stores below
+  // (histograms, outcomes) would otherwise make GCC reload them.
+  std::int32_t* const choice = choice_.data();
+  std::uint16_t* const support = support_.data();
+  std::int32_t* const final_of = final_.data();
+  DotOutcome* const outcome = outcome_.data();
+  std::int32_t* const owner = owner_.data();
+
   // 3. Votes: support of each candidate from the neighbours' candidates
   // (minus the dot's own candidates in the window).
   for (std::size_t i = 0; i < n; ++i) {
     std::int32_t best = -1;
     std::uint32_t s1 = 0, s2 = 0;
-    const std::uint32_t c0 = cand_begin_[i], c1 = cand_begin_[i + 1];
+    const std::uint32_t c0 = cand_begin[i], c1 = cand_begin[i + 1];
     for (std::uint32_t c = c0; c < c1; ++c) {
       std::uint32_t own = 0;
       for (std::uint32_t c2 = c0; c2 < c1; ++c2) {
-        own += static_cast<std::uint32_t>(std::abs(static_cast<int>(cand_bin_[c2]) - cand_bin_[c]) <= 1);
+        own += static_cast<std::uint32_t>(std::abs(static_cast<int>(cand_bin[c2]) - cand_bin[c]) <= 1);
       }
-      const std::uint32_t s = votes(cand_hist, tile_[i], cand_bin_[c]) - own;
+      const std::uint32_t s = votes(cand_hist, dot_tile[i], cand_bin[c]) - own;
       if (best < 0 || s > s1) {
         s2 = best < 0 ? 0 : s1;
         s1 = s;
@@ -285,23 +293,23 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
       }
     }
     const bool accepted = best >= 0 && s1 >= options_.min_support && s1 > s2;
-    choice_[i] = accepted ? best : -1;
-    support_[i] = static_cast<std::uint16_t>(std::min<std::uint32_t>(s1, 0xffffu));
+    choice[i] = accepted ? best : -1;
+    support[i] = static_cast<std::uint16_t>(std::min<std::uint32_t>(s1, 0xffffu));
   }
   // A reference dot goes to one detection: the better supported.
   const std::size_t n_ref = ref_u_.size();
   std::fill(owner_.begin(), owner_.begin() + static_cast<std::ptrdiff_t>(n_ref), -1);
   for (std::size_t i = 0; i < n; ++i) {
-    if (choice_[i] < 0) continue;
-    const std::uint32_t j = cand_ref_[static_cast<std::size_t>(choice_[i])];
-    const std::int32_t o = owner_[j];
+    if (choice[i] < 0) continue;
+    const std::uint32_t j = cand_ref[static_cast<std::size_t>(choice[i])];
+    const std::int32_t o = owner[j];
     if (o < 0) {
-      owner_[j] = static_cast<std::int32_t>(i);
-    } else if (support_[i] > support_[static_cast<std::size_t>(o)]) {
-      choice_[static_cast<std::size_t>(o)] = -1;
-      owner_[j] = static_cast<std::int32_t>(i);
+      owner[j] = static_cast<std::int32_t>(i);
+    } else if (support[i] > support[static_cast<std::size_t>(o)]) {
+      choice[static_cast<std::size_t>(o)] = -1;
+      owner[j] = static_cast<std::int32_t>(i);
     } else {
-      choice_[i] = -1;
+      choice[i] = -1;
     }
   }
 
@@ -310,28 +318,28 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
   std::uint8_t* const chosen_hist = chosen_hist_.data();
   std::uint8_t* const chosen_count = chosen_count_.data();
   for (std::size_t i = 0; i < n; ++i) {
-    if (choice_[i] < 0) continue;
-    const std::uint32_t t = tile_[i];
-    std::uint8_t* h = chosen_hist + static_cast<std::size_t>(t) * kBins + cand_bin_[static_cast<std::size_t>(choice_[i])];
+    if (choice[i] < 0) continue;
+    const std::uint32_t t = dot_tile[i];
+    std::uint8_t* h = chosen_hist + static_cast<std::size_t>(t) * kBins + cand_bin[static_cast<std::size_t>(choice[i])];
     h[-1] = static_cast<std::uint8_t>(h[-1] + 1);  // the chosen bin and the two beside it, as above
     h[0] = static_cast<std::uint8_t>(h[0] + 1);
     h[1] = static_cast<std::uint8_t>(h[1] + 1);
     chosen_count[t] = static_cast<std::uint8_t>(chosen_count[t] + 1);
   }
   for (std::size_t i = 0; i < n; ++i) {
-    final_[i] = -1;
-    outcome_[i] = DotOutcome::kInconsistent;
+    final_of[i] = -1;
+    outcome[i] = DotOutcome::kInconsistent;
     agree_[i] = 0;
     voters_[i] = 0;
-    const std::uint32_t c0 = cand_begin_[i], c1 = cand_begin_[i + 1];
+    const std::uint32_t c0 = cand_begin[i], c1 = cand_begin[i + 1];
     if (c0 == c1) {
       ++st.out_of_range;
-      outcome_[i] = DotOutcome::kOutOfRange;
+      outcome[i] = DotOutcome::kOutOfRange;
       continue;
     }
-    const std::uint32_t t = tile_[i];
-    const bool chose = choice_[i] >= 0;
-    const std::uint32_t own_bin = chose ? cand_bin_[static_cast<std::size_t>(choice_[i])] : 0;
+    const std::uint32_t t = dot_tile[i];
+    const bool chose = choice[i] >= 0;
+    const std::uint32_t own_bin = chose ? cand_bin[static_cast<std::size_t>(choice[i])] : 0;
     std::uint32_t voters = 0;
     for (const std::ptrdiff_t r : rows) {
       const std::uint8_t* cc = chosen_count + static_cast<std::ptrdiff_t>(t) + r / kBins;
@@ -341,7 +349,7 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
     std::int32_t best = -1;
     std::uint32_t a1 = 0, a2 = 0;
     for (std::uint32_t c = c0; c < c1; ++c) {
-      const std::uint32_t bin = cand_bin_[c];
+      const std::uint32_t bin = cand_bin[c];
       const std::uint32_t own = chose && (own_bin + 1 >= bin) && (own_bin <= bin + 1) ? 1u : 0u;
       const std::uint32_t a = votes(chosen_hist, t, bin) - own;
       if (best < 0 || a > a1) {
@@ -354,15 +362,15 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
     }
     const bool enough = a1 >= options_.min_agree || (a1 >= options_.min_support && 2 * a1 >= voters);
     if (enough && a1 > a2) {
-      final_[i] = best;
+      final_of[i] = best;
       agree_[i] = static_cast<std::uint16_t>(std::min<std::uint32_t>(a1, 0xffffu));
       voters_[i] = static_cast<std::uint16_t>(std::min<std::uint32_t>(voters, 0xffffu));
     } else if (enough) {
       ++st.ambiguous;
-      outcome_[i] = DotOutcome::kAmbiguous;
+      outcome[i] = DotOutcome::kAmbiguous;
     } else {
       ++st.inconsistent;
-      outcome_[i] = DotOutcome::kInconsistent;
+      outcome[i] = DotOutcome::kInconsistent;
     }
   }
   // Leave the histograms empty for the next frame: a dot's candidates went
@@ -371,27 +379,27 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
   // bins had a trip count the branch predictor could not know).
   static_assert(kBins == 64, "one 64-byte line per tile and histogram");
   for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t at = static_cast<std::size_t>(tile_[i]) * kBins;
+    const std::size_t at = static_cast<std::size_t>(dot_tile[i]) * kBins;
     std::memset(cand_hist + at, 0, kBins);
     std::memset(chosen_hist + at, 0, kBins);
-    chosen_count[tile_[i]] = 0;
+    chosen_count[dot_tile[i]] = 0;
   }
   std::fill(owner_.begin(), owner_.begin() + static_cast<std::ptrdiff_t>(n_ref), -1);
   for (std::size_t i = 0; i < n; ++i) {
-    if (final_[i] < 0) continue;
-    const std::uint32_t j = cand_ref_[static_cast<std::size_t>(final_[i])];
-    const std::int32_t o = owner_[j];
+    if (final_of[i] < 0) continue;
+    const std::uint32_t j = cand_ref[static_cast<std::size_t>(final_of[i])];
+    const std::int32_t o = owner[j];
     if (o < 0) {
-      owner_[j] = static_cast<std::int32_t>(i);
+      owner[j] = static_cast<std::int32_t>(i);
     } else if (agree_[i] > agree_[static_cast<std::size_t>(o)]) {
-      final_[static_cast<std::size_t>(o)] = -1;
-      owner_[j] = static_cast<std::int32_t>(i);
+      final_of[static_cast<std::size_t>(o)] = -1;
+      owner[j] = static_cast<std::int32_t>(i);
       ++st.ambiguous;
-      outcome_[static_cast<std::size_t>(o)] = DotOutcome::kAmbiguous;
+      outcome[static_cast<std::size_t>(o)] = DotOutcome::kAmbiguous;
     } else {
-      final_[i] = -1;
+      final_of[i] = -1;
       ++st.ambiguous;
-      outcome_[i] = DotOutcome::kAmbiguous;
+      outcome[i] = DotOutcome::kAmbiguous;
     }
   }
 
@@ -400,12 +408,12 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
   std::uint32_t* const tile_count = tile_count_.data();
   std::uint32_t* const tile_items = tile_items_.data();
   for (std::size_t i = 0; i < n; ++i) {
-    if (final_[i] >= 0) ++tile_count[tile_[i] + 1];
+    if (final_of[i] >= 0) ++tile_count[dot_tile[i] + 1];
   }
   const std::size_t n_tiles = static_cast<std::size_t>(tiles_x_ + 2) * (tiles_y_ + 2);
   std::partial_sum(tile_count, tile_count + n_tiles + 1, tile_count);
   for (std::size_t i = 0; i < n; ++i) {
-    if (final_[i] >= 0) tile_items[tile_count[tile_[i]]++] = static_cast<std::uint32_t>(i);
+    if (final_of[i] >= 0) tile_items[tile_count[dot_tile[i]]++] = static_cast<std::uint32_t>(i);
   }
   for (std::size_t t = n_tiles; t > 0; --t) tile_count[t] = tile_count[t - 1];
   tile_count[0] = 0;
@@ -430,14 +438,14 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
   if (options_.min_grow > 0) {
     const float tol0 = options_.grow_tolerance_px, slope = options_.grow_slope;
     for (std::size_t i = 0; i < n; ++i) {
-      if (final_[i] >= 0 || outcome_[i] != DotOutcome::kInconsistent) continue;
-      const std::uint32_t c0 = cand_begin_[i], c1 = cand_begin_[i + 1];
-      const std::uint32_t t0 = tile_[i];
+      if (final_of[i] >= 0 || outcome[i] != DotOutcome::kInconsistent) continue;
+      const std::uint32_t c0 = cand_begin[i], c1 = cand_begin[i + 1];
+      const std::uint32_t t0 = dot_tile[i];
       std::int32_t best = -1;
       std::uint32_t best_agree = 0, others = 0, neighbours = 0;
       for (std::uint32_t c = c0; c < c1; ++c) {
-        const bool free = owner_[cand_ref_[c]] < 0;
-        const float dc = cand_disp_[c];
+        const bool free = owner[cand_ref[c]] < 0;
+        const float dc = cand_disp[c];
         std::uint32_t agree = 0;
         neighbours = 0;
         for (std::int32_t r = -1; r <= 1; ++r) {
@@ -446,7 +454,7 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
             const std::uint32_t k = tile_items[q];
             const float du = dots[k].u - dots[i].u, dv = dots[k].v - dots[i].v;
             const float tol = tol0 + slope * std::sqrt(du * du + dv * dv);
-            agree += std::fabs(cand_disp_[static_cast<std::size_t>(final_[k])] - dc) <= tol ? 1u : 0u;
+            agree += std::fabs(cand_disp[static_cast<std::size_t>(final_of[k])] - dc) <= tol ? 1u : 0u;
             ++neighbours;
           }
         }
@@ -459,8 +467,8 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
         }
       }
       if (best < 0 || others > 0 || best_agree < options_.min_grow) continue;
-      final_[i] = best;
-      owner_[cand_ref_[static_cast<std::size_t>(best)]] = static_cast<std::int32_t>(i);
+      final_of[i] = best;
+      owner[cand_ref[static_cast<std::size_t>(best)]] = static_cast<std::int32_t>(i);
       agree_[i] = static_cast<std::uint16_t>(best_agree);
       voters_[i] = static_cast<std::uint16_t>(std::min<std::uint32_t>(neighbours, 0xffffu));
       --st.inconsistent;
@@ -480,9 +488,9 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
   const float ref_var = options_.reference_sigma_px * options_.reference_sigma_px;
   const float inv_fb = inv_fb_;
   for (std::size_t i = 0; i < n; ++i) {
-    if (final_[i] < 0) continue;
-    const auto c = static_cast<std::size_t>(final_[i]);
-    disp_[i] = cand_disp_[c];
+    if (final_of[i] < 0) continue;
+    const auto c = static_cast<std::size_t>(final_of[i]);
+    disp_[i] = cand_disp[c];
     const float snr = dots[i].noise > 0.0f ? std::max(dots[i].amplitude / dots[i].noise, 1.0f) : 1e3f;
     var_[i] = (c_noise / snr) * (c_noise / snr) + ref_var;
     inv_var_[i] = 1.0f / var_[i];  // the fit's weights: one division per dot, not per use
@@ -500,7 +508,7 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
   const auto refine_dot = [&](std::size_t i, std::uint32_t reach) __attribute__((always_inline)) {
     const float u = dots[i].u, v = dots[i].v, d = disp_[i];
     LocalSurfaceFit fit(options_.refine_radius_px);
-    const std::uint32_t t0 = tile_[i];
+    const std::uint32_t t0 = dot_tile[i];
     const std::uint32_t tx = t0 % stride, ty0 = t0 / stride;
     const std::uint32_t tx_lo = tx >= reach ? tx - reach : 0, tx_hi = std::min(tx + reach, stride - 1);
     const std::uint32_t ty_lo = ty0 >= reach ? ty0 - reach : 0, ty_hi = std::min(ty0 + reach, tiles_y_ + 1);
@@ -530,8 +538,8 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
   for (std::size_t i = 0; i < n; ++i) {
     refined_[i] = disp_[i];
     refined_var_[i] = var_[i];
-    if (final_[i] < 0) continue;
-    const float inv_z = ref_inv_z0_[cand_ref_[static_cast<std::size_t>(final_[i])]] + dots[i].u * inv_fb;
+    if (final_of[i] < 0) continue;
+    const float inv_z = ref_inv_z0_[cand_ref[static_cast<std::size_t>(final_of[i])]] + dots[i].u * inv_fb;
     // sigma_Z = Z^2 / (f B) sigma_d
     const float dz_dd = inv_fb / (inv_z * inv_z);
     if (var_[i] * dz_dd * dz_dd <= refine_var_z) continue;
@@ -563,14 +571,14 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
   const float full_votes = options_.full_confidence_votes;
   std::uint32_t count = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    if (final_[i] < 0) continue;
-    const auto c = static_cast<std::size_t>(final_[i]);
-    const float u_ref = dots[i].u - cand_disp_[c];  // the reference dot's u
-    const float inv_z = (ref_inv_z0_[cand_ref_[c]] + u_ref * inv_fb) + refined_[i] * inv_fb;
+    if (final_of[i] < 0) continue;
+    const auto c = static_cast<std::size_t>(final_of[i]);
+    const float u_ref = dots[i].u - cand_disp[c];  // the reference dot's u
+    const float inv_z = (ref_inv_z0_[cand_ref[c]] + u_ref * inv_fb) + refined_[i] * inv_fb;
     const float z = 1.0f / inv_z;
     if (!(z >= min_depth_ * 0.999f && z <= max_depth_ * 1.001f)) {
       ++st.out_of_range;
-      outcome_[i] = DotOutcome::kOutOfRange;
+      outcome[i] = DotOutcome::kOutOfRange;
       continue;
     }
     const float dz_dd = z * z * inv_fb;
@@ -578,7 +586,7 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
     const float own_var_z = var_[i] * dz_dd * dz_dd;
     if (var_z > max_var_z || own_var_z > max_own_var_z || count >= kSparseFrameCapacity) {
       ++st.inconsistent;  // too uncertain (or no room): counted, not decoded
-      outcome_[i] = DotOutcome::kUncertain;
+      outcome[i] = DotOutcome::kUncertain;
       continue;
     }
     out.xyz[count][0] = (dots[i].u - cx_) / f_ * z;
@@ -591,7 +599,7 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
     const float precision = std::clamp(1.0f - std::sqrt(var_z / max_var_z), 0.0f, 1.0f);
     const float conf = 255.0f * vote_factor * share * (0.25f + 0.75f * precision);
     out.confidence[count] = static_cast<std::uint8_t>(std::clamp(conf + 0.5f, 1.0f, 255.0f));
-    outcome_[i] = DotOutcome::kDecoded;
+    outcome[i] = DotOutcome::kDecoded;
     ++count;
   }
   std::fill(tile_count, tile_count + n_tiles + 1, 0u);
