@@ -164,7 +164,9 @@ class LocalSurfaceFit {
     float sdd, taper;        // sum_k w_k dd_k^2, sum_k taper_k
   };
 
-  static float horizontal_sum(Lanes v) {
+  // By reference: a 32-byte vector passed by value changes the ABI where AVX is off (-Wpsabi; the debug build
+  // does not inline).
+  [[gnu::always_inline]] static float horizontal_sum(const Lanes& v) {
     const Half h = __builtin_shufflevector(v, v, 0, 1, 2, 3) + __builtin_shufflevector(v, v, 4, 5, 6, 7);
     return (h[0] + h[2]) + (h[1] + h[3]);
   }
