@@ -53,8 +53,6 @@ class LocalSurfaceFit {
     ++count_;
   }
 
-  std::uint32_t count() const { return count_; }
-
   // Needs at least kTerms + 2 neighbours (a residual with two degrees of
   // freedom) and a positive definite normal matrix (neighbours not all on a
   // line or conic).
