@@ -24,6 +24,7 @@
 #include <random>
 #include <string>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "nn/kernels/conv.h"
@@ -201,6 +202,39 @@ void bm_add(benchmark::State& state, Isa isa, std::size_t count) {
       benchmark::Counter(double(count), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
+// Max pooling 3x3 stride 2 pad 1 (the stem's) on size x size x channels,
+// and global average pooling of pixels x channels: bytes per second of input.
+void bm_maxpool(benchmark::State& state, Isa isa, int size, int channels) {
+  PoolShape s;
+  s.in_h = s.in_w = size;
+  s.channels = channels;
+  s.kernel_h = s.kernel_w = 3;
+  s.stride_h = s.stride_w = 2;
+  s.pad_top = s.pad_left = s.pad_bottom = s.pad_right = 1;
+  std::mt19937 rng(9);
+  std::vector<std::uint8_t> in(std::size_t(size) * size * channels);
+  for (auto& v : in) v = std::uint8_t(rng());
+  std::vector<std::uint8_t> out(std::size_t(s.out_h()) * s.out_w() * channels);
+  for (auto _ : state) {
+    maxpool_u8(isa, s, in.data(), out.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetBytesProcessed(std::int64_t(state.iterations()) * std::int64_t(in.size()));
+}
+
+void bm_avgpool(benchmark::State& state, Isa isa, int pixels, int channels) {
+  const AvgPoolParams p = make_global_avgpool_params(pixels, channels, 0.05, 3, 0.04, 9).value();
+  std::mt19937 rng(10);
+  std::vector<std::uint8_t> in(std::size_t(pixels) * channels);
+  std::vector<std::uint8_t> out(static_cast<std::size_t>(channels));
+  for (auto& v : in) v = std::uint8_t(rng());
+  for (auto _ : state) {
+    global_avgpool_u8(isa, p, in.data(), out.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetBytesProcessed(std::int64_t(state.iterations()) * std::int64_t(in.size()));
+}
+
 void bm_quantize(benchmark::State& state, Isa isa, std::size_t count) {
   std::mt19937 rng(8);
   std::normal_distribution<float> value(0.0f, 1.0f);
@@ -297,6 +331,22 @@ int main(int argc, char** argv) {
     for (std::size_t n : {std::size_t{64 * 64 * 64}, std::size_t{16 * 16 * 32}}) {
       benchmark::RegisterBenchmark(("add/" + std::string(to_string(isa)) + "/" + std::to_string(n)).c_str(),
                                    bm_add, isa, n)
+          ->Unit(benchmark::kMicrosecond);
+    }
+    // The pools of ResNet-18 at 256 x 256 (128 x 128 x 64, 8 x 8 x 512) and
+    // of the shipped DRNet (32 x 32 x 32, 2 x 2 x 256).
+    for (auto [size, channels] : {std::pair{128, 64}, std::pair{32, 32}}) {
+      benchmark::RegisterBenchmark(("maxpool/" + std::string(to_string(isa)) + "/" + std::to_string(size) + "x" +
+                                    std::to_string(size) + "x" + std::to_string(channels))
+                                       .c_str(),
+                                   bm_maxpool, isa, size, channels)
+          ->Unit(benchmark::kMicrosecond);
+    }
+    for (auto [pixels, channels] : {std::pair{64, 512}, std::pair{4, 256}}) {
+      benchmark::RegisterBenchmark(("avgpool/" + std::string(to_string(isa)) + "/" + std::to_string(pixels) + "x" +
+                                    std::to_string(channels))
+                                       .c_str(),
+                                   bm_avgpool, isa, pixels, channels)
           ->Unit(benchmark::kMicrosecond);
     }
     for (std::size_t n : {std::size_t{6 * 64 * 64}, std::size_t{256 * 256}}) {

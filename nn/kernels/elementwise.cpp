@@ -133,14 +133,52 @@ void interleave_u8(Isa isa, const std::uint8_t* planar, std::size_t pixels, std:
   interleave_u8_scalar(planar, pixels, channels, hwc);
 }
 
-// Pooling is memory-bound byte max/sum; the compiler vectorises the plain
-// loops for every target, so one implementation serves all paths.
-void maxpool_u8(Isa, const PoolShape& shape, const std::uint8_t* in, std::uint8_t* out) {
-  maxpool_u8_scalar(shape, in, out);
+// Byte maxima and sums only: the AVX2 kernels serve every x86 SIMD path.
+void maxpool_u8(Isa isa, const PoolShape& shape, const std::uint8_t* in, std::uint8_t* out) {
+  switch (isa) {
+#if defined(SPARSEFACE_NN_HAVE_AVX2)
+    case Isa::avx512_vnni:
+    case Isa::avx2_madd:
+    case Isa::avx2_vnni: maxpool_u8_avx2(shape, in, out); return;
+#endif
+#if defined(SPARSEFACE_NN_HAVE_NEON_DOT)
+    case Isa::neon_dot: maxpool_u8_neon_dot(shape, in, out); return;
+#endif
+    default: maxpool_u8_scalar(shape, in, out); return;
+  }
 }
 
-void global_avgpool_u8(Isa, const AvgPoolParams& params, const std::uint8_t* in, std::uint8_t* out) {
-  global_avgpool_u8_scalar(params, in, out);
+void global_avgpool_u8(Isa isa, const AvgPoolParams& params, const std::uint8_t* in, std::uint8_t* out) {
+  switch (isa) {
+#if defined(SPARSEFACE_NN_HAVE_AVX2)
+    case Isa::avx512_vnni:
+    case Isa::avx2_madd:
+    case Isa::avx2_vnni: global_avgpool_u8_avx2(params, in, out); return;
+#endif
+#if defined(SPARSEFACE_NN_HAVE_NEON_DOT)
+    case Isa::neon_dot: global_avgpool_u8_neon_dot(params, in, out); return;
+#endif
+    default: global_avgpool_u8_scalar(params, in, out); return;
+  }
+}
+
+// The scalar kernel rounds |acc| * M0 / (pixels * 2^k), k = 31 - shift in
+// [1, 62], half up, as one 128-bit quotient. Floor division nests exactly
+// (floor(floor(T / a) / b) = floor(T / (a b)) for positive integers), so with
+// T = |acc| * M0 + pixels * 2^(k - 1) the quotient is (T >> k) / pixels: a
+// shift of the 128-bit T, then a 64-bit division, since T >> k is below
+// 2^(62 - k) + pixels / 2 + 1 (|acc| * M0 < 2^62, pixels <= 2^23).
+std::uint8_t global_avgpool_round(const AvgPoolParams& p, std::int32_t sum) {
+  __extension__ typedef unsigned __int128 Uint128;
+  const std::int64_t acc = std::int64_t{sum} - std::int64_t{p.input_zero_point} * p.pixels;
+  const std::int64_t num = acc * p.multiplier.multiplier;
+  const int k = 31 - p.multiplier.shift;
+  const std::uint64_t magnitude = num < 0 ? std::uint64_t(-num) : std::uint64_t(num);
+  const Uint128 t = Uint128(magnitude) + (Uint128(std::uint64_t(p.pixels)) << (k - 1));
+  const std::uint64_t quotient = std::uint64_t(t >> k) / std::uint64_t(p.pixels);
+  const std::int64_t v =
+      p.output_zero_point + (num < 0 ? -std::int64_t(quotient) : std::int64_t(quotient));
+  return std::uint8_t(std::clamp<std::int64_t>(v, p.output_min, p.output_max));
 }
 
 }  // namespace sparseface

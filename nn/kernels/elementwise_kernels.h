@@ -35,5 +35,16 @@ void interleave6_u8_avx2(const std::uint8_t* planar, std::size_t pixels, std::ui
 
 void maxpool_u8_scalar(const PoolShape& shape, const std::uint8_t* in, std::uint8_t* out);
 void global_avgpool_u8_scalar(const AvgPoolParams& p, const std::uint8_t* in, std::uint8_t* out);
+// avx2/: 32 channels a step, for every x86 SIMD path.
+void maxpool_u8_avx2(const PoolShape& shape, const std::uint8_t* in, std::uint8_t* out);
+void global_avgpool_u8_avx2(const AvgPoolParams& p, const std::uint8_t* in, std::uint8_t* out);
+void maxpool_u8_neon_dot(const PoolShape& shape, const std::uint8_t* in, std::uint8_t* out);
+void global_avgpool_u8_neon_dot(const AvgPoolParams& p, const std::uint8_t* in, std::uint8_t* out);
+
+// One channel's output from its sum of pixels bytes, equal to the scalar
+// kernel's 128-bit quotient but with a 64-bit division: the SIMD kernels'
+// finishing step. Out of line in the baseline-built elementwise.cpp, so that
+// no ISA's -m flags reach the scalar path through a shared inline copy.
+std::uint8_t global_avgpool_round(const AvgPoolParams& p, std::int32_t sum);
 
 }  // namespace sparseface

@@ -225,7 +225,7 @@ TEST(MaxPoolU8, MatchesBruteForceOverShapes) {
   for (int k : {1, 2, 3}) {
     for (int stride : {1, 2}) {
       for (int pad = 0; pad < k; ++pad) {
-        for (int c : {1, 3, 16, 17, 64}) {
+        for (int c : {1, 3, 15, 16, 17, 31, 32, 33, 48, 64, 100}) {
           PoolShape s;
           s.in_h = 5 + int(seed % 4);
           s.in_w = 4 + int(seed % 5);
@@ -273,7 +273,8 @@ TEST(GlobalAvgPoolU8, MatchesTheMeanWithinOneStepAndExactlyWhenScalesAgree) {
   std::mt19937_64 rng(30);
   for (int trial = 0; trial < 60; ++trial) {
     const bool same = trial % 2 == 0;
-    const int pixels = 1 + int(rng() % 200), channels = 1 + int(rng() % 70);
+    // Channel counts on both sides of the SIMD kernels' 8-, 16- and 32-wide steps.
+    const int pixels = 1 + int(rng() % 200), channels = 1 + int(rng() % 150);
     const int zi = int(rng() % 256), zo = int(rng() % 256);
     const double si = 0.02, so = same ? 0.02 : 0.005 + 0.05 * double(rng() % 100) / 100.0;
     auto p = make_global_avgpool_params(pixels, channels, si, zi, so, same ? zi : zo);
@@ -302,6 +303,39 @@ TEST(GlobalAvgPoolU8, MatchesTheMeanWithinOneStepAndExactlyWhenScalesAgree) {
   }
   EXPECT_FALSE(make_global_avgpool_params(0, 4, 1.0, 0, 1.0, 0).ok());
   EXPECT_FALSE(make_global_avgpool_params(4, 4, 1.0, -1, 1.0, 0).ok());
+}
+
+// The SIMD kernels finish each channel with a 64-bit division where the
+// reference divides in 128 bits: equal over the whole range of the scale
+// ratio's shift ([-31, 30]), of pixel counts up to 2^20 and of the sums (all bytes
+// 0, all 255, random), on every path.
+TEST(GlobalAvgPoolU8, SimdRoundingEqualsTheReferenceOverEveryShift) {
+  std::mt19937_64 rng(31);
+  int checked_shifts = 0;
+  for (int e = -31; e <= 30; ++e) {
+    const double ratio = std::ldexp(1.0 + double(rng() % 1000) / 1000.0, e - 1);
+    for (int pixels : {1, 3, 64, 1000, 1 << 20}) {
+      // A million pixels (sums near 2^28) at every tenth shift only: the
+      // debug build's sanitisers make these slow.
+      if (pixels == 1 << 20 && e % 10 != 0) continue;
+      const int channels = pixels == 1 << 20 ? 9 : 40;
+      const auto p = make_global_avgpool_params(pixels, channels, ratio, int(rng() % 256), 1.0, int(rng() % 256));
+      if (!p.ok()) continue;
+      if (pixels == 64) ++checked_shifts;
+      std::vector<std::uint8_t> in(std::size_t(pixels) * channels);
+      for (int fill : {0, 255, -1}) {
+        for (auto& v : in) v = std::uint8_t(fill >= 0 ? fill : int(rng()));
+        std::vector<std::uint8_t> want(static_cast<std::size_t>(channels));
+        global_avgpool_u8(Isa::scalar, *p, in.data(), want.data());
+        for (Isa isa : available_isas()) {
+          std::vector<std::uint8_t> got(want.size(), 0x5A);
+          global_avgpool_u8(isa, *p, in.data(), got.data());
+          ASSERT_EQ(got, want) << to_string(isa) << " ratio 2^" << e - 1 << " pixels " << pixels << " fill " << fill;
+        }
+      }
+    }
+  }
+  EXPECT_GE(checked_shifts, 55);  // quantize_multiplier accepts nearly the whole range
 }
 
 }  // namespace

@@ -1,0 +1,106 @@
+// Max pooling and global average pooling 32 channels a step, equal to
+// maxpool_u8_scalar and global_avgpool_u8_scalar. Plain AVX2, so one copy
+// serves every x86 SIMD path.
+//
+// The scalar loops were what GCC made of them for baseline x86-64: 16-byte
+// maxima behind aliasing checks, and per channel a strided column sum and a
+// 128-bit division (a libgcc call). ResNet-18's stem pool took 1.85x
+// oneDNN's time in the network, its global pool 2.9x (`bench nn --layers`).
+#include <immintrin.h>
+
+#include <algorithm>
+#include <cstring>
+
+#include "nn/kernels/elementwise_kernels.h"
+
+namespace sparseface {
+namespace {
+
+// The maximum over a window's taps of `channels` bytes from `first`, the
+// taps `rows` x `cols` apart by `row_stride` and `channels` bytes.
+inline void window_max(const std::uint8_t* first, int rows, int cols, std::size_t row_stride,
+                       std::size_t channels, std::uint8_t* out) {
+  std::size_t ch = 0;
+  for (; ch + 32 <= channels; ch += 32) {
+    __m256i m = _mm256_setzero_si256();
+    for (int r = 0; r < rows; ++r) {
+      const std::uint8_t* x = first + r * row_stride + ch;
+      for (int c = 0; c < cols; ++c) {
+        m = _mm256_max_epu8(m, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(x + c * channels)));
+      }
+    }
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + ch), m);
+  }
+  for (; ch + 16 <= channels; ch += 16) {
+    __m128i m = _mm_setzero_si128();
+    for (int r = 0; r < rows; ++r) {
+      const std::uint8_t* x = first + r * row_stride + ch;
+      for (int c = 0; c < cols; ++c) {
+        m = _mm_max_epu8(m, _mm_loadu_si128(reinterpret_cast<const __m128i*>(x + c * channels)));
+      }
+    }
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out + ch), m);
+  }
+  for (; ch < channels; ++ch) {
+    std::uint8_t m = 0;
+    for (int r = 0; r < rows; ++r)
+      for (int c = 0; c < cols; ++c) m = std::max(m, first[r * row_stride + c * channels + ch]);
+    out[ch] = m;
+  }
+}
+
+// Channel sums over all pixels, `kVectors` x 8 channels from `ch`, into sums.
+template <int kVectors>
+inline void column_sums(const std::uint8_t* in, int pixels, std::size_t channels, std::size_t ch,
+                        std::int32_t* sums) {
+  __m256i acc[kVectors];
+  for (int v = 0; v < kVectors; ++v) acc[v] = _mm256_setzero_si256();
+  const std::uint8_t* x = in + ch;
+  for (int i = 0; i < pixels; ++i, x += channels) {
+    for (int v = 0; v < kVectors; ++v) {
+      acc[v] = _mm256_add_epi32(
+          acc[v], _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(x + 8 * v))));
+    }
+  }
+  for (int v = 0; v < kVectors; ++v) _mm256_storeu_si256(reinterpret_cast<__m256i*>(sums + 8 * v), acc[v]);
+}
+
+}  // namespace
+
+void maxpool_u8_avx2(const PoolShape& s, const std::uint8_t* in, std::uint8_t* out) {
+  const int out_h = s.out_h(), out_w = s.out_w();
+  const std::size_t c = std::size_t(s.channels), row_stride = std::size_t(s.in_w) * c;
+  for (int oh = 0; oh < out_h; ++oh) {
+    const int h0 = std::max(oh * s.stride_h - s.pad_top, 0);
+    const int h1 = std::min(oh * s.stride_h - s.pad_top + s.kernel_h, s.in_h);
+    std::uint8_t* o = out + std::size_t(oh) * out_w * c;
+    for (int ow = 0; ow < out_w; ++ow, o += c) {
+      const int w0 = std::max(ow * s.stride_w - s.pad_left, 0);
+      const int w1 = std::min(ow * s.stride_w - s.pad_left + s.kernel_w, s.in_w);
+      // Every byte is at least 0, so starting from 0 is the maximum over the
+      // real taps (check_pool_shape leaves at least one in every window).
+      window_max(in + std::size_t(h0) * row_stride + std::size_t(w0) * c, h1 - h0, w1 - w0, row_stride, c, o);
+    }
+  }
+}
+
+void global_avgpool_u8_avx2(const AvgPoolParams& p, const std::uint8_t* in, std::uint8_t* out) {
+  const std::size_t c = std::size_t(p.channels);
+  alignas(32) std::int32_t sums[32];
+  std::size_t ch = 0;
+  for (; ch + 32 <= c; ch += 32) {
+    column_sums<4>(in, p.pixels, c, ch, sums);
+    for (int j = 0; j < 32; ++j) out[ch + j] = global_avgpool_round(p, sums[j]);
+  }
+  for (; ch + 8 <= c; ch += 8) {
+    column_sums<1>(in, p.pixels, c, ch, sums);
+    for (int j = 0; j < 8; ++j) out[ch + j] = global_avgpool_round(p, sums[j]);
+  }
+  for (; ch < c; ++ch) {
+    std::int32_t sum = 0;
+    for (int i = 0; i < p.pixels; ++i) sum += in[std::size_t(i) * c + ch];
+    out[ch] = global_avgpool_round(p, sum);
+  }
+}
+
+}  // namespace sparseface
