@@ -110,8 +110,14 @@ void add_eval_command(CLI::App& app, int& exit_code) {
   CLI::App* s = eval->add_subcommand("sensor", "Speckle decoding: our decoder vs OpenCV SGBM/BM on simulated IR frames");
   sensor->model.add(*s);
   s->add_option("--config", sensor->config_path, "Sensor TOML (default: built-in defaults, see config/sensor.toml)");
-  s->add_option("--frames", sensor->eval.frames, "Frames per distance")->capture_default_str();
-  s->add_option("--distances", sensor->eval.distances_mm, "Distances, mm")->capture_default_str()->delimiter(',');
+  s->add_option("--frames", sensor->eval.frames, "Frames per distance")->capture_default_str()->check(
+      CLI::Range(1u, 1'000'000u));
+  // In front of the camera; the decoder's range is far narrower (config/sensor.toml),
+  // and a distance outside it is measured, not refused: its misses say why.
+  s->add_option("--distances", sensor->eval.distances_mm, "Distances of the nose tip, mm, each in [10, 10000]")
+      ->capture_default_str()
+      ->delimiter(',')
+      ->check(CLI::Range(10.0, 10000.0));
   s->add_option("--first-identity", sensor->eval.first_identity, "First test identity seed")->capture_default_str();
   s->add_option("--calibration-frames", sensor->eval.calibration_frames, "Reference-plane frames averaged")
       ->capture_default_str();

@@ -60,6 +60,7 @@ MethodFigures summarise(const std::string& method, const Tally& t, std::uint64_t
   f.outliers = t.outliers;
   f.decoded_share = visible ? static_cast<double>(t.decoded) / static_cast<double>(visible) : 0.0;
   f.outlier_share = t.decoded ? static_cast<double>(t.outliers) / static_cast<double>(t.decoded) : 0.0;
+  f.within_5mm_share = visible ? static_cast<double>(t.decoded - t.outliers) / static_cast<double>(visible) : 0.0;
   f.median_ms = quantile(t.ms, 0.5);
   f.p99_ms = quantile(t.ms, 0.99);
   return f;
@@ -205,15 +206,17 @@ std::string format_table(const SensorEvalReport& r) {
   char line[256];
   out << "sensor decoding, " << r.frames << " frames per distance (identities " << r.first_identity << ".."
       << r.first_identity + r.frames - 1 << "), pattern of " << r.pattern_dots << " dots\n";
-  out << "distance  method        visible  decoded  median|e|  p95|e|   outliers  time median  time p99\n";
+  out << "distance  method        visible  decoded  median|e|  p95|e|   outliers  <= 5 mm  time median  time p99\n";
   for (const DistanceFigures& d : r.distances) {
     for (const MethodFigures& m : d.methods) {
-      std::snprintf(line, sizeof line, "%5.0f mm  %-12s  %7.0f  %6.1f%%  %6.3f mm  %6.3f mm  %6.2f%%  %8.3f ms  %6.3f ms\n",
+      std::snprintf(line, sizeof line, "%5.0f mm  %-12s  %7.0f  %6.1f%%  %6.3f mm  %6.3f mm  %6.2f%%  %6.1f%%  %8.3f ms  %6.3f ms\n",
                     d.distance_mm, m.method.c_str(), d.visible_dots_mean, 100 * m.decoded_share, m.median_abs_error_mm,
-                    m.p95_abs_error_mm, 100 * m.outlier_share, m.median_ms, m.p99_ms);
+                    m.p95_abs_error_mm, 100 * m.outlier_share, 100 * m.within_5mm_share, m.median_ms, m.p99_ms);
       out << line;
     }
   }
+  out << "<= 5 mm: decoded points within 5 mm of the true surface per visible dot (OpenCV's \"decoded\" counts every "
+         "visible dot where it has a disparity, right or wrong)\n";
   out << "visible dots sparseface missed, per distance: undetected (dim < 400 e- | brighter), then detected but "
          "ambiguous | out of range | inconsistent | uncertain\n";
   for (const DistanceFigures& d : r.distances) {
@@ -256,6 +259,7 @@ std::string format_json(const SensorEvalReport& r, const SensorConfig& c) {
                                  {"p95_abs_error_mm", m.p95_abs_error_mm},
                                  {"decoded_share", m.decoded_share},
                                  {"outlier_share", m.outlier_share},
+                                 {"within_5mm_share", m.within_5mm_share},
                                  {"decoded", m.decoded},
                                  {"outliers", m.outliers},
                                  {"time_median_ms", m.median_ms},

@@ -28,6 +28,10 @@ struct MethodFigures {
   double median_abs_error_mm = 0, p95_abs_error_mm = 0;
   double decoded_share = 0;   // decoded points / visible dots
   double outlier_share = 0;   // decoded points more than 5 mm off / decoded points
+  // Decoded points within 5 mm of the true surface / visible dots: the share
+  // of the dots a user gets right. A dense matcher's decoded_share counts
+  // every visible dot where it has a disparity, however wrong.
+  double within_5mm_share = 0;
   double median_ms = 0, p99_ms = 0;
   std::uint64_t decoded = 0, outliers = 0;
 };
