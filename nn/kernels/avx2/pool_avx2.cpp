@@ -24,9 +24,9 @@ inline void window_max(const std::uint8_t* first, int rows, int cols, std::size_
   for (; ch + 32 <= channels; ch += 32) {
     __m256i m = _mm256_setzero_si256();
     for (int r = 0; r < rows; ++r) {
-      const std::uint8_t* x = first + r * row_stride + ch;
+      const std::uint8_t* x = first + std::size_t(r) * row_stride + ch;
       for (int c = 0; c < cols; ++c) {
-        m = _mm256_max_epu8(m, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(x + c * channels)));
+        m = _mm256_max_epu8(m, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(x + std::size_t(c) * channels)));
       }
     }
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + ch), m);
@@ -34,9 +34,9 @@ inline void window_max(const std::uint8_t* first, int rows, int cols, std::size_
   for (; ch + 16 <= channels; ch += 16) {
     __m128i m = _mm_setzero_si128();
     for (int r = 0; r < rows; ++r) {
-      const std::uint8_t* x = first + r * row_stride + ch;
+      const std::uint8_t* x = first + std::size_t(r) * row_stride + ch;
       for (int c = 0; c < cols; ++c) {
-        m = _mm_max_epu8(m, _mm_loadu_si128(reinterpret_cast<const __m128i*>(x + c * channels)));
+        m = _mm_max_epu8(m, _mm_loadu_si128(reinterpret_cast<const __m128i*>(x + std::size_t(c) * channels)));
       }
     }
     _mm_storeu_si128(reinterpret_cast<__m128i*>(out + ch), m);
@@ -44,7 +44,7 @@ inline void window_max(const std::uint8_t* first, int rows, int cols, std::size_
   for (; ch < channels; ++ch) {
     std::uint8_t m = 0;
     for (int r = 0; r < rows; ++r)
-      for (int c = 0; c < cols; ++c) m = std::max(m, first[r * row_stride + c * channels + ch]);
+      for (int c = 0; c < cols; ++c) m = std::max(m, first[std::size_t(r) * row_stride + std::size_t(c) * channels + ch]);
     out[ch] = m;
   }
 }
@@ -68,20 +68,12 @@ inline void column_sums(const std::uint8_t* in, int pixels, std::size_t channels
 }  // namespace
 
 void maxpool_u8_avx2(const PoolShape& s, const std::uint8_t* in, std::uint8_t* out) {
-  const int out_h = s.out_h(), out_w = s.out_w();
   const std::size_t c = std::size_t(s.channels), row_stride = std::size_t(s.in_w) * c;
-  for (int oh = 0; oh < out_h; ++oh) {
-    const int h0 = std::max(oh * s.stride_h - s.pad_top, 0);
-    const int h1 = std::min(oh * s.stride_h - s.pad_top + s.kernel_h, s.in_h);
-    std::uint8_t* o = out + std::size_t(oh) * out_w * c;
-    for (int ow = 0; ow < out_w; ++ow, o += c) {
-      const int w0 = std::max(ow * s.stride_w - s.pad_left, 0);
-      const int w1 = std::min(ow * s.stride_w - s.pad_left + s.kernel_w, s.in_w);
-      // Every byte is at least 0, so starting from 0 is the maximum over the
-      // real taps (check_pool_shape leaves at least one in every window).
-      window_max(in + std::size_t(h0) * row_stride + std::size_t(w0) * c, h1 - h0, w1 - w0, row_stride, c, o);
-    }
-  }
+  // Every byte is at least 0, so starting from 0 gives the maximum over the
+  // real taps.
+  for_each_pool_window(s, in, out, [&](std::uint8_t* o, const std::uint8_t* first, int rows, int cols) {
+    window_max(first, rows, cols, row_stride, c, o);
+  });
 }
 
 void global_avgpool_u8_avx2(const AvgPoolParams& p, const std::uint8_t* in, std::uint8_t* out) {

@@ -10,35 +10,25 @@
 namespace sparseface {
 
 void maxpool_u8_neon_dot(const PoolShape& s, const std::uint8_t* in, std::uint8_t* out) {
-  const int out_h = s.out_h(), out_w = s.out_w();
   const std::size_t c = std::size_t(s.channels), row_stride = std::size_t(s.in_w) * c;
-  for (int oh = 0; oh < out_h; ++oh) {
-    const int h0 = std::max(oh * s.stride_h - s.pad_top, 0);
-    const int h1 = std::min(oh * s.stride_h - s.pad_top + s.kernel_h, s.in_h);
-    std::uint8_t* o = out + std::size_t(oh) * out_w * c;
-    for (int ow = 0; ow < out_w; ++ow, o += c) {
-      const int w0 = std::max(ow * s.stride_w - s.pad_left, 0);
-      const int w1 = std::min(ow * s.stride_w - s.pad_left + s.kernel_w, s.in_w);
-      const std::uint8_t* first = in + std::size_t(h0) * row_stride + std::size_t(w0) * c;
-      // Every byte is at least 0: starting from 0 gives the maximum over the
-      // real taps (check_pool_shape leaves at least one in every window).
-      std::size_t ch = 0;
-      for (; ch + 16 <= c; ch += 16) {
-        uint8x16_t m = vdupq_n_u8(0);
-        for (int r = h0; r < h1; ++r) {
-          const std::uint8_t* x = first + std::size_t(r - h0) * row_stride + ch;
-          for (int k = w0; k < w1; ++k) m = vmaxq_u8(m, vld1q_u8(x + std::size_t(k - w0) * c));
-        }
-        vst1q_u8(o + ch, m);
+  // Every byte is at least 0: starting from 0 gives the maximum over the real taps.
+  for_each_pool_window(s, in, out, [&](std::uint8_t* o, const std::uint8_t* first, int rows, int cols) {
+    std::size_t ch = 0;
+    for (; ch + 16 <= c; ch += 16) {
+      uint8x16_t m = vdupq_n_u8(0);
+      for (int r = 0; r < rows; ++r) {
+        const std::uint8_t* x = first + std::size_t(r) * row_stride + ch;
+        for (int k = 0; k < cols; ++k) m = vmaxq_u8(m, vld1q_u8(x + std::size_t(k) * c));
       }
-      for (; ch < c; ++ch) {
-        std::uint8_t m = 0;
-        for (int r = h0; r < h1; ++r)
-          for (int k = w0; k < w1; ++k) m = std::max(m, first[std::size_t(r - h0) * row_stride + std::size_t(k - w0) * c + ch]);
-        o[ch] = m;
-      }
+      vst1q_u8(o + ch, m);
     }
-  }
+    for (; ch < c; ++ch) {
+      std::uint8_t m = 0;
+      for (int r = 0; r < rows; ++r)
+        for (int k = 0; k < cols; ++k) m = std::max(m, first[std::size_t(r) * row_stride + std::size_t(k) * c + ch]);
+      o[ch] = m;
+    }
+  });
 }
 
 void global_avgpool_u8_neon_dot(const AvgPoolParams& p, const std::uint8_t* in, std::uint8_t* out) {

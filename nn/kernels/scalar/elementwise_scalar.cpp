@@ -51,23 +51,16 @@ void interleave_u8_scalar(const std::uint8_t* planar, std::size_t pixels, std::s
 }
 
 void maxpool_u8_scalar(const PoolShape& s, const std::uint8_t* in, std::uint8_t* out) {
-  const int out_h = s.out_h(), out_w = s.out_w(), c = s.channels;
-  for (int oh = 0; oh < out_h; ++oh) {
-    const int h0 = std::max(oh * s.stride_h - s.pad_top, 0);
-    const int h1 = std::min(oh * s.stride_h - s.pad_top + s.kernel_h, s.in_h);
-    for (int ow = 0; ow < out_w; ++ow) {
-      const int w0 = std::max(ow * s.stride_w - s.pad_left, 0);
-      const int w1 = std::min(ow * s.stride_w - s.pad_left + s.kernel_w, s.in_w);
-      std::uint8_t* o = out + (std::size_t(oh) * out_w + ow) * c;
-      std::fill(o, o + c, std::uint8_t{0});
-      for (int ih = h0; ih < h1; ++ih) {
-        for (int iw = w0; iw < w1; ++iw) {
-          const std::uint8_t* x = in + (std::size_t(ih) * s.in_w + iw) * c;
-          for (int ch = 0; ch < c; ++ch) o[ch] = std::max(o[ch], x[ch]);
-        }
+  const std::size_t c = static_cast<std::size_t>(s.channels), row_stride = static_cast<std::size_t>(s.in_w) * c;
+  for_each_pool_window(s, in, out, [&](std::uint8_t* o, const std::uint8_t* first, int rows, int cols) {
+    std::fill(o, o + c, std::uint8_t{0});
+    for (int r = 0; r < rows; ++r) {
+      for (int k = 0; k < cols; ++k) {
+        const std::uint8_t* x = first + static_cast<std::size_t>(r) * row_stride + static_cast<std::size_t>(k) * c;
+        for (std::size_t ch = 0; ch < c; ++ch) o[ch] = std::max(o[ch], x[ch]);
       }
     }
-  }
+  });
 }
 
 void global_avgpool_u8_scalar(const AvgPoolParams& p, const std::uint8_t* in, std::uint8_t* out) {
