@@ -60,17 +60,28 @@ std::size_t input_count(std::span<const float> inputs, const TensorShape& shape)
   return inputs.size() / shape.elements();
 }
 
-void compare(std::span<const float> ours, std::span<const float> reference, double& relative_rms, double& cosine) {
-  double err = 0.0, ref = 0.0, dot = 0.0, mine = 0.0;
-  for (std::size_t i = 0; i < ours.size(); ++i) {
-    const double a = ours[i], b = reference[i];
-    err += (a - b) * (a - b);
-    ref += b * b;
-    mine += a * a;
-    dot += a * b;
+// Over the values of one or many runs: error^2, reference^2, ours^2 and
+// their dot product; the relative RMS error and the cosine from them.
+struct ErrorSums {
+  double err = 0, ref = 0, mine = 0, dot = 0;
+  void add(std::span<const float> ours, std::span<const float> reference) {
+    for (std::size_t i = 0; i < ours.size(); ++i) {
+      const double a = ours[i], b = reference[i];
+      err += (a - b) * (a - b);
+      ref += b * b;
+      mine += a * a;
+      dot += a * b;
+    }
   }
-  relative_rms = ref > 0.0 ? std::sqrt(err / ref) : std::sqrt(err);
-  cosine = ref > 0.0 && mine > 0.0 ? dot / std::sqrt(ref * mine) : (err == 0.0 ? 1.0 : 0.0);
+  double rms() const { return ref > 0 ? std::sqrt(err / ref) : std::sqrt(err); }
+  double cosine() const { return ref > 0 && mine > 0 ? dot / std::sqrt(ref * mine) : (err == 0 ? 1.0 : 0.0); }
+};
+
+void compare(std::span<const float> ours, std::span<const float> reference, double& relative_rms, double& cosine) {
+  ErrorSums sums;
+  sums.add(ours, reference);
+  relative_rms = sums.rms();
+  cosine = sums.cosine();
 }
 
 }  // namespace
@@ -178,22 +189,8 @@ Result<QuantizationReport> measure_quantization_error(const Model& quantized, st
   if (!alone) return alone.error();
 
   const std::size_t layers = quantized.layers.size();
-  // Sums over all inputs, per layer: error^2, reference^2, ours^2, dot.
-  struct Sums {
-    double err = 0, ref = 0, mine = 0, dot = 0;
-    void add(std::span<const float> ours, std::span<const float> reference) {
-      for (std::size_t i = 0; i < ours.size(); ++i) {
-        const double a = ours[i], b = reference[i];
-        err += (a - b) * (a - b);
-        ref += b * b;
-        mine += a * a;
-        dot += a * b;
-      }
-    }
-    double rms() const { return ref > 0 ? std::sqrt(err / ref) : std::sqrt(err); }
-    double cosine() const { return ref > 0 && mine > 0 ? dot / std::sqrt(ref * mine) : (err == 0 ? 1.0 : 0.0); }
-  };
-  std::vector<Sums> added(layers), through(layers);
+  // Per layer, over all inputs.
+  std::vector<ErrorSums> added(layers), through(layers);
   QuantizationReport report;
   std::vector<float> buffer;
   for (std::size_t k = 0; k < n; ++k) {

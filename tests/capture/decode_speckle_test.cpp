@@ -6,7 +6,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -14,7 +13,6 @@
 #include <cstdlib>
 #include <ctime>
 #include <memory>
-#include <new>
 #include <optional>
 #include <random>
 #include <vector>
@@ -24,40 +22,8 @@
 #include "capture/decode/speckle_decoder.h"
 #include "capture/dot_pattern.h"
 
-// Allocation counter: every operator new of the process goes through here
-// (malloc underneath, so GCC's pairing check is told that free is right).
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-namespace {
-std::atomic<std::size_t> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-// The nothrow forms too (std::stable_sort's buffer comes from one): they are
-// freed by the deletes below, so they must come from malloc as well, or
-// AddressSanitizer sees an alloc-dealloc mismatch in any test of this binary.
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(size == 0 ? 1 : size);
-}
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(size == 0 ? 1 : size);
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
+// decode() makes no heap allocation: tests/common/allocation_counter.h counts them.
+#include "tests/common/allocation_counter.h"
 
 namespace sparseface {
 namespace {
@@ -751,13 +717,13 @@ TEST(DecodeSpeckle, DecodeDoesNotAllocate) {
   render(config(), pattern(), {sphere(Vec3(0, 0, 380.0), 80.0), frontal(650.0)[0]}, 28, *frame, truth,
          {.noise = true, .hot_pixels = 50});
   DecodeStats stats;
-  const std::size_t before = g_allocations.load();
+  const std::size_t before = testing::heap_allocations();
   for (int i = 0; i < 3; ++i) {
     frame->sequence_number = static_cast<std::uint64_t>(i);
     const bool ok = dec.decode(*frame, *out, &stats).ok();
     EXPECT_TRUE(ok);
   }
-  const std::size_t after = g_allocations.load();
+  const std::size_t after = testing::heap_allocations();
   EXPECT_EQ(after, before);
   EXPECT_GT(out->count, 300u);
 }

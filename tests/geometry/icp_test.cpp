@@ -6,10 +6,8 @@
 
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
 #include <cstdlib>
-#include <new>
 #include <random>
 #include <vector>
 
@@ -17,35 +15,8 @@
 #include "geometry/frame_points.h"
 #include "synth/registration_sets.h"
 
-// Counts heap allocations so that a test can check align() makes none.
-// (GCC sees free() of what operator new returned and warns; here operator new
-// is malloc, so the pair matches.)
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-// Every plain and nothrow form is replaced, so that whatever allocates
-// (std::stable_sort's nothrow buffer, say) is freed by the matching form.
-namespace {
-std::atomic<std::size_t> g_allocations{0};
-void* counted_malloc(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(size == 0 ? 1 : size);
-}
-}  // namespace
-void* operator new(std::size_t size) {
-  if (void* p = counted_malloc(size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) {
-  if (void* p = counted_malloc(size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept { return counted_malloc(size); }
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept { return counted_malloc(size); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
+// align() makes no heap allocation: tests/common/allocation_counter.h counts them.
+#include "tests/common/allocation_counter.h"
 
 namespace sparseface {
 namespace {
@@ -274,9 +245,9 @@ TEST(Icp, AlignAllocatesNothingOnceTheTargetIsPrepared) {
   trimmed.trim_share = 0.1;
   trimmed.kernel = RobustKernel::tukey(5.0);
   const RigidTransform initial = centroid_initial_guess(k.source, target);
-  const std::size_t before = g_allocations.load();
+  const std::size_t before = testing::heap_allocations();
   const bool ok = aligner.align(k.source, target, plane, trimmed, initial).ok();
-  const std::size_t after = g_allocations.load();
+  const std::size_t after = testing::heap_allocations();
   EXPECT_TRUE(ok);
   EXPECT_EQ(after - before, 0u);
 }

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "common/file_bytes.h"
 #include "common/scratch_dir.h"
 #include "capture/ir_frame.h"
 #include "synth/records.h"
@@ -40,15 +41,8 @@ void expect_flipped_header_bits_rejected(const std::vector<std::uint8_t>& whole,
   }
 }
 
-inline std::vector<std::uint8_t> read_bytes(const std::filesystem::path& path) {
-  std::ifstream file(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(file), std::istreambuf_iterator<char>()};
-}
-
-inline void write_bytes(const std::filesystem::path& path, const std::vector<std::uint8_t>& bytes) {
-  std::ofstream file(path, std::ios::binary | std::ios::trunc);
-  file.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-}
+using sparseface::testing::read_bytes;
+using sparseface::testing::write_bytes;
 
 // A sealed frame whose every field depends on `seed`, with `count` points.
 inline SparseFrame make_frame(std::uint32_t seed, std::uint32_t count) {

@@ -9,6 +9,7 @@
 #include <random>
 #include <vector>
 
+#include "common/file_bytes.h"
 #include "common/scratch_dir.h"
 #include "nn/model.h"
 
@@ -16,15 +17,8 @@ namespace sparseface::nn::test {
 
 inline std::filesystem::path scratch_dir() { return sparseface::testing::scratch_dir("nn"); }
 
-inline std::vector<std::uint8_t> read_bytes(const std::filesystem::path& path) {
-  std::ifstream file(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(file), std::istreambuf_iterator<char>()};
-}
-
-inline void write_bytes(const std::filesystem::path& path, const std::vector<std::uint8_t>& bytes) {
-  std::ofstream file(path, std::ios::binary | std::ios::trunc);
-  file.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-}
+using sparseface::testing::read_bytes;
+using sparseface::testing::write_bytes;
 
 // Appends `count` uniform(-scale, scale) weights, returning their offset.
 inline std::uint64_t add_weights(Model& m, std::uint64_t count, float scale, std::mt19937& rng) {

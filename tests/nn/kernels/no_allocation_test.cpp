@@ -3,26 +3,12 @@
 // while conv_u8, add_u8, maxpool_u8 and global_avgpool_u8 run on every path.
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
 #include <vector>
 
 #include "nn/kernels/conv.h"
 #include "nn/kernels/elementwise.h"
+#include "tests/common/allocation_counter.h"
 #include "tests/nn/kernels/conv_cases.h"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}
-
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace sparseface {
 namespace {
@@ -46,21 +32,21 @@ TEST(NoAllocation, RunFunctionsAllocateNothing) {
       ASSERT_TRUE(packed.ok());
       std::vector<std::uint8_t> conv_out(shape.output_size());
       std::vector<std::byte> scratch(packed->scratch_bytes());
-      const long before = g_allocations.load();
+      const std::size_t before = testing::heap_allocations();
       conv_u8(*packed, c.input.data(), conv_out.data(), scratch.data());
-      EXPECT_EQ(g_allocations.load(), before) << to_string(isa) << " conv " << c.name;
+      EXPECT_EQ(testing::heap_allocations(), before) << to_string(isa) << " conv " << c.name;
     }
-    const long before = g_allocations.load();
+    const std::size_t before = testing::heap_allocations();
     add_u8(isa, add, a.data(), b.data(), out.data(), a.size());
     maxpool_u8(isa, pool, a.data(), out.data());
     global_avgpool_u8(isa, avg, a.data(), out.data());
-    EXPECT_EQ(g_allocations.load(), before) << to_string(isa) << " add/pool";
+    EXPECT_EQ(testing::heap_allocations(), before) << to_string(isa) << " add/pool";
   }
   // The counter works: packing does allocate.
-  const long before = g_allocations.load();
+  const std::size_t before = testing::heap_allocations();
   const testing::ConvCase c = testing::make_conv_case(shapes[1], 4);
   auto packed = pack_conv(Isa::scalar, c.shape, c.weights, c.bias, c.input_zero_point, c.requant);
-  EXPECT_GT(g_allocations.load(), before);
+  EXPECT_GT(testing::heap_allocations(), before);
 }
 
 }  // namespace
