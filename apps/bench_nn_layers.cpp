@@ -106,4 +106,26 @@ void print_layer_times(const std::string& network, const std::vector<LayerTime>&
               mmac / other * 1e3, ours / other);
 }
 
+nlohmann::json layer_times_json(const std::string& network, const std::string& ours_isa,
+                                const std::vector<LayerTime>& rows) {
+  nlohmann::json layers = nlohmann::json::array();
+  double ours = 0, other = 0, mmac = 0;
+  for (const LayerTime& r : rows) {
+    layers.push_back({{"layer", r.what},
+                      {"mmac", r.mmac},
+                      {"ours_us", r.ours_us >= 0 ? nlohmann::json(r.ours_us) : nlohmann::json(nullptr)},
+                      {"other_us", r.other_us},
+                      {"other", r.other}});
+    ours += r.ours_us;
+    other += r.other_us;
+    mmac += r.mmac;
+  }
+  return {{"network", network},
+          {"ours_isa", ours_isa},
+          {"other", "onednn"},
+          {"statistic", "median wall us per layer, timed alone in the order of a whole run"},
+          {"layers", layers},
+          {"total", {{"mmac", mmac}, {"ours_us", ours}, {"other_us", other}}}};
+}
+
 }  // namespace sparseface::apps

@@ -7,6 +7,7 @@
 
 #include <cstddef>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <span>
 #include <string>
 #include <vector>
@@ -39,5 +40,10 @@ std::vector<LayerTime> time_layers(const nn::Model& model, nn::Int8Network& ours
                                    const StepExecutor& other, int repeats);
 
 void print_layer_times(const std::string& network, const std::vector<LayerTime>& rows);
+
+// The same as JSON: {"network", "ours_isa", "other": "onednn", "layers": [{"layer", "mmac", "ours_us",
+// "other_us", "other"}...], "total": {...}}; ours_us is null where the table shows "-".
+nlohmann::json layer_times_json(const std::string& network, const std::string& ours_isa,
+                                const std::vector<LayerTime>& rows);
 
 }  // namespace sparseface::apps

@@ -132,6 +132,7 @@ StepExecutor step_executor(OnednnNetwork& net, std::span<const float> input) {
 int run_bench(const BenchArgs& a) {
   std::vector<Row> rows;
   nlohmann::json onednn_info = nullptr;
+  nlohmann::json layer_rows = nlohmann::json::array();  // --layers --json: one entry per network
 #if !defined(SPARSEFACE_HAVE_ONEDNN)
   if (a.layers) std::cerr << "sparseface bench nn: --layers compares with oneDNN, and this build has no libdnnl\n";
 #endif
@@ -258,8 +259,12 @@ int run_bench(const BenchArgs& a) {
         if (v.int8.empty()) continue;
         // Against our fastest path (the last available one).
         const StepExecutor other = step_executor(v.onednn[0], input);
-        print_layer_times(v.name + ", ours int8 " + to_string(v.int8.back().isa()),
-                          time_layers(v.model, v.int8.back(), input, other, a.repeats));
+        const std::vector<LayerTime> layer_times = time_layers(v.model, v.int8.back(), input, other, a.repeats);
+        if (a.json) {
+          layer_rows.push_back(layer_times_json(v.name, to_string(v.int8.back().isa()), layer_times));
+        } else {
+          print_layer_times(v.name + ", ours int8 " + to_string(v.int8.back().isa()), layer_times);
+        }
       }
     }
 #endif
@@ -317,6 +322,7 @@ int run_bench(const BenchArgs& a) {
       j["rows"].push_back(row);
     }
     for (const auto& r : torch_rows) j["rows"].push_back(r);
+    if (a.layers) j["layers"] = layer_rows;
     std::cout << j.dump(2) << "\n";
   }
   return kExitOk;
@@ -347,7 +353,8 @@ void add_bench_command(CLI::App& app, int& exit_code) {
       ->check(CLI::IsMember({7, 8}));
   n->add_flag("--json", args->json, "Print the figures as JSON");
   n->add_flag("--layers", args->layers,
-              "Also print per-layer times of our fastest int8 path against oneDNN's (needs libdnnl; not in the JSON)");
+              "Also time each layer of our fastest int8 path against oneDNN's (needs libdnnl); with --json under "
+              "\"layers\", one entry per network");
   n->callback([args, &exit_code] { exit_code = run_bench(*args); });
 }
 

@@ -160,6 +160,31 @@ TEST(BenchNnCli, JsonHasARowPerPath) {
   }
 }
 
+// --layers with --json: the per-layer table inside the JSON (it was printed as
+// text before the JSON, which then did not parse). Needs oneDNN.
+TEST(BenchNnCli, LayersGoIntoTheJson) {
+  const CommandRun r = run_exe("bench nn --only drnet_half_6x64 --repeats 1 --weight-bits 7 --layers --json", false);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(r.output);
+  if (j["onednn"].is_null()) GTEST_SKIP() << "built without libdnnl: --layers has nothing to compare with";
+  ASSERT_EQ(j["layers"].size(), 1u);
+  const nlohmann::json& net = j["layers"][0];
+  EXPECT_EQ(net["network"], "drnet_half_6x64_w7");
+  EXPECT_EQ(net["other"], "onednn");
+  // The shipped DRNet's 33 layers and the input and output around them.
+  ASSERT_EQ(net["layers"].size(), 34u);
+  EXPECT_EQ(net["layers"].back()["layer"], "input+output");
+  double mmac = 0;
+  for (const auto& layer : net["layers"]) {
+    mmac += layer["mmac"].get<double>();
+    if (layer["mmac"].get<double>() > 0) {
+      EXPECT_GT(layer["ours_us"].get<double>(), 0.0) << layer.dump();
+    }
+  }
+  EXPECT_NEAR(mmac, 44.37, 0.01);  // the network's multiply-accumulates, layer by layer
+  EXPECT_NEAR(net["total"]["mmac"].get<double>(), mmac, 1e-9);
+}
+
 TEST(BenchNnCli, WeightBitsSelectTheRows) {
   const CommandRun r = run_exe("bench nn --only drnet_half_6x64 --repeats 1 --weight-bits 8 --json", false);
   ASSERT_EQ(r.exit_code, 0) << r.output;
