@@ -22,7 +22,7 @@ add_library(sparseface_apps
 target_include_directories(sparseface_apps PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sparseface_apps
   PUBLIC sparseface_synth sparseface_io sparseface_capture sparseface_nn sparseface_pipeline CLI11::CLI11
-  PRIVATE sparseface_warnings nlohmann_json::nlohmann_json Threads::Threads sparseface_opencv_stereo ZLIB::ZLIB)
+  PRIVATE sparseface_warnings nlohmann_json::nlohmann_json Threads::Threads sparseface_opencv_stereo)
 
 # The default DRNet model is the one committed in this source tree (models/).
 set_source_files_properties(registration_methods.cpp PROPERTIES

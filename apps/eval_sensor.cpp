@@ -6,8 +6,8 @@
 #include <cstdio>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <span>
 #include <sstream>
-#include <zlib.h>
 
 #include "apps/opencv_stereo.h"
 #include "apps/previews.h"
@@ -18,6 +18,7 @@
 #include "capture/sim/structured_light_simulator.h"
 #include "geometry/coordinate_map.h"
 #include "geometry/frame_points.h"
+#include "io/dataset_format.h"
 #include "io/png.h"
 #include "synth/registration_sets.h"
 
@@ -142,7 +143,9 @@ Result<SensorEvalReport> evaluate_sensor(const FaceModel& model, const SensorEva
     Tally ours, tally_sgbm, tally_bm;
     std::uint64_t visible = 0;
     MissedDots missed;
-    std::uint32_t decoded_crc = static_cast<std::uint32_t>(crc32(0L, Z_NULL, 0));
+    // Each decoded frame's own checksum (seal(): its header and every point's
+    // bytes), frame after frame, for decoded_crc32.
+    std::vector<std::uint32_t> frame_checksums;
     for (std::uint32_t i = 0; i < o.frames; ++i) {
       const std::uint64_t s = o.first_identity + i;
       const RenderMesh scene = sensor_scene(synth, s, distance);
@@ -157,9 +160,7 @@ Result<SensorEvalReport> evaluate_sensor(const FaceModel& model, const SensorEva
       const auto t1 = Clock::now();
       if (!decode_status) return decode_status.error();
       count_missed_dots(truth, *decoded, decoder.last_dots(), decoder.last_outcomes(), c.camera, missed);
-      decoded_crc = static_cast<std::uint32_t>(
-          crc32(decoded_crc, reinterpret_cast<const Bytef*>(decoded->xyz), static_cast<uInt>(decoded->count * sizeof decoded->xyz[0])));
-      decoded_crc = static_cast<std::uint32_t>(crc32(decoded_crc, decoded->confidence, static_cast<uInt>(decoded->count)));
+      frame_checksums.push_back(decoded->checksum);
       ours.ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
       for (std::uint32_t k = 0; k < decoded->count; ++k) {
         ours.add_point(caster, Eigen::Vector3d(decoded->xyz[k][0], decoded->xyz[k][1], decoded->xyz[k][2]));
@@ -191,7 +192,8 @@ Result<SensorEvalReport> evaluate_sensor(const FaceModel& model, const SensorEva
     figures.visible_dots_mean = static_cast<double>(visible) / o.frames;
     figures.visible = visible;
     figures.missed = missed;
-    figures.decoded_crc32 = decoded_crc;
+    figures.decoded_crc32 = io_detail::crc32_of(std::span(reinterpret_cast<const std::uint8_t*>(frame_checksums.data()),
+                                                           frame_checksums.size() * sizeof(std::uint32_t)));
     figures.methods.push_back(summarise("sparseface", ours, visible));
     if (sgbm) figures.methods.push_back(summarise(to_string(StereoMatcher::kSgbm), tally_sgbm, visible));
     if (bm) figures.methods.push_back(summarise(to_string(StereoMatcher::kBm), tally_bm, visible));

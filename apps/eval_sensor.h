@@ -41,9 +41,10 @@ struct DistanceFigures {
   double visible_dots_mean = 0;
   std::uint64_t visible = 0;
   MissedDots missed;  // ours: visible dots with no decoded point, and why
-  // CRC-32 of every point sparseface decoded (x, y, z as float32, then the
-  // confidence byte), frame after frame: two builds that print the same
-  // value decoded the same bytes (how a speed change is shown to keep the output).
+  // CRC-32 of the decoded frames' own checksums (SparseFrame::checksum: the
+  // header and every point's coordinates, flags and confidence), frame after
+  // frame: two builds that print the same value decoded the same bytes (how a
+  // speed change is shown to keep the output).
   std::uint32_t decoded_crc32 = 0;
   std::vector<MethodFigures> methods;
 };

@@ -248,7 +248,7 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
       }
     }
   }
-  cand_begin_[n] = n_cand;
+  cand_begin[n] = n_cand;
 
   // Sum over the 3 x 3 tiles around `tile` of bins [bin - 1, bin + 1]: one
   // entry per tile, the histograms hold each candidate in three bins.
@@ -539,7 +539,7 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
     refined_[i] = disp_[i];
     refined_var_[i] = var_[i];
     if (final_of[i] < 0) continue;
-    const float inv_z = ref_inv_z0_[cand_ref[static_cast<std::size_t>(final_of[i])]] + dots[i].u * inv_fb;
+    const float inv_z = ref_inv_z0[cand_ref[static_cast<std::size_t>(final_of[i])]] + dots[i].u * inv_fb;
     // sigma_Z = Z^2 / (f B) sigma_d
     const float dz_dd = inv_fb / (inv_z * inv_z);
     if (var_[i] * dz_dd * dz_dd <= refine_var_z) continue;
@@ -574,7 +574,7 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
     if (final_of[i] < 0) continue;
     const auto c = static_cast<std::size_t>(final_of[i]);
     const float u_ref = dots[i].u - cand_disp[c];  // the reference dot's u
-    const float inv_z = (ref_inv_z0_[cand_ref[c]] + u_ref * inv_fb) + refined_[i] * inv_fb;
+    const float inv_z = (ref_inv_z0[cand_ref[c]] + u_ref * inv_fb) + refined_[i] * inv_fb;
     const float z = 1.0f / inv_z;
     if (!(z >= min_depth_ * 0.999f && z <= max_depth_ * 1.001f)) {
       ++st.out_of_range;
