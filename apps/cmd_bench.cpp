@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "apps/bench_nn_layers.h"
@@ -38,6 +39,7 @@ struct BenchArgs {
   bool layers = false;
   std::string torch_script;  // empty: no PyTorch figures
   std::vector<int> weight_bits = {8, 7};
+  std::vector<int> activation_bits = {8, 7};
 };
 
 struct Row {
@@ -174,7 +176,13 @@ int run_bench(const BenchArgs& a) {
     std::vector<std::function<void()>> compared;
     std::vector<Row> compared_rows;
     std::vector<Row> reference_rows;
-    for (int bits : a.weight_bits) {
+    // 7-bit activations only with 7-bit weights: with 8-bit weights no
+    // kernel gains from them (fits_ubsw_s16 needs both).
+    std::vector<std::pair<int, int>> widths;
+    for (int bits : a.weight_bits)
+      for (int act : a.activation_bits)
+        if (act == 8 || bits == 7) widths.emplace_back(bits, act);
+    for (const auto& [bits, act] : widths) {
       Result<nn::Model> quantized = nn::quantized_resnet18(spec, input, bits);
       if (!quantized) {
         std::cerr << "sparseface bench nn: " << quantized.error().message << "\n";
@@ -183,7 +191,13 @@ int run_bench(const BenchArgs& a) {
       Variant& v = variants.emplace_back();
       v.model = std::move(quantized).value();
       v.name = bits == 8 ? spec.name : spec.name + "_w" + std::to_string(bits);
+      if (act == 7) v.name += "a7";
       v.mmac = static_cast<double>(nn::multiply_accumulates(v.model)) / 1e6;
+      // oneDNN runs the same network: the 7-bit activation parameters our
+      // runtime derives at load (activation_quant_7bit), written into its model.
+      nn::Model theirs_model = v.model;
+      if (act == 7)
+        for (nn::TensorQuant& q : theirs_model.quant->tensors) q = nn::activation_quant_7bit(q);
       if (bits == 8) {
         Result<nn::Network> fp32 = nn::Network::create(v.model);
         if (!fp32) {
@@ -195,7 +209,7 @@ int run_bench(const BenchArgs& a) {
       }
       for (Isa isa : available_isas()) {
         if (isa == Isa::scalar && bits != 8) continue;
-        Result<nn::Int8Network> net = nn::Int8Network::create(v.model, isa);
+        Result<nn::Int8Network> net = nn::Int8Network::create(v.model, isa, nn::NetworkOptions{.activation_bits = act});
         if (!net) {
           std::cerr << "sparseface bench nn: " << net.error().message << "\n";
           return kExitFailure;
@@ -215,7 +229,7 @@ int run_bench(const BenchArgs& a) {
       // oneDNN at its best (residual adds as sum post-ops), and with one
       // binary add per residual add, as our runtime runs them.
       for (bool fuse : {true, false}) {
-        Result<OnednnNetwork> net = OnednnNetwork::create(v.model, OnednnOptions{.fuse_residual_add = fuse});
+        Result<OnednnNetwork> net = OnednnNetwork::create(theirs_model, OnednnOptions{.fuse_residual_add = fuse});
         if (!net) {
           std::cerr << "sparseface bench nn: " << net.error().message << "\n";
           return kExitFailure;
@@ -238,7 +252,8 @@ int run_bench(const BenchArgs& a) {
       if (v.int8.empty()) continue;
       nn::Int8Network& ours = v.int8.back();
       (void)ours.run(input);
-      const float quantum = v.model.quant->tensors[v.model.outputs[0]].scale;
+      const nn::TensorQuant& out_quant = v.model.quant->tensors[v.model.outputs[0]];
+      const float quantum = ours.max_code() == 127 ? nn::activation_quant_7bit(out_quant).scale : out_quant.scale;
       const std::size_t first_onednn = v.rows.size() - v.onednn.size();
       for (std::size_t k = 0; k < v.onednn.size(); ++k) {
         (void)v.onednn[k].run(input);
@@ -349,6 +364,11 @@ void add_bench_command(CLI::App& app, int& exit_code) {
   n->add_option("--weight-bits", args->weight_bits,
                 "Weight quantisations to run, each a set of rows: 8 ([-127, 127]) and 7 ([-63, 63], rows named "
                 "<network>_w7; no fp32 or scalar rows)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({7, 8}));
+  n->add_option("--activation-bits", args->activation_bits,
+                "Activation quantisations: 8 (codes [0, 255]) and 7 ([0, 127], with 7-bit weights only, rows named "
+                "<network>_w7a7; oneDNN gets the same 7-bit parameters)")
       ->capture_default_str()
       ->check(CLI::IsMember({7, 8}));
   n->add_flag("--json", args->json, "Print the figures as JSON");

@@ -15,8 +15,27 @@ namespace {
 
 Error invalid(const std::string& what) { return Error{ErrorCode::kInvalidArgument, "int8 network: " + what}; }
 
-std::uint8_t quantize_value(float x, const TensorQuant& q) {
-  return quantize_u8_value(x, 1.0f / q.scale, static_cast<float>(q.zero_point));
+std::uint8_t quantize_value(float x, const TensorQuant& q, std::int32_t max_code) {
+  return std::min(quantize_u8_value(x, 1.0f / q.scale, static_cast<float>(q.zero_point)),
+                  static_cast<std::uint8_t>(max_code));
+}
+
+// quantize_u8 clamps to [0, 255]; 7-bit activations end at 127.
+void clamp_codes(std::uint8_t* q, std::size_t count, std::int32_t max_code) {
+  if (max_code >= 255) return;
+  const auto top = static_cast<std::uint8_t>(max_code);
+  for (std::size_t i = 0; i < count; ++i) q[i] = std::min(q[i], top);
+}
+
+// SPARSEFACE_NN_<name>=7|8 into *bits when *bits is 0 and the variable is set.
+Status bits_from_environment(const char* variable, int* bits) {
+  if (*bits != 0) return ok_status();
+  const char* value = std::getenv(variable);
+  if (value == nullptr || *value == '\0') return ok_status();
+  if (std::strcmp(value, "7") != 0 && std::strcmp(value, "8") != 0)
+    return invalid(std::string(variable) + "=" + value + ": must be 7 or 8");
+  *bits = value[0] - '0';
+  return ok_status();
 }
 
 float dequantize_value(std::uint8_t v, const TensorQuant& q) {
@@ -67,17 +86,19 @@ Result<std::vector<std::int32_t>> quantize_bias(std::span<const float> bias, dou
   return q;
 }
 
+TensorQuant activation_quant_7bit(const TensorQuant& q8) {
+  TensorQuant q7;
+  q7.scale = static_cast<float>(double{q8.scale} * 255.0 / 127.0);
+  q7.zero_point = static_cast<std::int32_t>(std::lround(q8.zero_point * 127.0 / 255.0));
+  return q7;
+}
+
 Result<Int8Network> Int8Network::create(const Model& model, NetworkOptions options) {
   Result<Isa> isa = isa_from_environment();
   if (!isa) return isa.error();
-  if (options.weight_bits == 0) {
-    const char* bits = std::getenv("SPARSEFACE_NN_WEIGHT_BITS");
-    if (bits != nullptr && *bits != '\0') {
-      if (std::strcmp(bits, "7") != 0 && std::strcmp(bits, "8") != 0)
-        return invalid(std::string("SPARSEFACE_NN_WEIGHT_BITS=") + bits + ": must be 7 or 8");
-      options.weight_bits = bits[0] - '0';
-    }
-  }
+  if (Status s = bits_from_environment("SPARSEFACE_NN_WEIGHT_BITS", &options.weight_bits); !s) return s.error();
+  if (Status s = bits_from_environment("SPARSEFACE_NN_ACTIVATION_BITS", &options.activation_bits); !s)
+    return s.error();
   return create(model, *isa, options);
 }
 
@@ -97,8 +118,15 @@ Result<Int8Network> Int8Network::create(const Model& model, Isa isa, NetworkOpti
     if (!scales) return invalid(scales.error().message);
     qp.weight_scales = std::move(scales).value();
   }
+  if (options.activation_bits != 0 && options.activation_bits != 7 && options.activation_bits != 8)
+    return invalid("activation bits must be 7 or 8, not " + std::to_string(options.activation_bits));
+  const std::int32_t max_code = options.activation_bits == 7 ? 127 : 255;
+  if (max_code == 127) {
+    for (TensorQuant& q : qp.tensors) q = activation_quant_7bit(q);
+  }
   Int8Network net;
   net.isa_ = isa;
+  net.max_code_ = max_code;
   net.tensors_ = model.tensors;
   net.layers_ = model.layers;
   net.quant_ = qp.tensors;
@@ -148,7 +176,9 @@ Result<Int8Network> Int8Network::create(const Model& model, Isa isa, NetworkOpti
         if (!b) return invalid(where + b.error().message);
         Result<Requant> rq = make_requant(qin.scale, scales, qout.scale, qout.zero_point, layer.relu);
         if (!rq) return invalid(where + rq.error().message);
-        Result<PackedConv> packed = pack_conv(isa, conv_shape(layer, in, out), w, *b, qin.zero_point, *rq);
+        rq->output_max = std::min(rq->output_max, max_code);
+        Result<PackedConv> packed =
+            pack_conv(isa, conv_shape(layer, in, out), w, *b, qin.zero_point, *rq, max_code);
         if (!packed) return invalid(where + packed.error().message);
         scratch = std::max(scratch, packed->scratch_bytes());
         step.index = net.convs_.size();
@@ -160,6 +190,7 @@ Result<Int8Network> Int8Network::create(const Model& model, Isa isa, NetworkOpti
         Result<AddParams> p = make_add_params(qin.scale, qin.zero_point, qb.scale, qb.zero_point, qout.scale,
                                               qout.zero_point, layer.relu);
         if (!p) return invalid(where + p.error().message);
+        p->output_max = std::min(p->output_max, max_code);
         step.index = net.adds_.size();
         net.adds_.push_back(*p);
         break;
@@ -181,6 +212,7 @@ Result<Int8Network> Int8Network::create(const Model& model, Isa isa, NetworkOpti
         Result<AvgPoolParams> p = make_global_avgpool_params(static_cast<int>(in.h * in.w), static_cast<int>(in.c),
                                                              qin.scale, qin.zero_point, qout.scale, qout.zero_point);
         if (!p) return invalid(where + p.error().message);
+        p->output_max = std::min(p->output_max, max_code);
         step.index = net.avgpools_.size();
         net.avgpools_.push_back(*p);
         break;
@@ -210,6 +242,7 @@ void Int8Network::set_tensor(std::size_t t, std::span<const float> hwc) {
   std::uint8_t* dst = arena_.data() + offsets_[t];
   const float inverse_scale = 1.0f / quant_[t].scale, zero_point = static_cast<float>(quant_[t].zero_point);
   quantize_u8(isa_, inverse_scale, zero_point, hwc.data(), dst, hwc.size());
+  clamp_codes(dst, hwc.size(), max_code_);
 }
 
 void Int8Network::dequantize_tensor(std::size_t t, std::span<float> hwc) const {
@@ -237,7 +270,7 @@ void Int8Network::run_layer(std::size_t i) {
       const float* w = head.weights.data() + o * n;
       for (std::size_t k = 0; k < n; ++k) acc += w[k] * dequantize_value(x[k], qin);
       f[o] = layer.relu ? std::max(acc, 0.0f) : acc;
-      y[o] = quantize_value(f[o], quant_[layer.output]);
+      y[o] = quantize_value(f[o], quant_[layer.output], max_code_);
     }
     return;
   }
@@ -263,7 +296,7 @@ void Int8Network::run_layer(std::size_t i) {
       const float norm = std::max(static_cast<float>(std::sqrt(sum)), layer.eps);
       for (std::size_t k = 0; k < f.size(); ++k) {
         f[k] /= norm;
-        y[k] = quantize_value(f[k], quant_[layer.output]);
+        y[k] = quantize_value(f[k], quant_[layer.output], max_code_);
       }
       break;
     }
@@ -281,6 +314,7 @@ Result<std::span<const float>> Int8Network::run(std::span<const float> input) {
   const float inverse_scale = 1.0f / quant_[0].scale, zero_point = static_cast<float>(quant_[0].zero_point);
   std::uint8_t* planar = input_planar_.data();
   quantize_u8(isa_, inverse_scale, zero_point, input.data(), planar, input.size());
+  clamp_codes(planar, input.size(), max_code_);
   std::uint8_t* in = arena_.data() + offsets_[0];
   interleave_u8(isa_, planar, pixels, s.c, in);
   for (std::size_t i = 0; i < steps_.size(); ++i) run_layer(i);

@@ -34,17 +34,26 @@ std::vector<std::int8_t> quantize_weights(std::span<const float> weights, std::s
 Result<std::vector<std::int32_t>> quantize_bias(std::span<const float> bias, double input_scale,
                                                 std::span<const float> weight_scales);
 
+// A tensor's 7-bit parameters from its 8-bit ones: the same range
+// [-zp * scale, (255 - zp) * scale] over 127 steps, scale * 255 / 127 and
+// zero point round(zp * 127 / 255).
+TensorQuant activation_quant_7bit(const TensorQuant& q8);
+
 class Int8Network {
  public:
   // The model must carry an int8 section (sparseface nn quantize adds it).
   static Result<Int8Network> create(const Model& model, Isa isa, NetworkOptions options = {});
   // Isa from SPARSEFACE_NN_ISA, else the CPU's best; with options.weight_bits
   // 0, SPARSEFACE_NN_WEIGHT_BITS=7|8 (if set) re-derives the weights at that
-  // width (NetworkOptions::weight_bits); another value is an error.
+  // width (NetworkOptions::weight_bits), and with options.activation_bits 0,
+  // SPARSEFACE_NN_ACTIVATION_BITS=7|8 the activations; another value is an
+  // error.
   static Result<Int8Network> create(const Model& model, NetworkOptions options = {});
   static Result<Int8Network> open(const std::filesystem::path& path, NetworkOptions options = {});
 
   Isa isa() const { return isa_; }
+  // The largest activation code: 255, or 127 with 7-bit activations.
+  std::int32_t max_code() const { return max_code_; }
   const TensorShape& input_shape() const { return tensors_[0]; }
   std::size_t output_count() const { return outputs_.size(); }
   const TensorShape& output_shape(std::size_t i) const { return tensors_[outputs_[i]]; }
@@ -86,6 +95,7 @@ class Int8Network {
   std::vector<FloatHead> float_heads_;
 
   Isa isa_ = Isa::scalar;
+  std::int32_t max_code_ = 255;
   std::vector<TensorShape> tensors_;
   std::vector<Layer> layers_;
   std::vector<TensorQuant> quant_;

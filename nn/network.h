@@ -29,6 +29,13 @@ struct NetworkOptions {
   // quantize.h), the activation parameters unchanged. 7 lets the AVX2-only
   // path run every layer on its vpmaddubsw kernel (nn/kernels/README.md).
   int weight_bits = 0;
+  // Int8Network only: 0 or 8 keeps the file's activation parameters (codes
+  // in [0, 255]); 7 re-derives every tensor's over the same calibrated range
+  // with codes in [0, 127] (activation_quant_7bit() in int8_network.h) and
+  // clamps every layer's output there. With 7-bit weights too, the AVX2-only
+  // path then adds two vpmaddubsw in s16 (DotKernel::ubsw_s16), a third
+  // fewer multiplies (nn/kernels/README.md).
+  int activation_bits = 0;
 };
 
 class Network {

@@ -25,6 +25,7 @@ const char* to_string(DotKernel kernel) {
     case DotKernel::native: return "native";
     case DotKernel::madd: return "madd";
     case DotKernel::ubsw: return "ubsw";
+    case DotKernel::ubsw_s16: return "ubsw-s16";
   }
   return "unknown";
 }
@@ -32,6 +33,12 @@ const char* to_string(DotKernel kernel) {
 bool weights_fit_ubsw(std::span<const std::int8_t> weights) {
   return std::all_of(weights.begin(), weights.end(),
                      [](std::int8_t w) { return w >= -kUbswMaxWeight && w <= kUbswMaxWeight; });
+}
+
+int max_abs_weight(std::span<const std::int8_t> weights) {
+  int m = 0;
+  for (std::int8_t w : weights) m = std::max(m, std::abs(int(w)));
+  return m;
 }
 
 Status check_conv_shape(const ConvShape& s) {
@@ -71,8 +78,11 @@ Status check_conv_shape(const ConvShape& s) {
 
 Result<PackedConv> pack_conv(Isa isa, const ConvShape& shape, std::span<const std::int8_t> weights_ohwi,
                              std::span<const std::int32_t> bias, std::int32_t input_zero_point,
-                             const Requant& requant) {
+                             const Requant& requant, std::int32_t input_max) {
   if (Status s = check_conv_shape(shape); !s) return s.error();
+  if (input_max < 1 || input_max > 255) {
+    return invalid("largest input code " + std::to_string(input_max) + " is outside [1, 255]");
+  }
   if (!isa_available(isa)) {
     return invalid(std::string("int8 kernel path ") + to_string(isa) + " is not available on this CPU/build");
   }
@@ -84,8 +94,9 @@ Result<PackedConv> pack_conv(Isa isa, const ConvShape& shape, std::span<const st
     return invalid("convolution has " + std::to_string(bias.size()) + " biases for " +
                    std::to_string(shape.out_c) + " output channels");
   }
-  if (input_zero_point < 0 || input_zero_point > 255) {
-    return invalid("input zero point " + std::to_string(input_zero_point) + " is outside [0, 255]");
+  if (input_zero_point < 0 || input_zero_point > input_max) {
+    return invalid("input zero point " + std::to_string(input_zero_point) + " is outside [0, " +
+                   std::to_string(input_max) + "]");
   }
   if (Status s = check_requant(requant, shape.out_c); !s) return s.error();
   const std::size_t per_channel = std::size_t(shape.kernel_h) * shape.kernel_w * shape.in_c;
@@ -111,6 +122,7 @@ Result<PackedConv> pack_conv(Isa isa, const ConvShape& shape, std::span<const st
   conv.isa_ = isa;
   conv.shape_ = shape;
   conv.input_zero_point = input_zero_point;
+  conv.input_max = input_max;
   conv.requant = requant;
   switch (isa) {
     case Isa::scalar: pack_conv_scalar(conv, weights_ohwi, bias); break;

@@ -52,12 +52,16 @@ struct ConvShape {
 Status check_conv_shape(const ConvShape& shape);
 
 // The dot-product microkernel pack_conv chose for a layer. Only avx2_madd
-// has a choice: ubsw when every weight lies in [-kUbswMaxWeight,
-// kUbswMaxWeight] (exact there, and cheaper), madd otherwise.
+// has a choice: ubsw_s16 when four products of the largest input code and
+// weight fit an s16 (fits_ubsw_s16; 7-bit activations and weights) and the
+// layer's taps are whole groups of 8; else ubsw when every weight lies in
+// [-kUbswMaxWeight, kUbswMaxWeight] (exact there, and cheaper); madd
+// otherwise.
 enum class DotKernel : std::uint8_t {
-  native,  // the Isa's one dot product (scalar loops, vpdpbusd, sdot)
-  madd,    // avx2_madd: two vpmaddwd on s16 pairs, any int8 weights
-  ubsw,    // avx2_madd: vpmaddubsw + vpmaddwd(ones), weights in [-64, 64]
+  native,    // the Isa's one dot product (scalar loops, vpdpbusd, sdot)
+  madd,      // avx2_madd: two vpmaddwd on s16 pairs, any int8 weights
+  ubsw,      // avx2_madd: vpmaddubsw + vpmaddwd(ones), weights in [-64, 64]
+  ubsw_s16,  // avx2_madd: two vpmaddubsw added in s16, then vpmaddwd(ones)
 };
 const char* to_string(DotKernel kernel);
 
@@ -68,6 +72,17 @@ inline constexpr int kUbswMaxWeight = 64;
 
 // Whether every weight lies in [-kUbswMaxWeight, kUbswMaxWeight].
 bool weights_fit_ubsw(std::span<const std::int8_t> weights);
+
+// The largest |w| of the weights (0 for none).
+int max_abs_weight(std::span<const std::int8_t> weights);
+
+// Whether two vpmaddubsw pair sums of inputs up to input_max and weights up
+// to max_abs_weight in magnitude can be added in s16 without wrapping:
+// 4 * input_max * max_abs_weight <= 32767. 7-bit activations (codes up to
+// 127) and 7-bit weights (63, or 64) fit: 4 * 127 * 64 = 32512.
+constexpr bool fits_ubsw_s16(int input_max, int max_abs_weight) {
+  return 4LL * input_max * max_abs_weight <= 32767;
+}
 
 class PackedConv;
 using ConvKernel = void (*)(const PackedConv&, const std::uint8_t* in, std::uint8_t* out,
@@ -91,6 +106,7 @@ class PackedConv {
   DotKernel dot_kernel_ = DotKernel::native;
   ConvKernel kernel = nullptr;
   std::int32_t input_zero_point = 0;
+  std::int32_t input_max = 255;           // the largest input code the caller promised (pack_conv)
   Requant requant;
   AlignedBuffer<std::int8_t> weights;     // Isa-specific order
   AlignedBuffer<std::int32_t> bias;       // per output channel, zero points folded in (Isa-specific)
@@ -107,13 +123,17 @@ class PackedConv {
 };
 
 // Checks the shape, the weight and bias counts (weights OHWI, values in
-// [-127, 127]; bias one per output channel), the zero point ([0, 255]), the
-// requantisation (one entry per output channel) and that the exact int32
-// accumulator cannot overflow; that the Isa is available on this CPU; then
-// packs. The spans are copied: the caller may free them afterwards.
+// [-127, 127]; bias one per output channel), the zero point ([0,
+// input_max]), the requantisation (one entry per output channel) and that
+// the exact int32 accumulator cannot overflow; that the Isa is available on
+// this CPU; then packs. The spans are copied: the caller may free them
+// afterwards. input_max (in [1, 255]) is a promise: no input code the layer
+// gets exceeds it (a network with 7-bit activations clamps every tensor to
+// [0, 127]); a kernel may rely on it, and a larger code gives unspecified
+// bytes.
 Result<PackedConv> pack_conv(Isa isa, const ConvShape& shape, std::span<const std::int8_t> weights_ohwi,
                              std::span<const std::int32_t> bias, std::int32_t input_zero_point,
-                             const Requant& requant);
+                             const Requant& requant, std::int32_t input_max = 255);
 
 // Runs the packed layer: in is in_h x in_w x in_c, out is out_h x out_w x out_c.
 inline void conv_u8(const PackedConv& conv, const std::uint8_t* in, std::uint8_t* out,

@@ -5,18 +5,19 @@
 // kernel rows in place (row taps, gathered at the borders) or im2col
 // (conv_ymm_pack.h's set_layout); padded taps are skipped (their zp_in * w
 // added from tap_corrections), the zero point folded into the bias, AVX2
-// requantisation. Only the dot product of one group of four k differs
+// requantisation. Only the dot product of one group of kGroupK k differs
 // between the paths, so that is the template parameter `Dot`:
 //
 //   struct Dot {
 //     static constexpr int kBlockVecs;         // ymm per output-channel block (2, 3 or 4)
-//     static constexpr int kGroupVecBytes;     // packed weight bytes per group of four k and ymm
+//     static constexpr int kGroupK;            // k per group: 4, or 8 (tap_bytes a multiple of it)
+//     static constexpr int kGroupVecBytes;     // packed weight bytes per group and ymm
 //     static constexpr int kGatherPixels;      // im2col rows gathered at once (a multiple of every tile)
 //     static constexpr int tile_pixels(int m); // N for M ymm of channels (16 ymm in all)
-//     template <int N, int M>                  // a[n][m] += x[n][k..k+3] . w[m] (one group of
-//     static void group(__m256i (&a)[N][M],    // four k; w: that group's M packed weight vectors)
+//     template <int N, int M>                  // a[n][m] += x[n][k..k+kGroupK-1] . w[m] (one
+//     static void group(__m256i (&a)[N][M],    // group; w: that group's packed weights, M *
 //                       const std::uint8_t* const (&x)[N], const std::int8_t* w, int k);
-//   };
+//   };                                         // kGroupVecBytes bytes)
 //
 // Internal linkage (as conv_gather.h): each kernel file compiles its own copy
 // with its own -m flags.
@@ -72,7 +73,7 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
   const ConvShape& s = c.shape();
   const int out_w = s.out_w();
   static_assert(N <= kMaxTilePixels, "a row-tap gather slot per tile pixel");
-  const int groups_per_tap = c.tap_bytes / 4;
+  const int groups_per_tap = c.tap_bytes / Dot::kGroupK;
   const std::size_t tap_stride = std::size_t(groups_per_tap) * M * Dot::kGroupVecBytes;
   // The last tap's offset from a pixel's top-left input position.
   const int kh_reach = (s.kernel_h - 1) * s.dilation_h, kw_reach = (s.kernel_w - 1) * s.dilation_w;
@@ -150,7 +151,7 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
         for (int n = 0; n < N; ++n) {
           x[n] = cols + std::size_t(p0 + std::min(n, count - 1) - p_begin) * c.k_padded;
         }
-        for (int g = 0; g < groups_per_tap; ++g) Dot::template group<N, M>(a, x, w_block + g * kGroupBytes, 4 * g);
+        for (int g = 0; g < groups_per_tap; ++g) Dot::template group<N, M>(a, x, w_block + g * kGroupBytes, Dot::kGroupK * g);
         return;
       }
       // Every tap of every pixel inside the input, and (row taps) every row's
@@ -177,7 +178,7 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
             const std::size_t offset = row + std::size_t(kw) * s.dilation_w * s.in_c;
             const std::uint8_t* x[N];
             for (int n = 0; n < N; ++n) x[n] = x0[n] + offset;
-            for (int g = 0; g < groups_per_tap; ++g) Dot::template group<N, M>(a, x, w + g * kGroupBytes, 4 * g);
+            for (int g = 0; g < groups_per_tap; ++g) Dot::template group<N, M>(a, x, w + g * kGroupBytes, Dot::kGroupK * g);
           }
         }
         return;
@@ -208,7 +209,7 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
             inside_count += inside[n];
           }
           if (inside_count == N) {
-            for (int g = 0; g < groups_per_tap; ++g) Dot::template group<N, M>(a, x, w + g * kGroupBytes, 4 * g);
+            for (int g = 0; g < groups_per_tap; ++g) Dot::template group<N, M>(a, x, w + g * kGroupBytes, Dot::kGroupK * g);
             continue;
           }
 #pragma GCC unroll 12
@@ -219,7 +220,7 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
               __m256i one[1][M];
 #pragma GCC unroll 4
               for (int m = 0; m < M; ++m) one[0][m] = a[n][m];
-              for (int g = 0; g < groups_per_tap; ++g) Dot::template group<1, M>(one, x1, w + g * kGroupBytes, 4 * g);
+              for (int g = 0; g < groups_per_tap; ++g) Dot::template group<1, M>(one, x1, w + g * kGroupBytes, Dot::kGroupK * g);
 #pragma GCC unroll 4
               for (int m = 0; m < M; ++m) a[n][m] = one[0][m];
             } else {
@@ -250,8 +251,8 @@ void run_blocks(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
   static_assert(Dot::kBlockVecs >= 2 && Dot::kBlockVecs <= 4);
   constexpr int kBlock = kLanes * Dot::kBlockVecs;
   const int out_c = c.shape().out_c;
-  // A full block's weights: k_padded / 4 groups x kBlockVecs ymm.
-  const std::size_t block_bytes = std::size_t(c.k_padded / 4) * Dot::kBlockVecs * Dot::kGroupVecBytes;
+  // A full block's weights: k_padded / kGroupK groups x kBlockVecs ymm.
+  const std::size_t block_bytes = std::size_t(c.k_padded / Dot::kGroupK) * Dot::kBlockVecs * Dot::kGroupVecBytes;
   for (int oc0 = 0; oc0 < out_c; oc0 += kBlock) {
     const std::int8_t* w = c.weights.data() + std::size_t(oc0 / kBlock) * block_bytes;
     // The last block may have fewer ymm; each count is its own tile shape.

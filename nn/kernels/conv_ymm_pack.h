@@ -46,17 +46,21 @@ constexpr int kMaxTilePixels = 12;
 // - otherwise im2col: one tap of k bytes padded, every patch gathered.
 // Scratch holds gather_pixels patches (im2col) or the border rows' slots
 // (row taps); direct layers need none (padded taps add their corrections).
-inline void set_layout(PackedConv& c, int gather_pixels, bool row_taps) {
+// tap_multiple (4 or 8, the kernel's group of k) pads row taps and im2col
+// taps to its multiple; a direct layer keeps in_c, so a kernel of groups of
+// 8 takes only those with in_c % 8 == 0 (tap_bytes says).
+inline void set_layout(PackedConv& c, int gather_pixels, bool row_taps, int tap_multiple = 4) {
   const ConvShape& s = c.shape();
   const int k = s.kernel_h * s.kernel_w * s.in_c;
+  const auto pad = [tap_multiple](int bytes) { return (bytes + tap_multiple - 1) / tap_multiple * tap_multiple; };
   c.row_taps = row_taps && s.in_c % 4 != 0 && s.dilation_w == 1;
   c.im2col = s.in_c % 4 != 0 && !c.row_taps;
   if (c.row_taps) {
     c.taps = s.kernel_h;
-    c.tap_bytes = (s.kernel_w * s.in_c + 3) / 4 * 4;
+    c.tap_bytes = pad(s.kernel_w * s.in_c);
   } else if (c.im2col) {
     c.taps = 1;
-    c.tap_bytes = (k + 3) / 4 * 4;
+    c.tap_bytes = pad(k);
   } else {
     c.taps = s.kernel_h * s.kernel_w;
     c.tap_bytes = s.in_c;

@@ -31,6 +31,16 @@
 // layout (conv_ymm_pack.h), one byte per weight.
 // With weights up to 127 a pair reaches 64770 and saturates, hence madd.
 //
+// ubsw_s16 (fits_ubsw_s16: inputs up to 127 and weights in [-64, 64], i.e.
+// 7-bit activations and weights, and taps of whole groups of eight k):
+//   acc += madd(maddubs(x[k..k+3], w) + maddubs(x[k+4..k+7], w'), ones)
+// Each pair sum is then within 2 * 127 * 64 = 16256 and the s16 vpaddw of
+// two within 32512: exact again, and one vpmaddwd and one vpaddd now serve
+// 64 MACs. In the 2-pixel x 4-ymm tile per 512 MACs that is 24 multiplies
+// (16 vpmaddubsw, 8 vpmaddwd) against ubsw's 32: on Zen 3's two multiply
+// pipes a ceiling 4/3 of ubsw's. The weights stay in the VNNI layout: a
+// group of eight k is two consecutive groups of four, M ymm apart.
+//
 // Exactness of the folding: as in the VNNI kernel, the accumulator is
 // bias - zp_in * sum(w) + sum(q * w) = bias + sum((q - zp_in) * w) (padded
 // taps add zp_in * w - zp_in * w = 0); pack_conv bounds every partial sum
@@ -50,6 +60,7 @@ constexpr int kVecBytes = 32;
 
 struct MaddDot {
   static constexpr int kBlockVecs = 2;
+  static constexpr int kGroupK = 4;
   static constexpr int kGroupVecBytes = 2 * kVecBytes;  // the even and the odd s16 pairs
   static constexpr int kGatherPixels = 40;
   // Per group and pixel a broadcast and its two halves (3 ymm at most live),
@@ -89,6 +100,7 @@ struct UbswDot {
   // (measured once on Zen 3 against the 2-ymm variant, which is no longer in
   // the tree: about 3% on ResNet-18 1 x 256, nothing measurable on DRNet).
   static constexpr int kBlockVecs = 4;
+  static constexpr int kGroupK = 4;
   static constexpr int kGroupVecBytes = kVecBytes;  // 8 channels x 4 bytes (VNNI layout)
   static constexpr int kGatherPixels = 60;
   // M * N accumulators + M weights + ones, a broadcast and a product:
@@ -109,6 +121,36 @@ struct UbswDot {
       for (int m = 0; m < M; ++m) {
         const __m256i pairs = _mm256_maddubs_epi16(xb, wv[m]);  // u8 first, s8 second
         a[n][m] = _mm256_add_epi32(a[n][m], _mm256_madd_epi16(pairs, ones));
+      }
+    }
+  }
+};
+
+struct UbswS16Dot {
+  static constexpr int kBlockVecs = 4;
+  static constexpr int kGroupK = 8;
+  static constexpr int kGroupVecBytes = 2 * kVecBytes;  // two VNNI groups of four k
+  static constexpr int kGatherPixels = 60;
+  // M * N accumulators + ones, two broadcasts and two products; the weights
+  // are the multiplies' memory operands (two per ymm of channels would not
+  // fit in registers): M = 4: 2 pixels (8 + 5 ymm), M = 3: 3 (9 + 5),
+  // M = 2: 4 (8 + 5), M = 1: 10 (10 + 5).
+  static constexpr int tile_pixels(int m) { return UbswDot::tile_pixels(m); }
+
+  template <int N, int M>
+  static void group(__m256i (&a)[N][M], const std::uint8_t* const (&x)[N], const std::int8_t* w, int k) {
+    const __m256i ones = _mm256_set1_epi16(1);
+    auto weights = [w](int m) { return _mm256_load_si256(reinterpret_cast<const __m256i*>(w + m * kVecBytes)); };
+#pragma GCC unroll 12
+    for (int n = 0; n < N; ++n) {
+      const __m256i x_lo = _mm256_set1_epi32(int(ymm::load_u32(x[n] + k)));
+      const __m256i x_hi = _mm256_set1_epi32(int(ymm::load_u32(x[n] + k + 4)));
+#pragma GCC unroll 4
+      for (int m = 0; m < M; ++m) {
+        // k..k+3 are the first group of four (ymm m), k+4..k+7 the second (ymm M + m).
+        const __m256i quads =
+            _mm256_add_epi16(_mm256_maddubs_epi16(x_lo, weights(m)), _mm256_maddubs_epi16(x_hi, weights(M + m)));
+        a[n][m] = _mm256_add_epi32(a[n][m], _mm256_madd_epi16(quads, ones));
       }
     }
   }
@@ -145,6 +187,17 @@ void pack_conv_avx2_madd(PackedConv& c, std::span<const std::int8_t> weights_ohw
                          std::span<const std::int32_t> bias) {
   // The choice is the layer's: one weight beyond [-64, 64] could saturate a pair sum anywhere it meets 255.
   const bool ubsw = weights_fit_ubsw(weights_ohwi);
+  if (fits_ubsw_s16(c.input_max, max_abs_weight(weights_ohwi))) {
+    // Row taps and im2col pad to groups of eight; a direct layer needs in_c % 8 == 0.
+    ymm::set_layout(c, UbswS16Dot::kGatherPixels, /*row_taps=*/true, UbswS16Dot::kGroupK);
+    if (c.tap_bytes % UbswS16Dot::kGroupK == 0) {
+      c.dot_kernel_ = DotKernel::ubsw_s16;
+      ymm::pack_s8_groups(c, weights_ohwi, UbswS16Dot::kBlockVecs);
+      c.kernel = &ymm::conv_u8<UbswS16Dot>;
+      ymm::pack_bias_requant(c, weights_ohwi, bias);
+      return;
+    }
+  }
   // The stems: ubsw reads kernel rows in place (5-15% faster than im2col on
   // ResNet-18's 1- and 6-channel stems at 96 and 256, Zen 3, 2026-12-18),
   // madd gathers patches (im2col 4-20% faster there: a gathered patch serves

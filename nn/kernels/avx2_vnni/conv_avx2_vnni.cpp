@@ -24,6 +24,7 @@ namespace {
 
 struct VnniDot {
   static constexpr int kBlockVecs = 2;
+  static constexpr int kGroupK = 4;
   static constexpr int kGroupVecBytes = 32;  // 8 channels x 4 bytes
   static constexpr int kGatherPixels = 24;
   // 12 accumulators, leaving registers for M weights and a broadcast.

@@ -24,6 +24,7 @@ struct ConvCase {
   std::int32_t input_zero_point = 0;
   Requant requant;
   std::string name;
+  std::int32_t input_max = 255;  // pack_conv's promise: no input code above it
 };
 
 inline std::string describe(const ConvShape& s) {

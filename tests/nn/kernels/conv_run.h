@@ -29,7 +29,7 @@ inline std::vector<std::uint8_t> run_conv_case(const PackedConv& packed, const C
 }
 
 inline std::vector<std::uint8_t> run_conv_case(Isa isa, const ConvCase& c) {
-  auto packed = pack_conv(isa, c.shape, c.weights, c.bias, c.input_zero_point, c.requant);
+  auto packed = pack_conv(isa, c.shape, c.weights, c.bias, c.input_zero_point, c.requant, c.input_max);
   EXPECT_TRUE(packed.ok()) << (packed.ok() ? "" : packed.error().message);
   if (!packed.ok()) return {};
   return run_conv_case(*packed, c);

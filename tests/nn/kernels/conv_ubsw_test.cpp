@@ -46,7 +46,7 @@ ConvCase extreme_case(const ConvShape& shape, int limit, std::uint64_t seed) {
 }
 
 PackedConv pack(Isa isa, const ConvCase& c) {
-  auto packed = pack_conv(isa, c.shape, c.weights, c.bias, c.input_zero_point, c.requant);
+  auto packed = pack_conv(isa, c.shape, c.weights, c.bias, c.input_zero_point, c.requant, c.input_max);
   EXPECT_TRUE(packed.ok()) << (packed.ok() ? "" : packed.error().message);
   return std::move(packed).value();
 }
@@ -78,7 +78,11 @@ TEST_F(ConvUbsw, BitExactAgainstScalarOverSweep) {
     ++seed;
     SCOPED_TRACE(c.name);
     const PackedConv packed = pack(Isa::avx2_madd, c);
-    ASSERT_EQ(packed.dot_kernel(), DotKernel::ubsw);
+    // A small layer whose weights all happen to lie within +-32 may take
+    // ubsw_s16 even with 8-bit inputs (4 * 255 * 32 < 32767).
+    if (max_abs_weight(c.weights) > 32) {
+      ASSERT_EQ(packed.dot_kernel(), DotKernel::ubsw);
+    }
     expect_equals_scalar(packed, c);
   }
 }
@@ -139,7 +143,11 @@ TEST_F(ConvUbsw, OneWeightBeyond64FallsBackToMadd) {
 TEST_F(ConvUbsw, PackTimeChoiceFollowsTheWeights) {
   ConvCase c = testing::make_conv_case(testing::conv_shape(5, 5, 8, 8, 3, 1, 1), 9);
   for (auto& w : c.weights) w = 0;
-  EXPECT_EQ(pack(Isa::avx2_madd, c).dot_kernel(), DotKernel::ubsw);  // all zero
+  EXPECT_EQ(pack(Isa::avx2_madd, c).dot_kernel(), DotKernel::ubsw_s16);  // all zero: 4 * 255 * 0 fits
+  c.weights.back() = 32;
+  EXPECT_EQ(pack(Isa::avx2_madd, c).dot_kernel(), DotKernel::ubsw_s16);  // 4 * 255 * 32 = 32640
+  c.weights.back() = 33;
+  EXPECT_EQ(pack(Isa::avx2_madd, c).dot_kernel(), DotKernel::ubsw);
   c.weights.back() = 64;
   c.weights.front() = -64;
   EXPECT_EQ(pack(Isa::avx2_madd, c).dot_kernel(), DotKernel::ubsw);  // the limits included
@@ -151,7 +159,7 @@ TEST_F(ConvUbsw, PackTimeChoiceFollowsTheWeights) {
   c.weights.front() = -127;
   EXPECT_EQ(pack(Isa::avx2_madd, c).dot_kernel(), DotKernel::madd);
   // Packed as one byte per weight instead of two.
-  c.weights.front() = 0;
+  c.weights.front() = 64;
   const std::size_t ubsw_bytes = pack(Isa::avx2_madd, c).packed_bytes();
   c.weights.front() = 100;
   EXPECT_EQ(pack(Isa::avx2_madd, c).packed_bytes(), 2 * ubsw_bytes);
