@@ -16,16 +16,9 @@ namespace {
 Error invalid(const std::string& what) { return Error{ErrorCode::kInvalidArgument, "int8 network: " + what}; }
 
 std::uint8_t quantize_value(float x, const TensorQuant& q, std::int32_t max_code) {
-  return std::min(quantize_u8_value(x, 1.0f / q.scale, static_cast<float>(q.zero_point)),
-                  static_cast<std::uint8_t>(max_code));
+  return quantize_u8_value(x, 1.0f / q.scale, static_cast<float>(q.zero_point), static_cast<std::uint8_t>(max_code));
 }
 
-// quantize_u8 clamps to [0, 255]; 7-bit activations end at 127.
-void clamp_codes(std::uint8_t* q, std::size_t count, std::int32_t max_code) {
-  if (max_code >= 255) return;
-  const auto top = static_cast<std::uint8_t>(max_code);
-  for (std::size_t i = 0; i < count; ++i) q[i] = std::min(q[i], top);
-}
 
 // SPARSEFACE_NN_<name>=7|8 into *bits when *bits is 0 and the variable is set.
 Status bits_from_environment(const char* variable, int* bits) {
@@ -241,8 +234,7 @@ std::span<const std::uint8_t> Int8Network::tensor(std::size_t t) const {
 void Int8Network::set_tensor(std::size_t t, std::span<const float> hwc) {
   std::uint8_t* dst = arena_.data() + offsets_[t];
   const float inverse_scale = 1.0f / quant_[t].scale, zero_point = static_cast<float>(quant_[t].zero_point);
-  quantize_u8(isa_, inverse_scale, zero_point, hwc.data(), dst, hwc.size());
-  clamp_codes(dst, hwc.size(), max_code_);
+  quantize_u8(isa_, inverse_scale, zero_point, hwc.data(), dst, hwc.size(), static_cast<std::uint8_t>(max_code_));
 }
 
 void Int8Network::dequantize_tensor(std::size_t t, std::span<float> hwc) const {
@@ -313,8 +305,7 @@ Result<std::span<const float>> Int8Network::run(std::span<const float> input) {
   const std::size_t pixels = std::size_t{s.h} * s.w;
   const float inverse_scale = 1.0f / quant_[0].scale, zero_point = static_cast<float>(quant_[0].zero_point);
   std::uint8_t* planar = input_planar_.data();
-  quantize_u8(isa_, inverse_scale, zero_point, input.data(), planar, input.size());
-  clamp_codes(planar, input.size(), max_code_);
+  quantize_u8(isa_, inverse_scale, zero_point, input.data(), planar, input.size(), static_cast<std::uint8_t>(max_code_));
   std::uint8_t* in = arena_.data() + offsets_[0];
   interleave_u8(isa_, planar, pixels, s.c, in);
   for (std::size_t i = 0; i < steps_.size(); ++i) run_layer(i);

@@ -110,15 +110,15 @@ void add_u8(Isa isa, const AddParams& params, const std::uint8_t* a, const std::
 }
 
 void quantize_u8(Isa isa, float inverse_scale, float zero_point, const float* in, std::uint8_t* out,
-                 std::size_t count) {
+                 std::size_t count, std::uint8_t max_code) {
   switch (isa) {
 #if defined(SPARSEFACE_NN_HAVE_AVX2)
     // Float arithmetic only: the AVX2 kernel serves every x86 SIMD path.
     case Isa::avx512_vnni:
     case Isa::avx2_madd:
-    case Isa::avx2_vnni: quantize_u8_avx2(inverse_scale, zero_point, in, out, count); return;
+    case Isa::avx2_vnni: quantize_u8_avx2(inverse_scale, zero_point, in, out, count, max_code); return;
 #endif
-    default: quantize_u8_scalar(inverse_scale, zero_point, in, out, count); return;
+    default: quantize_u8_scalar(inverse_scale, zero_point, in, out, count, max_code); return;
   }
 }
 

@@ -36,20 +36,22 @@ void add_u8(Isa isa, const AddParams& params, const std::uint8_t* a, const std::
             std::uint8_t* out, std::size_t count);
 
 // Float to uint8 with a tensor's scale: q = round(clamp(x * inverse_scale +
-// zero_point, 0, 255)), half up, in float exactly in that order (a multiply,
-// then an add: never fused, so every path gives the same bytes). NaN gives 0.
-inline std::uint8_t quantize_u8_value(float x, float inverse_scale, float zero_point) {
+// zero_point, 0, max_code)), half up, in float exactly in that order (a
+// multiply, then an add: never fused, so every path gives the same bytes).
+// NaN gives 0. max_code: 255, or 127 for 7-bit activations.
+inline std::uint8_t quantize_u8_value(float x, float inverse_scale, float zero_point, std::uint8_t max_code = 255) {
   float v = x * inverse_scale;
   v = v + zero_point;
   v = v > 0.0f ? v : 0.0f;  // NaN fails the test: 0
-  v = v < 255.0f ? v : 255.0f;
+  const float top = static_cast<float>(max_code);
+  v = v < top ? v : top;
   // Not negative after the clamp, so truncating v + 0.5 rounds half up.
   return static_cast<std::uint8_t>(static_cast<std::int32_t>(v + 0.5f));
 }
 
-// out[i] = quantize_u8_value(in[i], inverse_scale, zero_point) for i < count.
+// out[i] = quantize_u8_value(in[i], inverse_scale, zero_point, max_code) for i < count.
 void quantize_u8(Isa isa, float inverse_scale, float zero_point, const float* in, std::uint8_t* out,
-                 std::size_t count);
+                 std::size_t count, std::uint8_t max_code = 255);
 
 // channels planes of `pixels` bytes each to pixels x channels (HWC), the
 // network input's layout. out must not overlap planar.

@@ -25,9 +25,9 @@ void add_u8_neon_dot(const AddParams& p, const std::uint8_t* a, const std::uint8
                      std::size_t count);
 
 void quantize_u8_scalar(float inverse_scale, float zero_point, const float* in, std::uint8_t* out,
-                        std::size_t count);
+                        std::size_t count, std::uint8_t max_code);
 void quantize_u8_avx2(float inverse_scale, float zero_point, const float* in, std::uint8_t* out,
-                      std::size_t count);
+                      std::size_t count, std::uint8_t max_code);
 
 void interleave_u8_scalar(const std::uint8_t* planar, std::size_t pixels, std::size_t channels, std::uint8_t* hwc);
 // Six planes (DRNet's input) with SSSE3 byte shuffles; pixels at least 17.

@@ -225,6 +225,101 @@ TEST(NetworkInt8, EveryIsaGivesTheSameBytes) {
   std::printf("compared %zu kernel path(s) against scalar\n", available_isas().size());
 }
 
+// NetworkOptions::activation_bits 7: every tensor over the same calibrated
+// range in [0, 127]. Checked: every code of every tensor within 127 (each
+// layer's clamp, the input's), the same bytes on every path (on avx2-madd
+// with 7-bit weights every convolution on ubsw_s16, whose exactness needs
+// those codes), and the fp32 network's output within the int8 tolerance.
+TEST(NetworkInt8, SevenBitActivationsStayWithin127OnEveryPath) {
+  const Quantized q = quantized_fixture("drnet");
+  Result<Network> fp32 = Network::create(q.model);
+  ASSERT_TRUE(fp32);
+  const NetworkOptions seven{.keep_every_tensor = true, .weight_bits = 7, .activation_bits = 7};
+  Result<Int8Network> reference = Int8Network::create(q.model, Isa::scalar, seven);
+  ASSERT_TRUE(reference) << reference.error().message;
+  EXPECT_EQ(reference->max_code(), 127);
+  for (std::uint32_t seed : {500u, 501u, 502u}) {
+    // Inputs beyond the calibrated range too (x 1.5), so that the clamps act.
+    const std::vector<float> input = random_inputs(q.model.tensors[0], 1, 1.5f * q.input_range, seed);
+    ASSERT_TRUE(reference->run(input));
+    std::size_t at_127 = 0;
+    for (std::size_t t = 0; t < q.model.tensors.size(); ++t) {
+      for (std::uint8_t v : reference->tensor(t)) {
+        ASSERT_LE(v, 127) << "tensor " << t;
+        at_127 += v == 127;
+      }
+    }
+    EXPECT_GT(at_127, 0u);  // the inputs beyond the range reach the top
+    const std::vector<float> ours(reference->output(0).begin(), reference->output(0).end());
+    for (Isa isa : available_isas()) {
+      Result<Int8Network> net = Int8Network::create(q.model, isa, seven);
+      ASSERT_TRUE(net) << to_string(isa) << ": " << net.error().message;
+      ASSERT_TRUE(net->run(input));
+      for (std::size_t t = 0; t < q.model.tensors.size(); ++t) {
+        const std::span<const std::uint8_t> a = reference->tensor(t), b = net->tensor(t);
+        ASSERT_TRUE(std::equal(a.begin(), a.end(), b.begin())) << to_string(isa) << " differs at tensor " << t;
+      }
+      if (isa == Isa::avx2_madd) {
+        for (const PackedConv& c : net->convolutions()) EXPECT_EQ(c.dot_kernel(), DotKernel::ubsw_s16);
+      }
+    }
+    // Within the calibrated range, against fp32.
+    const std::vector<float> x = random_inputs(q.model.tensors[0], 1, q.input_range, seed + 10);
+    ASSERT_TRUE(reference->run(x));
+    const std::vector<float> a(reference->output(0).begin(), reference->output(0).end());
+    const std::vector<float> want((*fp32->run(x)).begin(), (*fp32->run(x)).end());
+    EXPECT_GE(cosine(a, want), 0.99) << "seed " << seed;
+    std::printf("7-bit weights and activations: output cosine %.5f against fp32\n", cosine(a, want));
+  }
+}
+
+// The 7-bit parameters keep the 8-bit range within half a 7-bit step at
+// each end, and 8 (or 0) keeps the file's parameters: the same bytes.
+TEST(NetworkInt8, ActivationBitsKeepTheRangeAndEightChangesNothing) {
+  for (const TensorQuant q8 : {TensorQuant{0.02f, 0}, TensorQuant{0.5f, 128}, TensorQuant{1e-3f, 255},
+                               TensorQuant{0.1f, 77}}) {
+    const TensorQuant q7 = activation_quant_7bit(q8);
+    const double lo8 = -q8.zero_point * double{q8.scale}, hi8 = (255 - q8.zero_point) * double{q8.scale};
+    const double lo7 = -q7.zero_point * double{q7.scale}, hi7 = (127 - q7.zero_point) * double{q7.scale};
+    EXPECT_NEAR(lo7, lo8, 0.5 * double{q7.scale} * 1.0001);
+    EXPECT_NEAR(hi7, hi8, 0.5 * double{q7.scale} * 1.0001);
+    EXPECT_GE(q7.zero_point, 0);
+    EXPECT_LE(q7.zero_point, 127);
+  }
+  const Quantized q = quantized_fixture("drnet");
+  const std::vector<float> x = random_inputs(q.model.tensors[0], 1, q.input_range, 510);
+  Result<Int8Network> file = Int8Network::create(q.model, Isa::scalar);
+  Result<Int8Network> eight = Int8Network::create(q.model, Isa::scalar, NetworkOptions{.activation_bits = 8});
+  Result<Int8Network> seven = Int8Network::create(q.model, Isa::scalar, NetworkOptions{.activation_bits = 7});
+  ASSERT_TRUE(file && eight && seven);
+  EXPECT_EQ(file->max_code(), 255);
+  EXPECT_EQ(eight->max_code(), 255);
+  const std::vector<float> a((*file->run(x)).begin(), (*file->run(x)).end());
+  EXPECT_EQ(a, std::vector<float>((*eight->run(x)).begin(), (*eight->run(x)).end()));
+  EXPECT_NE(a, std::vector<float>((*seven->run(x)).begin(), (*seven->run(x)).end()));
+  for (int bits : {6, 9, -1}) {
+    Result<Int8Network> bad = Int8Network::create(q.model, NetworkOptions{.activation_bits = bits});
+    ASSERT_FALSE(bad) << bits;
+    EXPECT_EQ(bad.error().code, ErrorCode::kInvalidArgument);
+  }
+}
+
+// SPARSEFACE_NN_ACTIVATION_BITS as SPARSEFACE_NN_WEIGHT_BITS.
+TEST(NetworkInt8, ActivationBitsFromTheEnvironment) {
+  const Quantized q = quantized_fixture("drnet");
+  ASSERT_EQ(setenv("SPARSEFACE_NN_ACTIVATION_BITS", "7", 1), 0);
+  Result<Int8Network> from_env = Int8Network::create(q.model);
+  Result<Int8Network> explicit8 = Int8Network::create(q.model, NetworkOptions{.activation_bits = 8});
+  ASSERT_EQ(setenv("SPARSEFACE_NN_ACTIVATION_BITS", "5", 1), 0);
+  Result<Int8Network> bad = Int8Network::create(q.model);
+  unsetenv("SPARSEFACE_NN_ACTIVATION_BITS");
+  ASSERT_TRUE(from_env && explicit8);
+  EXPECT_EQ(from_env->max_code(), 127);
+  EXPECT_EQ(explicit8->max_code(), 255);
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("SPARSEFACE_NN_ACTIVATION_BITS"), std::string::npos) << bad.error().message;
+}
+
 TEST(NetworkInt8, ModelWithoutInt8SectionIsRefused) {
   Result<Model> m = read_model(test::torch_fixture("drnet").model);
   ASSERT_TRUE(m);

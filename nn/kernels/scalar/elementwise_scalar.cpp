@@ -20,8 +20,8 @@ void add_u8_scalar(const AddParams& p, const std::uint8_t* a, const std::uint8_t
 }
 
 void quantize_u8_scalar(float inverse_scale, float zero_point, const float* in, std::uint8_t* out,
-                        std::size_t count) {
-  for (std::size_t i = 0; i < count; ++i) out[i] = quantize_u8_value(in[i], inverse_scale, zero_point);
+                        std::size_t count, std::uint8_t max_code) {
+  for (std::size_t i = 0; i < count; ++i) out[i] = quantize_u8_value(in[i], inverse_scale, zero_point, max_code);
 }
 
 namespace {

@@ -164,34 +164,41 @@ TEST(QuantizeU8, RoundsHalfUpClampsAndEveryIsaEqualsScalar) {
   EXPECT_EQ(quantize_u8_value(std::nanf(""), 10.0f, 3.0f), 0);
   EXPECT_EQ(quantize_u8_value(-INFINITY, 10.0f, 3.0f), 0);
   EXPECT_EQ(quantize_u8_value(INFINITY, 10.0f, 3.0f), 255);
+  // 7-bit activations: the same rounding, the clamp at 127.
+  EXPECT_EQ(quantize_u8_value(12.35f, 10.0f, 3.0f, 127), 127);  // 126.5 rounds up
+  EXPECT_EQ(quantize_u8_value(12.34f, 10.0f, 3.0f, 127), 126);
+  EXPECT_EQ(quantize_u8_value(30.0f, 10.0f, 3.0f, 127), 127);
+  EXPECT_EQ(quantize_u8_value(INFINITY, 10.0f, 3.0f, 127), 127);
   std::mt19937_64 rng(31);
   std::normal_distribution<float> value(0.0f, 3.0f);
-  for (int trial = 0; trial < 50; ++trial) {
+  for (int trial = 0; trial < 100; ++trial) {
+    const std::uint8_t max_code = trial % 2 ? 127 : 255;
     const float inverse_scale = 10.0f + 60.0f * float(rng() % 1000) / 1000.0f;
-    const float zero_point = float(rng() % 256);
+    const float zero_point = float(rng() % (max_code + 1u));
     const std::size_t n = rng() % 700;
     std::vector<float> x(n);
     for (float& v : x) v = value(rng);
     // Values at exact halves and at the clamp edges too.
     for (std::size_t i = 0; i + 3 < n; i += 37) {
-      x[i] = (float(rng() % 256) + 0.5f - zero_point) / inverse_scale;
-      x[i + 1] = (255.0f - zero_point) / inverse_scale;
+      x[i] = (float(rng() % (max_code + 1u)) + 0.5f - zero_point) / inverse_scale;
+      x[i + 1] = (float(max_code) - zero_point) / inverse_scale;
       x[i + 2] = -zero_point / inverse_scale;
       x[i + 3] = std::nanf("");
     }
     std::vector<std::uint8_t> expected(n);
-    quantize_u8(Isa::scalar, inverse_scale, zero_point, x.data(), expected.data(), n);
+    quantize_u8(Isa::scalar, inverse_scale, zero_point, x.data(), expected.data(), n, max_code);
     for (std::size_t i = 0; i < n; ++i) {
       if (std::isnan(x[i])) continue;
-      const double real = std::clamp(double(x[i] * inverse_scale) + double(zero_point), 0.0, 255.0);
+      const double real = std::clamp(double(x[i] * inverse_scale) + double(zero_point), 0.0, double(max_code));
       ASSERT_LE(std::abs(double(expected[i]) - real), 0.5 + 1e-3) << x[i];
     }
     for (Isa isa : available_isas()) {
       SCOPED_TRACE(to_string(isa));
       std::vector<std::uint8_t> out(n, 0x5A);
-      quantize_u8(isa, inverse_scale, zero_point, x.data(), out.data(), n);
+      quantize_u8(isa, inverse_scale, zero_point, x.data(), out.data(), n, max_code);
       for (std::size_t i = 0; i < n; ++i) {
-        ASSERT_EQ(out[i], expected[i]) << "n = " << n << ", i = " << i << ", x = " << x[i];
+        ASSERT_EQ(out[i], expected[i]) << "n = " << n << ", i = " << i << ", x = " << x[i]
+                                       << ", max code " << int(max_code);
       }
     }
   }
