@@ -142,16 +142,28 @@ int run_bench(const BenchArgs& a) {
   const std::size_t threads_before = process_thread_count();
 #endif
   // The dot-product peaks of this core (nn/kernels/peak.h), for the rows'
-  // share of peak; on an AVX2-only CPU both of avx2-madd's microkernels.
+  // share of peak; on an AVX2-only CPU each of avx2-madd's three microkernels.
   nlohmann::json peaks = nlohmann::json::object();
   for (Isa isa : available_isas()) {
     if (isa == Isa::scalar) continue;
     if (Result<PeakRate> p = measure_peak(isa)) peaks[to_string(isa)] = p->gmacs;
-    if (isa == Isa::avx2_madd)
+    if (isa == Isa::avx2_madd) {
       if (Result<PeakRate> p = measure_peak_avx2_ubsw()) peaks["avx2-madd-ubsw"] = p->gmacs;
+      if (Result<PeakRate> p = measure_peak_avx2_ubsw_s16()) peaks["avx2-madd-ubsw-s16"] = p->gmacs;
+    }
   }
   if (!a.json)
     for (const auto& [path, gmacs] : peaks.items()) std::printf("peak %s: %.1f GMAC/s\n", path.c_str(), gmacs.get<double>());
+  // 7-bit activations only with 7-bit weights: with 8-bit weights no
+  // kernel gains from them (fits_ubsw_s16 needs both).
+  std::vector<std::pair<int, int>> widths;
+  for (int bits : a.weight_bits)
+    for (int act : a.activation_bits)
+      if (act == 8 || bits == 7) widths.emplace_back(bits, act);
+  if (widths.empty()) {
+    std::cerr << "sparseface bench nn: 7-bit activations run only with 7-bit weights (--weight-bits 7)\n";
+    return kExitUsage;
+  }
   for (const nn::ResNetSpec& spec : nn::benchmark_networks()) {
     if (!a.only.empty() && spec.name != a.only) continue;
     const std::vector<float> input = nn::random_input({spec.in_channels, spec.size, spec.size}, 7);
@@ -176,12 +188,6 @@ int run_bench(const BenchArgs& a) {
     std::vector<std::function<void()>> compared;
     std::vector<Row> compared_rows;
     std::vector<Row> reference_rows;
-    // 7-bit activations only with 7-bit weights: with 8-bit weights no
-    // kernel gains from them (fits_ubsw_s16 needs both).
-    std::vector<std::pair<int, int>> widths;
-    for (int bits : a.weight_bits)
-      for (int act : a.activation_bits)
-        if (act == 8 || bits == 7) widths.emplace_back(bits, act);
     for (const auto& [bits, act] : widths) {
       Result<nn::Model> quantized = nn::quantized_resnet18(spec, input, bits);
       if (!quantized) {
@@ -196,8 +202,7 @@ int run_bench(const BenchArgs& a) {
       // oneDNN runs the same network: the 7-bit activation parameters our
       // runtime derives at load (activation_quant_7bit), written into its model.
       nn::Model theirs_model = v.model;
-      if (act == 7)
-        for (nn::TensorQuant& q : theirs_model.quant->tensors) q = nn::activation_quant_7bit(q);
+      theirs_model.quant->tensors = nn::activation_params(v.model, act).quant;
       if (bits == 8) {
         Result<nn::Network> fp32 = nn::Network::create(v.model);
         if (!fp32) {
@@ -252,8 +257,7 @@ int run_bench(const BenchArgs& a) {
       if (v.int8.empty()) continue;
       nn::Int8Network& ours = v.int8.back();
       (void)ours.run(input);
-      const nn::TensorQuant& out_quant = v.model.quant->tensors[v.model.outputs[0]];
-      const float quantum = ours.max_code() == 127 ? nn::activation_quant_7bit(out_quant).scale : out_quant.scale;
+      const float quantum = ours.tensor_quant(v.model.outputs[0]).scale;
       const std::size_t first_onednn = v.rows.size() - v.onednn.size();
       for (std::size_t k = 0; k < v.onednn.size(); ++k) {
         (void)v.onednn[k].run(input);

@@ -72,19 +72,26 @@ std::vector<Layer> resnet18_layers(int size, int width) {
 }
 
 std::map<Isa, double> g_peak_gmacs;
-double g_peak_ubsw_gmacs = 0.0;  // avx2-madd's vpmaddubsw kernel
+double g_peak_ubsw_gmacs = 0.0;      // avx2-madd's vpmaddubsw kernel
+double g_peak_ubsw_s16_gmacs = 0.0;  // its two-vpmaddubsw-in-s16 kernel
 
 // Weights in [-63, 63] (7-bit quantisation), or weight_limit 0: the full
-// int8 range of make_conv_case.
-testing::ConvCase bench_case(const ConvShape& shape, int weight_limit) {
+// int8 range of make_conv_case; input_max 127: 7-bit activations (codes and
+// zero point halved), promised to pack_conv.
+testing::ConvCase bench_case(const ConvShape& shape, int weight_limit, int input_max = 255) {
   testing::ConvCase c = testing::make_conv_case(shape, 42);
   if (weight_limit > 0) testing::redraw_weights(c, weight_limit, 43);
+  if (input_max < 255) {
+    for (auto& x : c.input) x = std::uint8_t(x * input_max / 255);
+    c.input_zero_point = c.input_zero_point * input_max / 255;
+    c.input_max = input_max;
+  }
   return c;
 }
 
-void bm_conv(benchmark::State& state, Isa isa, ConvShape shape, int weight_limit) {
-  const testing::ConvCase c = bench_case(shape, weight_limit);
-  auto packed = pack_conv(isa, c.shape, c.weights, c.bias, c.input_zero_point, c.requant);
+void bm_conv(benchmark::State& state, Isa isa, ConvShape shape, int weight_limit, int input_max) {
+  const testing::ConvCase c = bench_case(shape, weight_limit, input_max);
+  auto packed = pack_conv(isa, c.shape, c.weights, c.bias, c.input_zero_point, c.requant, c.input_max);
   if (!packed) {
     state.SkipWithError(packed.error().message.c_str());
     return;
@@ -99,10 +106,11 @@ void bm_conv(benchmark::State& state, Isa isa, ConvShape shape, int weight_limit
   }
   const double gmac = double(shape.macs()) * 1e-9;
   state.counters["GMAC/s"] = benchmark::Counter(gmac, benchmark::Counter::kIsIterationInvariantRate);
-  // The ubsw kernel against its own instruction mix's peak.
-  const double peak = packed->dot_kernel() == DotKernel::ubsw ? g_peak_ubsw_gmacs
-                      : g_peak_gmacs.count(isa)                ? g_peak_gmacs[isa]
-                                                               : 0.0;
+  // The ubsw kernels against their own instruction mixes' peaks.
+  const double peak = packed->dot_kernel() == DotKernel::ubsw       ? g_peak_ubsw_gmacs
+                      : packed->dot_kernel() == DotKernel::ubsw_s16 ? g_peak_ubsw_s16_gmacs
+                      : g_peak_gmacs.count(isa)                      ? g_peak_gmacs[isa]
+                                                                     : 0.0;
   if (peak > 0.0) {
     state.counters["of_peak"] = benchmark::Counter(gmac / peak, benchmark::Counter::kIsIterationInvariantRate);
   }
@@ -250,14 +258,15 @@ void bm_quantize(benchmark::State& state, Isa isa, std::size_t count) {
       benchmark::Counter(double(count), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
-enum class PeakLoop { isa, avx512_ymm, avx2_ubsw };
+enum class PeakLoop { isa, avx512_ymm, avx2_ubsw, avx2_ubsw_s16 };
 
 void bm_peak(benchmark::State& state, Isa isa, PeakLoop loop) {
   double gmacs = 0.0;
   for (auto _ : state) {
-    auto p = loop == PeakLoop::avx512_ymm  ? measure_peak_avx512_ymm(120'000'000, 1)
-             : loop == PeakLoop::avx2_ubsw ? measure_peak_avx2_ubsw(120'000'000, 1)
-                                           : measure_peak(isa, 120'000'000, 1);
+    auto p = loop == PeakLoop::avx512_ymm      ? measure_peak_avx512_ymm(120'000'000, 1)
+             : loop == PeakLoop::avx2_ubsw     ? measure_peak_avx2_ubsw(120'000'000, 1)
+             : loop == PeakLoop::avx2_ubsw_s16 ? measure_peak_avx2_ubsw_s16(60'000'000, 1)
+                                               : measure_peak(isa, 120'000'000, 1);
     if (!p) {
       state.SkipWithError(p.error().message.c_str());
       return;
@@ -290,6 +299,12 @@ int main(int argc, char** argv) {
     }
     benchmark::RegisterBenchmark("peak/avx2-madd-ubsw", bm_peak, Isa::avx2_madd, PeakLoop::avx2_ubsw)
         ->Iterations(5)->Unit(benchmark::kMillisecond);
+    if (auto p = measure_peak_avx2_ubsw_s16()) {
+      g_peak_ubsw_s16_gmacs = p->gmacs;
+      benchmark::AddCustomContext("peak_gmacs_avx2-madd-ubsw-s16", std::to_string(p->gmacs));
+    }
+    benchmark::RegisterBenchmark("peak/avx2-madd-ubsw-s16", bm_peak, Isa::avx2_madd, PeakLoop::avx2_ubsw_s16)
+        ->Iterations(5)->Unit(benchmark::kMillisecond);
   }
   if (isa_available(Isa::avx512_vnni)) {
     if (auto p = measure_peak_avx512_ymm()) {
@@ -305,7 +320,7 @@ int main(int argc, char** argv) {
     for (const Layer& l : layers) {
       if (isa == Isa::scalar && l.name.rfind("r96/", 0) != 0) continue;
       benchmark::RegisterBenchmark(("conv/" + std::string(to_string(isa)) + "/" + l.name).c_str(), bm_conv, isa,
-                                   l.shape, 0)
+                                   l.shape, 0, 255)
           ->Unit(benchmark::kMicrosecond);
     }
   }
@@ -313,7 +328,14 @@ int main(int argc, char** argv) {
   // the same weights below), on every layer.
   if (isa_available(Isa::avx2_madd)) {
     for (const Layer& l : layers) {
-      benchmark::RegisterBenchmark(("conv/avx2-madd-w7/" + l.name).c_str(), bm_conv, Isa::avx2_madd, l.shape, 63)
+      benchmark::RegisterBenchmark(("conv/avx2-madd-w7/" + l.name).c_str(), bm_conv, Isa::avx2_madd, l.shape, 63,
+                                   255)
+          ->Unit(benchmark::kMicrosecond);
+    }
+    // And 7-bit activations: the ubsw_s16 kernel.
+    for (const Layer& l : layers) {
+      benchmark::RegisterBenchmark(("conv/avx2-madd-w7a7/" + l.name).c_str(), bm_conv, Isa::avx2_madd, l.shape,
+                                   63, 127)
           ->Unit(benchmark::kMicrosecond);
     }
   }

@@ -86,6 +86,35 @@ TensorQuant activation_quant_7bit(const TensorQuant& q8) {
   return q7;
 }
 
+ActivationParams activation_params(const Model& model, int activation_bits) {
+  if (!model.quant) return {};
+  ActivationParams a{model.quant->tensors, std::vector<std::int32_t>(model.tensors.size(), 255)};
+  if (activation_bits != 7) return a;
+  std::vector<bool> seven(model.tensors.size(), false);
+  for (const Layer& layer : model.layers) {
+    if (layer.kind == LayerKind::kConv2d) seven[layer.inputs[0]] = true;
+  }
+  // A max pool's or flatten's input shares its output's parameters; from the
+  // last layer back, so that a chain of them resolves.
+  for (auto layer = model.layers.rbegin(); layer != model.layers.rend(); ++layer) {
+    if ((layer->kind == LayerKind::kMaxPool || layer->kind == LayerKind::kFlatten) && seven[layer->output])
+      seven[layer->inputs[0]] = true;
+  }
+  for (std::size_t t = 0; t < a.quant.size(); ++t) {
+    if (!seven[t]) continue;
+    a.quant[t] = activation_quant_7bit(a.quant[t]);
+    a.max_code[t] = 127;
+  }
+  // Layers run in order, so an input's parameters are final before its output copies them.
+  for (const Layer& layer : model.layers) {
+    if (layer.kind == LayerKind::kMaxPool || layer.kind == LayerKind::kFlatten) {
+      a.quant[layer.output] = a.quant[layer.inputs[0]];
+      a.max_code[layer.output] = a.max_code[layer.inputs[0]];
+    }
+  }
+  return a;
+}
+
 Result<Int8Network> Int8Network::create(const Model& model, NetworkOptions options) {
   Result<Isa> isa = isa_from_environment();
   if (!isa) return isa.error();
@@ -113,13 +142,11 @@ Result<Int8Network> Int8Network::create(const Model& model, Isa isa, NetworkOpti
   }
   if (options.activation_bits != 0 && options.activation_bits != 7 && options.activation_bits != 8)
     return invalid("activation bits must be 7 or 8, not " + std::to_string(options.activation_bits));
-  const std::int32_t max_code = options.activation_bits == 7 ? 127 : 255;
-  if (max_code == 127) {
-    for (TensorQuant& q : qp.tensors) q = activation_quant_7bit(q);
-  }
+  ActivationParams activations = activation_params(model, options.activation_bits);
+  qp.tensors = std::move(activations.quant);
   Int8Network net;
   net.isa_ = isa;
-  net.max_code_ = max_code;
+  net.max_code_ = std::move(activations.max_code);
   net.tensors_ = model.tensors;
   net.layers_ = model.layers;
   net.quant_ = qp.tensors;
@@ -169,9 +196,9 @@ Result<Int8Network> Int8Network::create(const Model& model, Isa isa, NetworkOpti
         if (!b) return invalid(where + b.error().message);
         Result<Requant> rq = make_requant(qin.scale, scales, qout.scale, qout.zero_point, layer.relu);
         if (!rq) return invalid(where + rq.error().message);
-        rq->output_max = std::min(rq->output_max, max_code);
-        Result<PackedConv> packed =
-            pack_conv(isa, conv_shape(layer, in, out), w, *b, qin.zero_point, *rq, max_code);
+        rq->output_max = std::min(rq->output_max, net.max_code_[layer.output]);
+        Result<PackedConv> packed = pack_conv(isa, conv_shape(layer, in, out), w, *b, qin.zero_point, *rq,
+                                              net.max_code_[layer.inputs[0]]);
         if (!packed) return invalid(where + packed.error().message);
         scratch = std::max(scratch, packed->scratch_bytes());
         step.index = net.convs_.size();
@@ -183,7 +210,7 @@ Result<Int8Network> Int8Network::create(const Model& model, Isa isa, NetworkOpti
         Result<AddParams> p = make_add_params(qin.scale, qin.zero_point, qb.scale, qb.zero_point, qout.scale,
                                               qout.zero_point, layer.relu);
         if (!p) return invalid(where + p.error().message);
-        p->output_max = std::min(p->output_max, max_code);
+        p->output_max = std::min(p->output_max, net.max_code_[layer.output]);
         step.index = net.adds_.size();
         net.adds_.push_back(*p);
         break;
@@ -205,7 +232,7 @@ Result<Int8Network> Int8Network::create(const Model& model, Isa isa, NetworkOpti
         Result<AvgPoolParams> p = make_global_avgpool_params(static_cast<int>(in.h * in.w), static_cast<int>(in.c),
                                                              qin.scale, qin.zero_point, qout.scale, qout.zero_point);
         if (!p) return invalid(where + p.error().message);
-        p->output_max = std::min(p->output_max, max_code);
+        p->output_max = std::min(p->output_max, net.max_code_[layer.output]);
         step.index = net.avgpools_.size();
         net.avgpools_.push_back(*p);
         break;
@@ -234,7 +261,7 @@ std::span<const std::uint8_t> Int8Network::tensor(std::size_t t) const {
 void Int8Network::set_tensor(std::size_t t, std::span<const float> hwc) {
   std::uint8_t* dst = arena_.data() + offsets_[t];
   const float inverse_scale = 1.0f / quant_[t].scale, zero_point = static_cast<float>(quant_[t].zero_point);
-  quantize_u8(isa_, inverse_scale, zero_point, hwc.data(), dst, hwc.size(), static_cast<std::uint8_t>(max_code_));
+  quantize_u8(isa_, inverse_scale, zero_point, hwc.data(), dst, hwc.size(), static_cast<std::uint8_t>(max_code_[t]));
 }
 
 void Int8Network::dequantize_tensor(std::size_t t, std::span<float> hwc) const {
@@ -262,7 +289,7 @@ void Int8Network::run_layer(std::size_t i) {
       const float* w = head.weights.data() + o * n;
       for (std::size_t k = 0; k < n; ++k) acc += w[k] * dequantize_value(x[k], qin);
       f[o] = layer.relu ? std::max(acc, 0.0f) : acc;
-      y[o] = quantize_value(f[o], quant_[layer.output], max_code_);
+      y[o] = quantize_value(f[o], quant_[layer.output], max_code_[layer.output]);
     }
     return;
   }
@@ -288,7 +315,7 @@ void Int8Network::run_layer(std::size_t i) {
       const float norm = std::max(static_cast<float>(std::sqrt(sum)), layer.eps);
       for (std::size_t k = 0; k < f.size(); ++k) {
         f[k] /= norm;
-        y[k] = quantize_value(f[k], quant_[layer.output], max_code_);
+        y[k] = quantize_value(f[k], quant_[layer.output], max_code_[layer.output]);
       }
       break;
     }
@@ -305,7 +332,7 @@ Result<std::span<const float>> Int8Network::run(std::span<const float> input) {
   const std::size_t pixels = std::size_t{s.h} * s.w;
   const float inverse_scale = 1.0f / quant_[0].scale, zero_point = static_cast<float>(quant_[0].zero_point);
   std::uint8_t* planar = input_planar_.data();
-  quantize_u8(isa_, inverse_scale, zero_point, input.data(), planar, input.size(), static_cast<std::uint8_t>(max_code_));
+  quantize_u8(isa_, inverse_scale, zero_point, input.data(), planar, input.size(), static_cast<std::uint8_t>(max_code_[0]));
   std::uint8_t* in = arena_.data() + offsets_[0];
   interleave_u8(isa_, planar, pixels, s.c, in);
   for (std::size_t i = 0; i < steps_.size(); ++i) run_layer(i);

@@ -39,6 +39,21 @@ Result<std::vector<std::int32_t>> quantize_bias(std::span<const float> bias, dou
 // zero point round(zp * 127 / 255).
 TensorQuant activation_quant_7bit(const TensorQuant& q8);
 
+// Every tensor's activation parameters and largest code at a width, from
+// the model's int8 section: 8 (or 0) as stored, codes up to 255; 7, the
+// tensors that convolutions read (the only ones a kernel gains from:
+// fits_ubsw_s16) re-derived by activation_quant_7bit, codes up to 127, and
+// the others kept at 8 bits: those only residual adds, pools and fully
+// connected layers read (DRNet's head: at 7 bits it lost 30% of the
+// two-pass translation accuracy on validation pairs). A max pool's or
+// flatten's output and input share their parameters.
+struct ActivationParams {
+  std::vector<TensorQuant> quant;
+  std::vector<std::int32_t> max_code;
+};
+// Empty for a model without an int8 section.
+ActivationParams activation_params(const Model& model, int activation_bits);
+
 class Int8Network {
  public:
   // The model must carry an int8 section (sparseface nn quantize adds it).
@@ -52,8 +67,9 @@ class Int8Network {
   static Result<Int8Network> open(const std::filesystem::path& path, NetworkOptions options = {});
 
   Isa isa() const { return isa_; }
-  // The largest activation code: 255, or 127 with 7-bit activations.
-  std::int32_t max_code() const { return max_code_; }
+  // Tensor t's parameters and largest code (255, or 127 with 7-bit activations).
+  const TensorQuant& tensor_quant(std::size_t t) const { return quant_[t]; }
+  std::int32_t max_code(std::size_t t) const { return max_code_[t]; }
   const TensorShape& input_shape() const { return tensors_[0]; }
   std::size_t output_count() const { return outputs_.size(); }
   const TensorShape& output_shape(std::size_t i) const { return tensors_[outputs_[i]]; }
@@ -95,7 +111,7 @@ class Int8Network {
   std::vector<FloatHead> float_heads_;
 
   Isa isa_ = Isa::scalar;
-  std::int32_t max_code_ = 255;
+  std::vector<std::int32_t> max_code_;  // per tensor
   std::vector<TensorShape> tensors_;
   std::vector<Layer> layers_;
   std::vector<TensorQuant> quant_;

@@ -70,6 +70,17 @@ Result<PeakRate> measure_peak_avx2_ubsw(std::int64_t instructions, int repeats) 
   return unavailable(Isa::avx2_madd);
 }
 
+Result<PeakRate> measure_peak_avx2_ubsw_s16(std::int64_t instructions, int repeats) {
+#if defined(SPARSEFACE_NN_HAVE_AVX2_MADD)
+  if (isa_available(Isa::avx2_madd)) {
+    return measure(Isa::avx2_madd, 256, 64, &peak_loop_avx2_ubsw_s16, instructions, repeats);
+  }
+#endif
+  (void)instructions;
+  (void)repeats;
+  return unavailable(Isa::avx2_madd);
+}
+
 Result<PeakRate> measure_peak_avx512_ymm(std::int64_t instructions, int repeats) {
 #if defined(SPARSEFACE_NN_HAVE_AVX512_VNNI)
   if (isa_available(Isa::avx512_vnni)) {

@@ -29,6 +29,11 @@ Result<PeakRate> measure_peak(Isa isa, std::int64_t instructions = 240'000'000, 
 // avx2_madd.
 Result<PeakRate> measure_peak_avx2_ubsw(std::int64_t instructions = 240'000'000, int repeats = 5);
 
+// avx2_madd's third (7-bit activations and weights): two vpmaddubsw,
+// vpaddw, vpmaddwd(ones), vpaddd, 64 MACs per five; `instructions` counts
+// the five-instruction groups. Requires avx2_madd.
+Result<PeakRate> measure_peak_avx2_ubsw_s16(std::int64_t instructions = 120'000'000, int repeats = 5);
+
 // The same loop on ymm with the EVEX (AVX-512 VL) encoding: the 256-bit rate
 // of an AVX-512 VNNI machine without AVX-VNNI. Requires avx512_vnni.
 Result<PeakRate> measure_peak_avx512_ymm(std::int64_t instructions = 240'000'000, int repeats = 5);

@@ -14,6 +14,7 @@ double peak_loop_avx512_zmm(std::int64_t iterations);
 double peak_loop_avx512_ymm(std::int64_t iterations);
 double peak_loop_avx2_madd(std::int64_t iterations);
 double peak_loop_avx2_ubsw(std::int64_t iterations);
+double peak_loop_avx2_ubsw_s16(std::int64_t iterations);
 double peak_loop_avx2_vnni(std::int64_t iterations);
 double peak_loop_neon_dot(std::int64_t iterations);
 

@@ -131,13 +131,15 @@ TEST(BenchNnCli, JsonHasARowPerPath) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const nlohmann::json j = nlohmann::json::parse(r.output);
   // 8-bit weights: fp32, int8 per kernel path, and oneDNN's two int8 rows
-  // when it was built; 7-bit ("_w7"): the SIMD int8 paths and oneDNN's.
+  // when it was built; 7-bit ("_w7") and 7-bit with 7-bit activations
+  // ("_w7a7"): the SIMD int8 paths and oneDNN's.
   const bool onednn = !j["onednn"].is_null();
-  std::size_t eight = 0, seven = 0;
+  std::size_t eight = 0, seven = 0, seven_a7 = 0;
   for (const auto& row : j["rows"]) {
     const std::string network = row["network"].get<std::string>(), path = row["path"].get<std::string>();
-    ASSERT_TRUE(network == "drnet_half_6x64" || network == "drnet_half_6x64_w7") << network;
-    (network == "drnet_half_6x64" ? eight : seven) += 1;
+    ASSERT_TRUE(network == "drnet_half_6x64" || network == "drnet_half_6x64_w7" || network == "drnet_half_6x64_w7a7")
+        << network;
+    (network == "drnet_half_6x64" ? eight : network == "drnet_half_6x64_w7" ? seven : seven_a7) += 1;
     EXPECT_NEAR(row["mmac"].get<double>(), 44.37, 0.01);  // train/nets.py's multiply_accumulates()
     EXPECT_GT(row["ms"].get<double>(), 0.0);
     if (path.rfind("onednn", 0) == 0) {
@@ -145,14 +147,22 @@ TEST(BenchNnCli, JsonHasARowPerPath) {
       EXPECT_TRUE(row["output_vs_ours"]["max_quanta"].is_number());
     }
     // Every convolution of the 7-bit network on avx2-madd's vpmaddubsw kernel.
+    // (the 7-bit activations': the convolutions on ubsw_s16, the fully connected layer on ubsw).
     if (path == "ours_int8_avx2-madd") {
-      EXPECT_EQ(row["dot_kernels"].value(network == "drnet_half_6x64_w7" ? "ubsw" : "madd", 0), 21) << row.dump();
+      if (network == "drnet_half_6x64_w7a7") {
+        EXPECT_EQ(row["dot_kernels"].value("ubsw-s16", 0), 20) << row.dump();
+        EXPECT_EQ(row["dot_kernels"].value("ubsw", 0), 1) << row.dump();
+      } else {
+        EXPECT_EQ(row["dot_kernels"].value(network == "drnet_half_6x64_w7" ? "ubsw" : "madd", 0), 21) << row.dump();
+      }
     }
   }
   EXPECT_EQ(eight, 1 + available_isas().size() + (onednn ? 2 : 0));
   EXPECT_EQ(seven, available_isas().size() - 1 + (onednn ? 2 : 0));
+  EXPECT_EQ(seven_a7, seven);
   if (isa_available(Isa::avx2_madd)) {
     EXPECT_GT(j["peak_gmacs"]["avx2-madd-ubsw"].get<double>(), 0.0);
+    EXPECT_GT(j["peak_gmacs"]["avx2-madd-ubsw-s16"].get<double>(), 0.0);
   }
   if (onednn) {
     EXPECT_EQ(j["onednn"]["openmp_max_threads"], 1);
@@ -163,7 +173,8 @@ TEST(BenchNnCli, JsonHasARowPerPath) {
 // --layers with --json: the per-layer table inside the JSON (it was printed as
 // text before the JSON, which then did not parse). Needs oneDNN.
 TEST(BenchNnCli, LayersGoIntoTheJson) {
-  const CommandRun r = run_exe("bench nn --only drnet_half_6x64 --repeats 1 --weight-bits 7 --layers --json", false);
+  const CommandRun r =
+      run_exe("bench nn --only drnet_half_6x64 --repeats 1 --weight-bits 7 --activation-bits 8 --layers --json", false);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const nlohmann::json j = nlohmann::json::parse(r.output);
   if (j["onednn"].is_null()) GTEST_SKIP() << "built without libdnnl: --layers has nothing to compare with";
@@ -191,6 +202,26 @@ TEST(BenchNnCli, WeightBitsSelectTheRows) {
   const nlohmann::json j = nlohmann::json::parse(r.output);  // named: a range over a temporary's member dangles
   for (const auto& row : j["rows"]) EXPECT_EQ(row["network"], "drnet_half_6x64");
   EXPECT_EQ(run_exe("bench nn --weight-bits 6").exit_code, 2);
+}
+
+// 7-bit activations: rows named _w7a7, every convolution on ubsw_s16 on an
+// AVX2-only CPU (the fully connected layer reads the head's 8-bit tensor);
+// never with 8-bit weights, and asked for alone with them, a usage error.
+TEST(BenchNnCli, SevenBitActivationsAreRowsOfTheirOwn) {
+  const CommandRun r =
+      run_exe("bench nn --only drnet_half_6x64 --repeats 1 --weight-bits 8 7 --activation-bits 7 --json", false);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(r.output);
+  ASSERT_FALSE(j["rows"].empty());
+  for (const auto& row : j["rows"]) {
+    EXPECT_EQ(row["network"], "drnet_half_6x64_w7a7");
+    if (row["path"] == "ours_int8_avx2-madd") {
+      EXPECT_EQ(row["dot_kernels"]["ubsw-s16"], 20) << row.dump();
+    }
+  }
+  const CommandRun eight = run_exe("bench nn --only drnet_half_6x64 --repeats 1 --weight-bits 8 --activation-bits 7");
+  EXPECT_EQ(eight.exit_code, 2);
+  EXPECT_NE(eight.output.find("7-bit weights"), std::string::npos) << eight.output;
 }
 
 }  // namespace

@@ -225,11 +225,25 @@ TEST(NetworkInt8, EveryIsaGivesTheSameBytes) {
   std::printf("compared %zu kernel path(s) against scalar\n", available_isas().size());
 }
 
-// NetworkOptions::activation_bits 7: every tensor over the same calibrated
-// range in [0, 127]. Checked: every code of every tensor within 127 (each
-// layer's clamp, the input's), the same bytes on every path (on avx2-madd
-// with 7-bit weights every convolution on ubsw_s16, whose exactness needs
-// those codes), and the fp32 network's output within the int8 tolerance.
+// The tensors a convolution reads, and (max pooling shares its parameters)
+// a max pool's input when its output is one of them.
+std::vector<bool> read_by_a_convolution(const Model& m) {
+  std::vector<bool> read(m.tensors.size(), false);
+  for (const Layer& l : m.layers)
+    if (l.kind == LayerKind::kConv2d) read[l.inputs[0]] = true;
+  for (const Layer& l : m.layers)
+    if (l.kind == LayerKind::kMaxPool && read[l.output]) read[l.inputs[0]] = true;
+  return read;
+}
+
+// NetworkOptions::activation_bits 7: the tensors convolutions read over the
+// same calibrated range in [0, 127], the others (read by adds, pools and
+// fully connected layers only) at 8 bits. Checked: every code of every
+// 7-bit tensor within 127 (each layer's clamp, the input's), the same bytes
+// on every path (on avx2-madd with 7-bit weights every convolution on
+// ubsw_s16, whose exactness needs those codes; the fully connected layers,
+// on 8-bit inputs, not), and the fp32 network's output within the int8
+// tolerance.
 TEST(NetworkInt8, SevenBitActivationsStayWithin127OnEveryPath) {
   const Quantized q = quantized_fixture("drnet");
   Result<Network> fp32 = Network::create(q.model);
@@ -237,13 +251,23 @@ TEST(NetworkInt8, SevenBitActivationsStayWithin127OnEveryPath) {
   const NetworkOptions seven{.keep_every_tensor = true, .weight_bits = 7, .activation_bits = 7};
   Result<Int8Network> reference = Int8Network::create(q.model, Isa::scalar, seven);
   ASSERT_TRUE(reference) << reference.error().message;
-  EXPECT_EQ(reference->max_code(), 127);
+  const std::vector<bool> seven_bit = read_by_a_convolution(q.model);
+  std::size_t eight_bit_tensors = 0;
+  for (std::size_t t = 0; t < q.model.tensors.size(); ++t) {
+    ASSERT_EQ(reference->max_code(t), seven_bit[t] ? 127 : 255) << t;
+    eight_bit_tensors += !seven_bit[t];
+  }
+  EXPECT_TRUE(seven_bit[0]);        // the stem reads the input
+  EXPECT_GT(eight_bit_tensors, 8u);  // each block's second convolution's output, the head's tensors
+  std::size_t conv2d_layers = 0;
+  for (const Layer& l : q.model.layers) conv2d_layers += l.kind == LayerKind::kConv2d;
   for (std::uint32_t seed : {500u, 501u, 502u}) {
     // Inputs beyond the calibrated range too (x 1.5), so that the clamps act.
     const std::vector<float> input = random_inputs(q.model.tensors[0], 1, 1.5f * q.input_range, seed);
     ASSERT_TRUE(reference->run(input));
     std::size_t at_127 = 0;
     for (std::size_t t = 0; t < q.model.tensors.size(); ++t) {
+      if (!seven_bit[t]) continue;
       for (std::uint8_t v : reference->tensor(t)) {
         ASSERT_LE(v, 127) << "tensor " << t;
         at_127 += v == 127;
@@ -260,7 +284,9 @@ TEST(NetworkInt8, SevenBitActivationsStayWithin127OnEveryPath) {
         ASSERT_TRUE(std::equal(a.begin(), a.end(), b.begin())) << to_string(isa) << " differs at tensor " << t;
       }
       if (isa == Isa::avx2_madd) {
-        for (const PackedConv& c : net->convolutions()) EXPECT_EQ(c.dot_kernel(), DotKernel::ubsw_s16);
+        std::size_t s16 = 0;
+        for (const PackedConv& c : net->convolutions()) s16 += c.dot_kernel() == DotKernel::ubsw_s16;
+        EXPECT_EQ(s16, conv2d_layers);
       }
     }
     // Within the calibrated range, against fp32.
@@ -292,8 +318,13 @@ TEST(NetworkInt8, ActivationBitsKeepTheRangeAndEightChangesNothing) {
   Result<Int8Network> eight = Int8Network::create(q.model, Isa::scalar, NetworkOptions{.activation_bits = 8});
   Result<Int8Network> seven = Int8Network::create(q.model, Isa::scalar, NetworkOptions{.activation_bits = 7});
   ASSERT_TRUE(file && eight && seven);
-  EXPECT_EQ(file->max_code(), 255);
-  EXPECT_EQ(eight->max_code(), 255);
+  for (std::size_t t = 0; t < q.model.tensors.size(); ++t) {
+    EXPECT_EQ(file->max_code(t), 255);
+    EXPECT_EQ(eight->max_code(t), 255);
+    EXPECT_EQ(file->tensor_quant(t), q.model.quant->tensors[t]);
+    const TensorQuant& stored = q.model.quant->tensors[t];
+    EXPECT_EQ(seven->tensor_quant(t), seven->max_code(t) == 127 ? activation_quant_7bit(stored) : stored);
+  }
   const std::vector<float> a((*file->run(x)).begin(), (*file->run(x)).end());
   EXPECT_EQ(a, std::vector<float>((*eight->run(x)).begin(), (*eight->run(x)).end()));
   EXPECT_NE(a, std::vector<float>((*seven->run(x)).begin(), (*seven->run(x)).end()));
@@ -314,8 +345,8 @@ TEST(NetworkInt8, ActivationBitsFromTheEnvironment) {
   Result<Int8Network> bad = Int8Network::create(q.model);
   unsetenv("SPARSEFACE_NN_ACTIVATION_BITS");
   ASSERT_TRUE(from_env && explicit8);
-  EXPECT_EQ(from_env->max_code(), 127);
-  EXPECT_EQ(explicit8->max_code(), 255);
+  EXPECT_EQ(from_env->max_code(0), 127);
+  EXPECT_EQ(explicit8->max_code(0), 255);
   ASSERT_FALSE(bad);
   EXPECT_NE(bad.error().message.find("SPARSEFACE_NN_ACTIVATION_BITS"), std::string::npos) << bad.error().message;
 }
