@@ -33,6 +33,7 @@ Result<std::unique_ptr<RegistrationMethod>> make_drnet_method(const MethodContex
   if (refine) name += "+icp";
   if (precision == NetworkPrecision::kInt8) name += "-int8";
   if (precision == NetworkPrecision::kInt8SevenBit) name += "-int8w7";
+  if (precision == NetworkPrecision::kInt8SevenBitActivations) name += "-int8w7a7";
   auto network = open_pose_network(context.drnet_model, precision);
   if (!network)
     return Error{network.error().code, name + ": " + context.drnet_model.string() + ": " + network.error().message +

@@ -1,7 +1,7 @@
 // DRNet as registration methods (pipeline/frame_registration.h): one or two
 // network passes, with or without the ICP refinement, on the fp32 or the
 // int8 executor (the file's 8-bit weights, or 7-bit ones re-derived at load:
-// names ending -int8w7). Each pair prepares its target (the reference's map,
+// names ending -int8w7; with 7-bit activations too, -int8w7a7). Each pair prepares its target (the reference's map,
 // KD-tree and normals) inside the timed call, as the protocol's "from the
 // two sparse clouds in memory" asks; in a burst that work is shared by five
 // frames.

@@ -48,11 +48,13 @@ FrameRegistration make(NetworkPrecision precision, int passes, bool refine) {
 }
 
 // One frame against a prepared reference: args precision (0 fp32, 1 int8,
-// 2 int8 with 7-bit weights), passes, refine.
+// 2 int8 with 7-bit weights, 3 with 7-bit weights and activations), passes,
+// refine.
 void BM_RegisterFrame(benchmark::State& state) {
   constexpr NetworkPrecision kPrecisions[] = {NetworkPrecision::kFp32, NetworkPrecision::kInt8,
-                                              NetworkPrecision::kInt8SevenBit};
-  constexpr const char* kNames[] = {"fp32", "int8", "int8 7-bit weights"};
+                                              NetworkPrecision::kInt8SevenBit,
+                                              NetworkPrecision::kInt8SevenBitActivations};
+  constexpr const char* kNames[] = {"fp32", "int8", "int8 7-bit weights", "int8 7-bit weights and activations"};
   FrameRegistration reg = make(kPrecisions[state.range(0)], static_cast<int>(state.range(1)), state.range(2) != 0);
   const auto& p = pairs();
   std::size_t k = 0;
@@ -70,6 +72,7 @@ void BM_RegisterFrame(benchmark::State& state) {
 BENCHMARK(BM_RegisterFrame)
     ->Args({1, 2, 1})
     ->Args({2, 2, 1})
+    ->Args({3, 2, 1})
     ->Args({1, 2, 0})
     ->Args({1, 1, 0})
     ->Args({0, 2, 1})

@@ -33,6 +33,8 @@ Result<std::unique_ptr<PoseNetwork>> open_pose_network(const std::filesystem::pa
   if (precision == NetworkPrecision::kInt8) return wrap(nn::Int8Network::open(model));
   if (precision == NetworkPrecision::kInt8SevenBit)
     return wrap(nn::Int8Network::open(model, nn::NetworkOptions{.weight_bits = 7}));
+  if (precision == NetworkPrecision::kInt8SevenBitActivations)
+    return wrap(nn::Int8Network::open(model, nn::NetworkOptions{.weight_bits = 7, .activation_bits = 7}));
   return wrap(nn::Network::open(model));
 }
 
