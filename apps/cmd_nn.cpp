@@ -7,6 +7,7 @@
 #include <string>
 
 #include "apps/options.h"
+#include "nn/int8_network.h"
 #include "nn/kernels/isa.h"
 #include "nn/model_file.h"
 #include "nn/quantize.h"
@@ -21,6 +22,7 @@ struct QuantizeArgs {
   std::string method = "minmax";
   double percentile = 99.99;
   int weight_bits = 8;
+  int activation_bits = 8;  // of the error report only: the file keeps 8-bit activation parameters
   std::string isa;  // empty: SPARSEFACE_NN_ISA or the CPU's best
   bool json = false;
 };
@@ -30,20 +32,25 @@ int fail(const std::string& message) {
   return kExitFailure;
 }
 
-std::string format_table(const nn::QuantizationReport& r, const nn::Model& m, int weight_bits) {
-  char line[256];
+std::string format_table(const nn::QuantizationReport& r, const nn::Model& m, int weight_bits, int activation_bits) {
+  char line[320];
   std::snprintf(line, sizeof line,
-                "weights: %d-bit, symmetric per output channel, levels [-%d, %d] (w max: the layer's largest |level|)\n",
-                weight_bits, nn::weight_levels(weight_bits), nn::weight_levels(weight_bits));
+                "weights: %d-bit, symmetric per output channel, levels [-%d, %d] (w max: the layer's largest |level|)\n"
+                "activations: %s (codes: the output's largest code)\n",
+                weight_bits, nn::weight_levels(weight_bits), nn::weight_levels(weight_bits),
+                activation_bits == 7 ? "7-bit where convolutions read, as NetworkOptions::activation_bits = 7 runs "
+                                       "them (the file keeps 8-bit parameters)"
+                                     : "8-bit");
   std::string s = line;
-  s += "layer  kind              out tensor (c x h x w)  w max   added: rel RMS   cosine   through: rel RMS   cosine\n";
+  s += "layer  kind              out tensor (c x h x w)  w max  codes   added: rel RMS   cosine   through: rel RMS   "
+       "cosine\n";
   for (const nn::LayerError& e : r.layers) {
     const nn::TensorShape t = m.tensors[e.output];
     const std::string shape = std::to_string(t.c) + " x " + std::to_string(t.h) + " x " + std::to_string(t.w);
     const std::string wmax = e.weight_max > 0 ? std::to_string(e.weight_max) : "-";
-    std::snprintf(line, sizeof line, "%5zu  %-16s  %4u (%-15s)  %5s  %15.5f  %8.5f  %17.5f  %8.5f\n", e.layer,
-                  nn::to_string(e.kind), e.output, shape.c_str(), wmax.c_str(), e.added_relative_rms, e.added_cosine,
-                  e.through_relative_rms, e.through_cosine);
+    std::snprintf(line, sizeof line, "%5zu  %-16s  %4u (%-15s)  %5s  %5d  %15.5f  %8.5f  %17.5f  %8.5f\n", e.layer,
+                  nn::to_string(e.kind), e.output, shape.c_str(), wmax.c_str(), e.max_code, e.added_relative_rms,
+                  e.added_cosine, e.through_relative_rms, e.through_cosine);
     s += line;
   }
   double worst = 1.0, mean = 0.0;
@@ -63,11 +70,14 @@ std::string format_json(const nn::QuantizationReport& r, const nn::Model& m, con
   j["method"] = a.method;
   if (a.method == "percentile") j["percentile"] = a.percentile;
   j["weight_bits"] = a.weight_bits;
+  j["activation_bits"] = a.activation_bits;
   j["isa"] = to_string(isa);
   j["output_cosines"] = r.output_cosines;
+  // The parameters the report ran with (7-bit ones derived at load, as the runtime does).
+  const nn::ActivationParams params = nn::activation_params(m, a.activation_bits);
   for (const nn::LayerError& e : r.layers) {
     const nn::TensorShape t = m.tensors[e.output];
-    const nn::TensorQuant q = m.quant->tensors[e.output];
+    const nn::TensorQuant q = params.quant[e.output];
     j["layers"].push_back({{"layer", e.layer},
                            {"kind", nn::to_string(e.kind)},
                            {"output", e.output},
@@ -75,6 +85,7 @@ std::string format_json(const nn::QuantizationReport& r, const nn::Model& m, con
                            {"scale", q.scale},
                            {"zero_point", q.zero_point},
                            {"weight_max", e.weight_max},
+                           {"max_code", e.max_code},
                            {"added_relative_rms", e.added_relative_rms},
                            {"added_cosine", e.added_cosine},
                            {"through_relative_rms", e.through_relative_rms},
@@ -97,13 +108,13 @@ int run_quantize(const QuantizeArgs& a) {
   Result<nn::QuantParams> q = nn::calibrate(*model, *inputs, options);
   if (!q) return fail(q.error().message);
   model->quant = *q;
-  Result<nn::QuantizationReport> report = nn::measure_quantization_error(*model, *inputs, *isa);
+  Result<nn::QuantizationReport> report = nn::measure_quantization_error(*model, *inputs, *isa, a.activation_bits);
   if (!report) return fail(report.error().message);
   if (Status s = nn::write_model(a.out, *model); !s) return fail(s.error().message);
   if (a.json) {
     std::cout << format_json(*report, *model, a, *isa) << "\n";
   } else {
-    std::cout << format_table(*report, *model, a.weight_bits) << "wrote " << a.out << " (" << a.method << " ranges from "
+    std::cout << format_table(*report, *model, a.weight_bits, a.activation_bits) << "wrote " << a.out << " (" << a.method << " ranges from "
               << inputs->size() / model->tensors[0].elements() << " calibration inputs, errors on the "
               << to_string(*isa) << " kernels)\n";
   }
@@ -135,6 +146,11 @@ void add_nn_command(CLI::App& app, int& exit_code) {
   q->add_option("--weight-bits", args->weight_bits,
                 "Weight levels: 8 ([-127, 127]) or 7 ([-63, 63], scale = max |w| / 63: coarser, but the AVX2-only "
                 "kernels then run every layer on their exact vpmaddubsw path)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({7, 8}));
+  q->add_option("--activation-bits", args->activation_bits,
+                "The error report's activations: 8, or 7 as the runtime runs them with SPARSEFACE_NN_ACTIVATION_BITS=7 "
+                "(codes [0, 127] on every tensor a convolution reads; the file keeps its 8-bit parameters)")
       ->capture_default_str()
       ->check(CLI::IsMember({7, 8}));
   q->add_option("--isa", args->isa, "Kernel path for the error report: scalar, avx2-madd, avx2, avx512, neon "

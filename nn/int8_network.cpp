@@ -19,7 +19,6 @@ std::uint8_t quantize_value(float x, const TensorQuant& q, std::int32_t max_code
   return quantize_u8_value(x, 1.0f / q.scale, static_cast<float>(q.zero_point), static_cast<std::uint8_t>(max_code));
 }
 
-
 // SPARSEFACE_NN_<name>=7|8 into *bits when *bits is 0 and the variable is set.
 Status bits_from_environment(const char* variable, int* bits) {
   if (*bits != 0) return ok_status();

@@ -175,7 +175,8 @@ Result<std::vector<std::vector<float>>> weight_scales(const Model& model, int we
   return all;
 }
 
-Result<QuantizationReport> measure_quantization_error(const Model& quantized, std::span<const float> inputs, Isa isa) {
+Result<QuantizationReport> measure_quantization_error(const Model& quantized, std::span<const float> inputs, Isa isa,
+                                                      int activation_bits) {
   const TensorShape& in_shape = quantized.tensors.at(0);
   const std::size_t n = input_count(inputs, in_shape);
   if (n == 0 || inputs.size() % in_shape.elements() != 0)
@@ -183,9 +184,10 @@ Result<QuantizationReport> measure_quantization_error(const Model& quantized, st
   Result<Network> fp32 = Network::create(quantized, NetworkOptions{.keep_every_tensor = true});
   if (!fp32) return fp32.error();
   // Two int8 networks: one run whole ("through"), one fed fp32 tensors layer by layer ("added").
-  Result<Int8Network> whole = Int8Network::create(quantized, isa, NetworkOptions{.keep_every_tensor = true});
+  const NetworkOptions options{.keep_every_tensor = true, .activation_bits = activation_bits};
+  Result<Int8Network> whole = Int8Network::create(quantized, isa, options);
   if (!whole) return whole.error();
-  Result<Int8Network> alone = Int8Network::create(quantized, isa, NetworkOptions{.keep_every_tensor = true});
+  Result<Int8Network> alone = Int8Network::create(quantized, isa, options);
   if (!alone) return alone.error();
 
   const std::size_t layers = quantized.layers.size();
@@ -227,8 +229,8 @@ Result<QuantizationReport> measure_quantization_error(const Model& quantized, st
           std::span(quantized.weights).subspan(layer.weight_offset, layer.weight_count), quantized.quant->weight_scales[i]);
       for (std::int8_t v : w) weight_max = std::max(weight_max, std::abs(int{v}));
     }
-    report.layers.push_back(LayerError{i, layer.kind, layer.output, weight_max, added[i].rms(), added[i].cosine(),
-                                       through[i].rms(), through[i].cosine()});
+    report.layers.push_back(LayerError{i, layer.kind, layer.output, weight_max, whole->max_code(layer.output),
+                                       added[i].rms(), added[i].cosine(), through[i].rms(), through[i].cosine()});
   }
   return report;
 }

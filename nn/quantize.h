@@ -55,12 +55,14 @@ Result<QuantParams> calibrate(const Model& model, std::span<const float> inputs,
 // is the error this layer adds; "through" is the whole int8 network up to
 // this layer. Relative RMS = ||int8 - fp32|| / ||fp32||; cosine of the two.
 // weight_max: the largest |int8 weight| of the layer (0 without weights),
-// at most 63 with 7-bit weights.
+// at most 63 with 7-bit weights; max_code: its output's largest activation
+// code (255, or 127 for a tensor at 7 bits).
 struct LayerError {
   std::size_t layer = 0;
   LayerKind kind = LayerKind::kConv2d;
   std::uint32_t output = 0;
   int weight_max = 0;
+  int max_code = 255;
   double added_relative_rms = 0.0, added_cosine = 1.0;
   double through_relative_rms = 0.0, through_cosine = 1.0;
 };
@@ -70,7 +72,10 @@ struct QuantizationReport {
   std::vector<double> output_cosines;  // per input, output 0 of int8 vs fp32
 };
 
-Result<QuantizationReport> measure_quantization_error(const Model& quantized, std::span<const float> inputs, Isa isa);
+// activation_bits 7: the int8 network as it runs with
+// NetworkOptions::activation_bits = 7 (the file's parameters stay 8-bit).
+Result<QuantizationReport> measure_quantization_error(const Model& quantized, std::span<const float> inputs, Isa isa,
+                                                      int activation_bits = 8);
 
 // A calibration file: raw little-endian float32, N x C x H x W for the
 // model's input shape (N from the file's size).

@@ -15,6 +15,7 @@
 #include "nn/kernels/isa.h"
 #include "nn/model_file.h"
 #include "nn/nn_test_support.h"
+#include "common/file_bytes.h"
 
 namespace sparseface {
 namespace {
@@ -96,6 +97,49 @@ TEST_F(NnQuantizeCli, SevenBitWeights) {
                                    (dir_ / "q7.sfnn").string() + " --weight-bits 7");
   ASSERT_EQ(table.exit_code, 0) << table.output;
   EXPECT_NE(table.output.find("weights: 7-bit"), std::string::npos) << table.output;
+}
+
+// --activation-bits 7 reports the network as the runtime runs it with
+// 7-bit activations: the tensors convolutions read at codes up to 127 with
+// the 7-bit scale (255 / 127 of the 8-bit one), the others at 255; the
+// file written is the same as without it (its parameters stay 8-bit).
+TEST_F(NnQuantizeCli, SevenBitActivationsReportWhatTheRuntimeRuns) {
+  const std::string common = "nn quantize -m " + model_.string() + " -c " + calibration_.string() + " --isa scalar";
+  const CommandRun eight = run_exe(common + " -o " + (dir_ / "a8.sfnn").string() + " --json", false);
+  const CommandRun seven =
+      run_exe(common + " -o " + (dir_ / "a7.sfnn").string() + " --activation-bits 7 --json", false);
+  ASSERT_EQ(eight.exit_code, 0) << eight.output;
+  ASSERT_EQ(seven.exit_code, 0) << seven.output;
+  const nlohmann::json j8 = nlohmann::json::parse(eight.output), j7 = nlohmann::json::parse(seven.output);
+  EXPECT_EQ(j7["activation_bits"].get<int>(), 7);
+  const nn::Model m = int8_runnable_model();
+  // The tensors a convolution reads, and a max pool's input and output when either is one (they share parameters).
+  std::vector<bool> read_by_conv(m.tensors.size(), false);
+  for (const nn::Layer& l : m.layers)
+    if (l.kind == nn::LayerKind::kConv2d) read_by_conv[l.inputs[0]] = true;
+  for (const nn::Layer& l : m.layers) {
+    if (l.kind == nn::LayerKind::kMaxPool && (read_by_conv[l.output] || read_by_conv[l.inputs[0]]))
+      read_by_conv[l.output] = read_by_conv[l.inputs[0]] = true;
+  }
+  int sevens = 0;
+  ASSERT_EQ(j7["layers"].size(), j8["layers"].size());
+  for (std::size_t i = 0; i < j7["layers"].size(); ++i) {
+    const auto &l7 = j7["layers"][i], &l8 = j8["layers"][i];
+    EXPECT_EQ(l8["max_code"].get<int>(), 255);
+    const int code = l7["max_code"].get<int>();
+    sevens += code == 127;
+    EXPECT_EQ(code, read_by_conv[l7["output"].get<std::size_t>()] ? 127 : 255) << l7.dump();
+    if (code == 127) {
+      EXPECT_NEAR(l7["scale"].get<double>(), l8["scale"].get<double>() * 255.0 / 127.0,
+                  1e-6 * l8["scale"].get<double>());
+    }
+  }
+  EXPECT_GT(sevens, 0);
+  for (const auto& c : j7["output_cosines"]) EXPECT_GT(c.get<double>(), 0.98);
+  EXPECT_EQ(testing::read_bytes(dir_ / "a7.sfnn"), testing::read_bytes(dir_ / "a8.sfnn"));
+  const CommandRun table = run_exe(common + " -o " + (dir_ / "a7.sfnn").string() + " --activation-bits 7");
+  EXPECT_NE(table.output.find("activations: 7-bit"), std::string::npos) << table.output;
+  EXPECT_EQ(run_exe(common + " -o x --activation-bits 6").exit_code, 2);
 }
 
 TEST_F(NnQuantizeCli, BadInputIsExitCodeOneWithTheFileNamed) {
