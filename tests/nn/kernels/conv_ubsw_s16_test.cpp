@@ -25,20 +25,11 @@ namespace {
 using testing::ConvCase;
 
 PackedConv pack(Isa isa, const ConvCase& c) {
-  auto packed = pack_conv(isa, c.shape, c.weights, c.bias, c.input_zero_point, c.requant, c.input_max);
+  auto packed = testing::pack_conv_case(isa, c);
   EXPECT_TRUE(packed.ok()) << (packed.ok() ? "" : packed.error().message);
   return std::move(packed).value();
 }
 
-void expect_equals_scalar(const PackedConv& packed, const ConvCase& c) {
-  const std::vector<std::uint8_t> expected = testing::run_conv_case(Isa::scalar, c);
-  const std::vector<std::uint8_t> got = testing::run_conv_case(packed, c);
-  ASSERT_EQ(got.size(), expected.size());
-  std::size_t first = 0;
-  while (first < got.size() && got[first] == expected[first]) ++first;
-  ASSERT_EQ(first, got.size()) << "first difference at " << first << ": " << int(got[first]) << " vs "
-                               << int(expected[first]);
-}
 
 // The case with its input codes and zero point redrawn within [0, input_max].
 void limit_inputs(ConvCase& c, int input_max, std::uint64_t seed) {
@@ -77,7 +68,7 @@ TEST_F(ConvUbswS16, BitExactAgainstScalarOverSweep) {
     const PackedConv packed = pack(Isa::avx2_madd, c);
     ASSERT_EQ(packed.dot_kernel(), expected_kernel(shape));
     s16_layers += packed.dot_kernel() == DotKernel::ubsw_s16;
-    expect_equals_scalar(packed, c);
+    testing::expect_equals_scalar(packed, c);
   }
   EXPECT_GT(s16_layers, 100);  // most of the sweep's 144 layers
 }
@@ -123,7 +114,7 @@ TEST_F(ConvUbswS16, BitExactAtTheExtremes) {
       if (shape.pad_top == 0) {
         EXPECT_EQ(testing::run_conv_case(Isa::scalar, c).front(), 228);  // 128 + 100
       }
-      expect_equals_scalar(packed, c);
+      testing::expect_equals_scalar(packed, c);
     }
   }
 }
@@ -144,14 +135,14 @@ TEST_F(ConvUbswS16, PackTimeChoiceFollowsInputsAndWeights) {
   limit_inputs(c, 63, 12);
   c.weights.front() = 127;
   EXPECT_EQ(pack(Isa::avx2_madd, c).dot_kernel(), DotKernel::ubsw_s16);
-  expect_equals_scalar(pack(Isa::avx2_madd, c), c);
+  testing::expect_equals_scalar(pack(Isa::avx2_madd, c), c);
   // A direct layer of 12 channels: taps of 12 bytes are not groups of eight.
   ConvCase twelve = testing::make_conv_case(testing::conv_shape(5, 5, 12, 8, 3, 1, 1), 13);
   testing::redraw_weights(twelve, 63, 13);
   limit_inputs(twelve, 127, 13);
   const PackedConv packed = pack(Isa::avx2_madd, twelve);
   EXPECT_EQ(packed.dot_kernel(), DotKernel::ubsw);
-  expect_equals_scalar(packed, twelve);
+  testing::expect_equals_scalar(packed, twelve);
 }
 
 TEST(PackConvInputMax, RefusesCodesOutsideTheByteAndAZeroPointAboveIt) {

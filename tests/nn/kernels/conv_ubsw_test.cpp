@@ -46,21 +46,11 @@ ConvCase extreme_case(const ConvShape& shape, int limit, std::uint64_t seed) {
 }
 
 PackedConv pack(Isa isa, const ConvCase& c) {
-  auto packed = pack_conv(isa, c.shape, c.weights, c.bias, c.input_zero_point, c.requant, c.input_max);
+  auto packed = testing::pack_conv_case(isa, c);
   EXPECT_TRUE(packed.ok()) << (packed.ok() ? "" : packed.error().message);
   return std::move(packed).value();
 }
 
-// Compares with the reference and names the first differing byte.
-void expect_equals_scalar(const PackedConv& packed, const ConvCase& c) {
-  const std::vector<std::uint8_t> expected = testing::run_conv_case(Isa::scalar, c);
-  const std::vector<std::uint8_t> got = testing::run_conv_case(packed, c);
-  ASSERT_EQ(got.size(), expected.size());
-  std::size_t first = 0;
-  while (first < got.size() && got[first] == expected[first]) ++first;
-  ASSERT_EQ(first, got.size()) << "first difference at " << first << ": " << int(got[first]) << " vs "
-                               << int(expected[first]);
-}
 
 class ConvUbsw : public ::testing::Test {
  protected:
@@ -83,7 +73,7 @@ TEST_F(ConvUbsw, BitExactAgainstScalarOverSweep) {
     if (max_abs_weight(c.weights) > 32) {
       ASSERT_EQ(packed.dot_kernel(), DotKernel::ubsw);
     }
-    expect_equals_scalar(packed, c);
+    testing::expect_equals_scalar(packed, c);
   }
 }
 
@@ -105,7 +95,7 @@ TEST_F(ConvUbsw, BitExactAtTheExtremes) {
     if (shape.pad_top == 0) {
       EXPECT_EQ(testing::run_conv_case(Isa::scalar, c).front(), 228);
     }
-    expect_equals_scalar(packed, c);
+    testing::expect_equals_scalar(packed, c);
   }
 }
 
@@ -135,7 +125,7 @@ TEST_F(ConvUbsw, OneWeightBeyond64FallsBackToMadd) {
       EXPECT_EQ(testing::run_conv_case(Isa::scalar, c).front(), 128);
       const PackedConv packed = pack(Isa::avx2_madd, c);
       EXPECT_EQ(packed.dot_kernel(), DotKernel::madd);
-      expect_equals_scalar(packed, c);
+      testing::expect_equals_scalar(packed, c);
     }
   }
 }
