@@ -29,13 +29,8 @@ TEST_P(ConvIsa, BitExactAgainstScalarOverSweep) {
   for (const ConvShape& shape : testing::conv_sweep()) {
     const ConvCase c = testing::make_conv_case(shape, seed++);
     SCOPED_TRACE(c.name);
-    const std::vector<std::uint8_t> expected = run(Isa::scalar, c);
-    const std::vector<std::uint8_t> got = run(isa, c);
-    ASSERT_EQ(got.size(), expected.size());
-    std::size_t first = 0;
-    while (first < got.size() && got[first] == expected[first]) ++first;
-    ASSERT_EQ(first, got.size()) << "first difference at " << first << ": " << int(got[first]) << " vs "
-                                 << int(expected[first]);
+    testing::expect_same_bytes(run(isa, c), run(Isa::scalar, c));
+    if (::testing::Test::HasFatalFailure()) return;
   }
 }
 

@@ -41,16 +41,18 @@ inline Result<PackedConv> pack_conv_case(Isa isa, const ConvCase& c) {
   return pack_conv(isa, c.shape, c.weights, c.bias, c.input_zero_point, c.requant, c.input_max);
 }
 
-// The packed layer's bytes against the scalar reference's, naming the first
-// that differs.
-inline void expect_equals_scalar(const PackedConv& packed, const ConvCase& c) {
-  const std::vector<std::uint8_t> expected = run_conv_case(Isa::scalar, c);
-  const std::vector<std::uint8_t> got = run_conv_case(packed, c);
+// The same bytes, or a failure naming the first that differs.
+inline void expect_same_bytes(const std::vector<std::uint8_t>& got, const std::vector<std::uint8_t>& expected) {
   ASSERT_EQ(got.size(), expected.size());
   std::size_t first = 0;
   while (first < got.size() && got[first] == expected[first]) ++first;
   ASSERT_EQ(first, got.size()) << "first difference at " << first << ": " << int(got[first]) << " vs "
                                << int(expected[first]);
+}
+
+// The packed layer's bytes against the scalar reference's.
+inline void expect_equals_scalar(const PackedConv& packed, const ConvCase& c) {
+  expect_same_bytes(run_conv_case(packed, c), run_conv_case(Isa::scalar, c));
 }
 
 }  // namespace sparseface::testing
