@@ -14,6 +14,7 @@ add_library(sparseface_apps
   missed_dots.cpp
   eval_registration.cpp
   cdf_plot.cpp
+  bar_chart.cpp
   registration_methods.cpp
   registration_icp.cpp
   registration_drnet.cpp

@@ -15,6 +15,7 @@
 #include <utility>
 #include <vector>
 
+#include "apps/bar_chart.h"
 #include "apps/bench_nn_layers.h"
 #include "apps/bench_timing.h"
 #include "apps/options.h"
@@ -40,6 +41,7 @@ struct BenchArgs {
   std::string torch_script;  // empty: no PyTorch figures
   std::vector<int> weight_bits = {8, 7};
   std::vector<int> activation_bits = {8, 7};
+  std::string png;  // empty: no chart
 };
 
 struct Row {
@@ -130,6 +132,61 @@ StepExecutor step_executor(OnednnNetwork& net, std::span<const float> input) {
   return e;
 }
 #endif
+
+// "ours_int8_avx2-madd" -> "ours int8 avx2-madd"; a network's suffix -> the widths.
+std::string bar_label(const std::string& path, const std::string& suffix) {
+  std::string label = path;
+  std::replace(label.begin(), label.end(), '_', ' ');
+  if (label.rfind("onednn", 0) == 0) label = "oneDNN" + label.substr(6);
+  if (label.rfind("torch", 0) == 0) label = "PyTorch" + label.substr(5);
+  if (suffix == "_w7") label += ", 7-bit weights";
+  if (suffix == "_w7a7") label += ", 7-bit w and a";
+  return label;
+}
+
+// One group per network: its rows (not the scalar reference's, tens of times
+// off the scale) as times relative to oneDNN's int8 network with 8-bit weights
+// and fused adds; without oneDNN, relative to our fastest 8-bit int8 row.
+BarChart networks_chart(const std::vector<Row>& rows, const nlohmann::json& torch_rows, const std::string& cpu) {
+  BarChart chart;
+  chart.title = "sparseface bench nn: batch 1, one thread, " + cpu;
+  chart.axis = "time relative to oneDNN int8 (8-bit weights, fused adds) of the same network; shorter is faster";
+  chart.axis_max = 2.5;
+  for (const nn::ResNetSpec& spec : nn::benchmark_networks()) {
+    std::vector<std::pair<std::string, Row>> mine;  // (suffix, row)
+    for (const Row& r : rows) {
+      if (r.path == "ours_int8_scalar") continue;
+      for (const std::string suffix : {"", "_w7", "_w7a7"}) {
+        if (r.network == spec.name + suffix) mine.emplace_back(suffix, r);
+      }
+    }
+    if (mine.empty()) continue;
+    double base = 0.0;
+    for (const auto& [suffix, r] : mine)
+      if (suffix.empty() && r.path == "onednn_int8") base = r.t.ms;
+    for (const auto& [suffix, r] : mine)
+      if (base == 0.0 && suffix.empty() && r.path.rfind("ours_int8_", 0) == 0) base = r.t.ms;
+    if (base <= 0.0) continue;
+    BarGroup group;
+    group.title = spec.name + " (" + std::to_string(spec.in_channels) + " x " + std::to_string(spec.size) + " x " +
+                  std::to_string(spec.size) + ")";
+    auto add = [&](const std::string& label, double ms, BarKind kind) {
+      char t[64];
+      std::snprintf(t, sizeof t, "%.3g ms (%.2f)", ms, ms / base);
+      group.bars.push_back({label, ms / base, t, kind});
+    };
+    for (const auto& [suffix, r] : mine) {
+      const BarKind kind = r.path.rfind("ours_int8", 0) == 0 ? BarKind::kOurs
+                           : r.path.rfind("onednn", 0) == 0  ? BarKind::kTheirs
+                                                              : BarKind::kOther;
+      add(bar_label(r.path, suffix), r.t.ms, kind);
+    }
+    for (const auto& r : torch_rows)
+      if (r["network"] == spec.name) add(bar_label(r["path"].get<std::string>(), ""), r["ms"].get<double>(), BarKind::kOther);
+    chart.groups.push_back(std::move(group));
+  }
+  return chart;
+}
 
 int run_bench(const BenchArgs& a) {
   std::vector<Row> rows;
@@ -318,6 +375,13 @@ int run_bench(const BenchArgs& a) {
                     r["ms"].get<double>(), r["gmac_per_s"].get<double>(), r["cpu_ms"].get<double>(),
                     r["mmac"].get<double>() / r["cpu_ms"].get<double>());
   }
+  if (!a.png.empty()) {
+    if (Status s = write_bar_chart_png(a.png, networks_chart(rows, torch_rows, cpu_model())); !s) {
+      std::cerr << "sparseface bench nn: " << a.png << ": " << s.error().message << "\n";
+      return kExitFailure;
+    }
+    if (!a.json) std::printf("wrote %s\n", a.png.c_str());
+  }
   if (a.json) {
     nlohmann::json j;
     j["threads"] = 1;
@@ -376,6 +440,9 @@ void add_bench_command(CLI::App& app, int& exit_code) {
       ->capture_default_str()
       ->check(CLI::IsMember({7, 8}));
   n->add_flag("--json", args->json, "Print the figures as JSON");
+  n->add_option("--png", args->png,
+                "Also draw the times as a bar chart (PNG) here: per network, each row relative to oneDNN's int8 "
+                "network with 8-bit weights");
   n->add_flag("--layers", args->layers,
               "Also time each layer of our fastest int8 path against oneDNN's (needs libdnnl); with --json under "
               "\"layers\", one entry per network");

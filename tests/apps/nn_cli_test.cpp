@@ -16,6 +16,7 @@
 #include "nn/model_file.h"
 #include "nn/nn_test_support.h"
 #include "common/file_bytes.h"
+#include "common/scratch_dir.h"
 
 namespace sparseface {
 namespace {
@@ -238,6 +239,24 @@ TEST(BenchNnCli, LayersGoIntoTheJson) {
   }
   EXPECT_NEAR(mmac, 44.37, 0.01);  // the network's multiply-accumulates, layer by layer
   EXPECT_NEAR(net["total"]["mmac"].get<double>(), mmac, 1e-9);
+}
+
+// --png: the chart is written beside the JSON, and a path that cannot be
+// written is a failure (exit 1) naming it.
+TEST(BenchNnCli, PngChartIsWritten) {
+  const auto dir = testing::scratch_dir("apps");
+  const std::string png = (dir / "nn.png").string();
+  const CommandRun r = run_exe(
+      "bench nn --only drnet_half_6x64 --repeats 1 --weight-bits 8 --activation-bits 8 --json --png " + png, false);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(nlohmann::json::accept(r.output)) << r.output;  // still only JSON on stdout
+  const std::vector<std::uint8_t> bytes = testing::read_bytes(png);
+  ASSERT_GT(bytes.size(), 1000u);
+  EXPECT_EQ(bytes[1], 'P');
+  const CommandRun bad = run_exe("bench nn --only drnet_half_6x64 --repeats 1 --weight-bits 8 --activation-bits 8 "
+                                 "--png " + (dir / "missing" / "nn.png").string());
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.output.find("missing"), std::string::npos) << bad.output;
 }
 
 TEST(BenchNnCli, WeightBitsSelectTheRows) {
