@@ -38,6 +38,15 @@ void text(cv::Mat& image, const std::string& s, int x, int y, double scale = kFo
   cv::putText(image, s, {x, y}, kFont, scale, kBlack, thickness, cv::LINE_AA);
 }
 
+// Text on a white box, over the grid and the reference line.
+void boxed_text(cv::Mat& image, const std::string& s, int x, int y) {
+  int baseline = 0;
+  const cv::Size size = cv::getTextSize(s, kFont, kFontScale, 1, &baseline);
+  cv::rectangle(image, cv::Point(x - 2, y - size.height - 2), cv::Point(x + size.width + 2, y + baseline),
+                cv::Scalar(255, 255, 255), cv::FILLED);
+  text(image, s, x, y);
+}
+
 }  // namespace
 
 Status write_bar_chart_png(const std::filesystem::path& path, const BarChart& chart) {
@@ -57,6 +66,11 @@ Status write_bar_chart_png(const std::filesystem::path& path, const BarChart& ch
 
   int y = kTitleHeight;
   const int plot_top = y;
+  struct Label {
+    std::string text;
+    int x, y;
+  };
+  std::vector<Label> bar_texts;  // drawn last, over the lines
   for (const BarGroup& g : chart.groups) {
     y += kGroupGap - 8;
     text(image, g.title, 10, y, 0.5, 1);
@@ -69,7 +83,7 @@ Status write_bar_chart_png(const std::filesystem::path& path, const BarChart& ch
                     cv::FILLED);
       std::string t = b.text;
       if (b.value > chart.axis_max) t = ">> " + t;  // clipped at the edge
-      text(image, t, x1 + 6, y + kRowHeight - 7);
+      bar_texts.push_back({t, x1 + 6, y + kRowHeight - 7});
       y += kRowHeight;
     }
   }
@@ -90,6 +104,7 @@ Status write_bar_chart_png(const std::filesystem::path& path, const BarChart& ch
     cv::line(image, {x, plot_top}, {x, plot_bottom}, kBlack, 2);
   }
   text(image, chart.axis, plot_left, plot_bottom + 36);
+  for (const Label& l : bar_texts) boxed_text(image, l.text, l.x, l.y);
 
   cv::Mat rgb;
   cv::cvtColor(image, rgb, cv::COLOR_BGR2RGB);
