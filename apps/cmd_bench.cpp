@@ -256,8 +256,8 @@ int run_bench(const BenchArgs& a) {
       v.name = bits == 8 ? spec.name : spec.name + "_w" + std::to_string(bits);
       if (act == 7) v.name += "a7";
       v.mmac = static_cast<double>(nn::multiply_accumulates(v.model)) / 1e6;
-      // oneDNN runs the same network: the 7-bit activation parameters our
-      // runtime derives at load (activation_quant_7bit), written into its model.
+      // oneDNN runs the same network: the activation parameters our runtime
+      // derives at load (activation_params()), written into its model.
       nn::Model theirs_model = v.model;
       theirs_model.quant->tensors = nn::activation_params(v.model, act).quant;
       if (bits == 8) {
