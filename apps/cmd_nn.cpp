@@ -7,7 +7,6 @@
 #include <string>
 
 #include "apps/options.h"
-#include "nn/int8_network.h"
 #include "nn/kernels/isa.h"
 #include "nn/model_file.h"
 #include "nn/quantize.h"
@@ -73,11 +72,9 @@ std::string format_json(const nn::QuantizationReport& r, const nn::Model& m, con
   j["activation_bits"] = a.activation_bits;
   j["isa"] = to_string(isa);
   j["output_cosines"] = r.output_cosines;
-  // The parameters the report ran with (7-bit ones derived at load, as the runtime does).
-  const nn::ActivationParams params = nn::activation_params(m, a.activation_bits);
   for (const nn::LayerError& e : r.layers) {
     const nn::TensorShape t = m.tensors[e.output];
-    const nn::TensorQuant q = params.quant[e.output];
+    const nn::TensorQuant& q = e.quant;  // as the report ran (7-bit ones derived at load)
     j["layers"].push_back({{"layer", e.layer},
                            {"kind", nn::to_string(e.kind)},
                            {"output", e.output},

@@ -44,9 +44,10 @@ TensorQuant activation_quant_7bit(const TensorQuant& q8);
 // tensors that convolutions read (the only ones a kernel gains from:
 // fits_ubsw_s16) re-derived by activation_quant_7bit, codes up to 127, and
 // the others kept at 8 bits: those only residual adds, pools and fully
-// connected layers read (DRNet's head: at 7 bits it lost 30% of the
-// two-pass translation accuracy on validation pairs). A max pool's or
-// flatten's output and input share their parameters.
+// connected layers read (DRNet's head among them: with every tensor at 7
+// bits, commit 04f87ac, the two-pass translation error on validation pairs
+// was 0.792 mm, with this rule 0.710, at 8 bits 0.611; nn/README.md). A max
+// pool's or flatten's output and input share their parameters.
 struct ActivationParams {
   std::vector<TensorQuant> quant;
   std::vector<std::int32_t> max_code;

@@ -30,11 +30,11 @@ struct NetworkOptions {
   // path run every layer on its vpmaddubsw kernel (nn/kernels/README.md).
   int weight_bits = 0;
   // Int8Network only: 0 or 8 keeps the file's activation parameters (codes
-  // in [0, 255]); 7 re-derives every tensor's over the same calibrated range
-  // with codes in [0, 127] (activation_quant_7bit() in int8_network.h) and
-  // clamps every layer's output there. With 7-bit weights too, the AVX2-only
-  // path then adds two vpmaddubsw in s16 (DotKernel::ubsw_s16), a third
-  // fewer multiplies (nn/kernels/README.md).
+  // in [0, 255]); 7 re-derives those of the tensors convolutions read over
+  // the same calibrated range with codes in [0, 127], and clamps the layers
+  // writing them there (activation_params() in int8_network.h). With 7-bit
+  // weights too, the AVX2-only path then adds two vpmaddubsw in s16
+  // (DotKernel::ubsw_s16), a third fewer multiplies (nn/kernels/README.md).
   int activation_bits = 0;
 };
 

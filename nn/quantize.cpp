@@ -227,9 +227,10 @@ Result<QuantizationReport> measure_quantization_error(const Model& quantized, st
     if (layer.weight_count > 0 && !float_head && !quantized.quant->weight_scales[i].empty()) {
       const std::vector<std::int8_t> w = quantize_weights(
           std::span(quantized.weights).subspan(layer.weight_offset, layer.weight_count), quantized.quant->weight_scales[i]);
-      for (std::int8_t v : w) weight_max = std::max(weight_max, std::abs(int{v}));
+      weight_max = max_abs_weight(w);
     }
-    report.layers.push_back(LayerError{i, layer.kind, layer.output, weight_max, whole->max_code(layer.output),
+    report.layers.push_back(LayerError{i, layer.kind, layer.output, weight_max, whole->tensor_quant(layer.output),
+                                       whole->max_code(layer.output),
                                        added[i].rms(), added[i].cosine(), through[i].rms(), through[i].cosine()});
   }
   return report;

@@ -55,13 +55,15 @@ Result<QuantParams> calibrate(const Model& model, std::span<const float> inputs,
 // is the error this layer adds; "through" is the whole int8 network up to
 // this layer. Relative RMS = ||int8 - fp32|| / ||fp32||; cosine of the two.
 // weight_max: the largest |int8 weight| of the layer (0 without weights),
-// at most 63 with 7-bit weights; max_code: its output's largest activation
-// code (255, or 127 for a tensor at 7 bits).
+// at most 63 with 7-bit weights; quant and max_code: its output's
+// activation parameters and largest code as the int8 network ran them (255,
+// or 127 for a tensor at 7 bits).
 struct LayerError {
   std::size_t layer = 0;
   LayerKind kind = LayerKind::kConv2d;
   std::uint32_t output = 0;
   int weight_max = 0;
+  TensorQuant quant;
   int max_code = 255;
   double added_relative_rms = 0.0, added_cosine = 1.0;
   double through_relative_rms = 0.0, through_cosine = 1.0;

@@ -30,16 +30,13 @@ const char* to_string(DotKernel kernel) {
   return "unknown";
 }
 
-bool weights_fit_ubsw(std::span<const std::int8_t> weights) {
-  return std::all_of(weights.begin(), weights.end(),
-                     [](std::int8_t w) { return w >= -kUbswMaxWeight && w <= kUbswMaxWeight; });
-}
-
 int max_abs_weight(std::span<const std::int8_t> weights) {
   int m = 0;
   for (std::int8_t w : weights) m = std::max(m, std::abs(int(w)));
   return m;
 }
+
+bool weights_fit_ubsw(std::span<const std::int8_t> weights) { return max_abs_weight(weights) <= kUbswMaxWeight; }
 
 Status check_conv_shape(const ConvShape& s) {
   if (s.in_h < 1 || s.in_w < 1 || s.in_c < 1 || s.out_c < 1 || s.kernel_h < 1 || s.kernel_w < 1) {

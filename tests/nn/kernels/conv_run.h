@@ -7,10 +7,18 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <ostream>
 #include <vector>
 
 #include "nn/kernels/conv.h"
 #include "tests/nn/kernels/conv_cases.h"
+
+namespace sparseface {
+
+// GoogleTest prints the enum by name in failures.
+inline void PrintTo(DotKernel kernel, std::ostream* os) { *os << to_string(kernel); }
+
+}  // namespace sparseface
 
 namespace sparseface::testing {
 

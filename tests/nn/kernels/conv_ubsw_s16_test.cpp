@@ -17,9 +17,6 @@
 #include "tests/nn/kernels/conv_run.h"
 
 namespace sparseface {
-
-void PrintTo(DotKernel kernel, std::ostream* os);  // conv_ubsw_test.cpp
-
 namespace {
 
 using testing::ConvCase;

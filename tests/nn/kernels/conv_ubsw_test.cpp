@@ -14,10 +14,6 @@
 #include "tests/nn/kernels/conv_run.h"
 
 namespace sparseface {
-
-// GoogleTest prints the enum by name in failures.
-void PrintTo(DotKernel kernel, std::ostream* os) { *os << to_string(kernel); }
-
 namespace {
 
 using testing::ConvCase;
