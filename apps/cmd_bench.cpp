@@ -259,7 +259,7 @@ int run_bench(const BenchArgs& a) {
       // oneDNN runs the same network: the activation parameters our runtime
       // derives at load (activation_params()), written into its model.
       nn::Model theirs_model = v.model;
-      theirs_model.quant->tensors = nn::activation_params(v.model, act).quant;
+      theirs_model.quant->tensors = nn::activation_params(v.model, act);
       if (bits == 8) {
         Result<nn::Network> fp32 = nn::Network::create(v.model);
         if (!fp32) {

@@ -21,7 +21,7 @@ struct QuantizeArgs {
   std::string method = "minmax";
   double percentile = 99.99;
   int weight_bits = 8;
-  int activation_bits = 8;  // of the error report only: the file keeps 8-bit activation parameters
+  int activation_bits = 8;
   std::string isa;  // empty: SPARSEFACE_NN_ISA or the CPU's best
   bool json = false;
 };
@@ -37,9 +37,7 @@ std::string format_table(const nn::QuantizationReport& r, const nn::Model& m, in
                 "weights: %d-bit, symmetric per output channel, levels [-%d, %d] (w max: the layer's largest |level|)\n"
                 "activations: %s (codes: the output's largest code)\n",
                 weight_bits, nn::weight_levels(weight_bits), nn::weight_levels(weight_bits),
-                activation_bits == 7 ? "7-bit where convolutions read, as NetworkOptions::activation_bits = 7 runs "
-                                       "them (the file keeps 8-bit parameters)"
-                                     : "8-bit");
+                activation_bits == 7 ? "7-bit where convolutions read (codes [0, 127]), 8-bit elsewhere" : "8-bit");
   std::string s = line;
   s += "layer  kind              out tensor (c x h x w)  w max  codes   added: rel RMS   cosine   through: rel RMS   "
        "cosine\n";
@@ -48,7 +46,7 @@ std::string format_table(const nn::QuantizationReport& r, const nn::Model& m, in
     const std::string shape = std::to_string(t.c) + " x " + std::to_string(t.h) + " x " + std::to_string(t.w);
     const std::string wmax = e.weight_max > 0 ? std::to_string(e.weight_max) : "-";
     std::snprintf(line, sizeof line, "%5zu  %-16s  %4u (%-15s)  %5s  %5d  %15.5f  %8.5f  %17.5f  %8.5f\n", e.layer,
-                  nn::to_string(e.kind), e.output, shape.c_str(), wmax.c_str(), e.max_code, e.added_relative_rms,
+                  nn::to_string(e.kind), e.output, shape.c_str(), wmax.c_str(), e.quant.max_code, e.added_relative_rms,
                   e.added_cosine, e.through_relative_rms, e.through_cosine);
     s += line;
   }
@@ -74,7 +72,7 @@ std::string format_json(const nn::QuantizationReport& r, const nn::Model& m, con
   j["output_cosines"] = r.output_cosines;
   for (const nn::LayerError& e : r.layers) {
     const nn::TensorShape t = m.tensors[e.output];
-    const nn::TensorQuant& q = e.quant;  // as the report ran (7-bit ones derived at load)
+    const nn::TensorQuant& q = e.quant;
     j["layers"].push_back({{"layer", e.layer},
                            {"kind", nn::to_string(e.kind)},
                            {"output", e.output},
@@ -82,7 +80,7 @@ std::string format_json(const nn::QuantizationReport& r, const nn::Model& m, con
                            {"scale", q.scale},
                            {"zero_point", q.zero_point},
                            {"weight_max", e.weight_max},
-                           {"max_code", e.max_code},
+                           {"max_code", q.max_code},
                            {"added_relative_rms", e.added_relative_rms},
                            {"added_cosine", e.added_cosine},
                            {"through_relative_rms", e.through_relative_rms},
@@ -102,10 +100,11 @@ int run_quantize(const QuantizeArgs& a) {
   options.method = a.method == "percentile" ? nn::RangeMethod::kPercentile : nn::RangeMethod::kMinMax;
   options.percentile = a.percentile;
   options.weight_bits = a.weight_bits;
+  options.activation_bits = a.activation_bits;
   Result<nn::QuantParams> q = nn::calibrate(*model, *inputs, options);
   if (!q) return fail(q.error().message);
   model->quant = *q;
-  Result<nn::QuantizationReport> report = nn::measure_quantization_error(*model, *inputs, *isa, a.activation_bits);
+  Result<nn::QuantizationReport> report = nn::measure_quantization_error(*model, *inputs, *isa);
   if (!report) return fail(report.error().message);
   if (Status s = nn::write_model(a.out, *model); !s) return fail(s.error().message);
   if (a.json) {
@@ -146,8 +145,9 @@ void add_nn_command(CLI::App& app, int& exit_code) {
       ->capture_default_str()
       ->check(CLI::IsMember({7, 8}));
   q->add_option("--activation-bits", args->activation_bits,
-                "The error report's activations: 8, or 7 as the runtime runs them with SPARSEFACE_NN_ACTIVATION_BITS=7 "
-                "(codes [0, 127] on every tensor a convolution reads; the file keeps its 8-bit parameters)")
+                "Activation codes: 8 ([0, 255] everywhere), or 7 ([0, 127] on every tensor a convolution reads, over "
+                "the same ranges; with --weight-bits 7 the AVX2-only kernels then run every convolution on two "
+                "vpmaddubsw added in 16 bits, about 1.2x faster; the file is then format version 2)")
       ->capture_default_str()
       ->check(CLI::IsMember({7, 8}));
   q->add_option("--isa", args->isa, "Kernel path for the error report: scalar, avx2-madd, avx2, avx512, neon "

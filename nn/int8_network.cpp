@@ -15,8 +15,8 @@ namespace {
 
 Error invalid(const std::string& what) { return Error{ErrorCode::kInvalidArgument, "int8 network: " + what}; }
 
-std::uint8_t quantize_value(float x, const TensorQuant& q, std::int32_t max_code) {
-  return quantize_u8_value(x, 1.0f / q.scale, static_cast<float>(q.zero_point), static_cast<std::uint8_t>(max_code));
+std::uint8_t quantize_value(float x, const TensorQuant& q) {
+  return quantize_u8_value(x, 1.0f / q.scale, static_cast<float>(q.zero_point), static_cast<std::uint8_t>(q.max_code));
 }
 
 // SPARSEFACE_NN_<name>=7|8 into *bits when *bits is 0 and the variable is set.
@@ -82,13 +82,14 @@ TensorQuant activation_quant_7bit(const TensorQuant& q8) {
   TensorQuant q7;
   q7.scale = static_cast<float>(double{q8.scale} * 255.0 / 127.0);
   q7.zero_point = static_cast<std::int32_t>(std::lround(q8.zero_point * 127.0 / 255.0));
+  q7.max_code = 127;
   return q7;
 }
 
-ActivationParams activation_params(const Model& model, int activation_bits) {
+std::vector<TensorQuant> activation_params(const Model& model, int activation_bits) {
   if (!model.quant) return {};
-  ActivationParams a{model.quant->tensors, std::vector<std::int32_t>(model.tensors.size(), 255)};
-  if (activation_bits != 7) return a;
+  std::vector<TensorQuant> quant = model.quant->tensors;
+  if (activation_bits != 7) return quant;
   std::vector<bool> seven(model.tensors.size(), false);
   for (const Layer& layer : model.layers) {
     if (layer.kind == LayerKind::kConv2d) seven[layer.inputs[0]] = true;
@@ -99,19 +100,15 @@ ActivationParams activation_params(const Model& model, int activation_bits) {
     if ((layer->kind == LayerKind::kMaxPool || layer->kind == LayerKind::kFlatten) && seven[layer->output])
       seven[layer->inputs[0]] = true;
   }
-  for (std::size_t t = 0; t < a.quant.size(); ++t) {
-    if (!seven[t]) continue;
-    a.quant[t] = activation_quant_7bit(a.quant[t]);
-    a.max_code[t] = 127;
+  for (std::size_t t = 0; t < quant.size(); ++t) {
+    if (seven[t] && quant[t].max_code == 255) quant[t] = activation_quant_7bit(quant[t]);
   }
   // Layers run in order, so an input's parameters are final before its output copies them.
   for (const Layer& layer : model.layers) {
-    if (layer.kind == LayerKind::kMaxPool || layer.kind == LayerKind::kFlatten) {
-      a.quant[layer.output] = a.quant[layer.inputs[0]];
-      a.max_code[layer.output] = a.max_code[layer.inputs[0]];
-    }
+    if (layer.kind == LayerKind::kMaxPool || layer.kind == LayerKind::kFlatten)
+      quant[layer.output] = quant[layer.inputs[0]];
   }
-  return a;
+  return quant;
 }
 
 Result<Int8Network> Int8Network::create(const Model& model, NetworkOptions options) {
@@ -141,11 +138,9 @@ Result<Int8Network> Int8Network::create(const Model& model, Isa isa, NetworkOpti
   }
   if (options.activation_bits != 0 && options.activation_bits != 7 && options.activation_bits != 8)
     return invalid("activation bits must be 7 or 8, not " + std::to_string(options.activation_bits));
-  ActivationParams activations = activation_params(model, options.activation_bits);
-  qp.tensors = std::move(activations.quant);
+  qp.tensors = activation_params(model, options.activation_bits);
   Int8Network net;
   net.isa_ = isa;
-  net.max_code_ = std::move(activations.max_code);
   net.tensors_ = model.tensors;
   net.layers_ = model.layers;
   net.quant_ = qp.tensors;
@@ -195,9 +190,9 @@ Result<Int8Network> Int8Network::create(const Model& model, Isa isa, NetworkOpti
         if (!b) return invalid(where + b.error().message);
         Result<Requant> rq = make_requant(qin.scale, scales, qout.scale, qout.zero_point, layer.relu);
         if (!rq) return invalid(where + rq.error().message);
-        rq->output_max = std::min(rq->output_max, net.max_code_[layer.output]);
+        rq->output_max = std::min(rq->output_max, qout.max_code);
         Result<PackedConv> packed = pack_conv(isa, conv_shape(layer, in, out), w, *b, qin.zero_point, *rq,
-                                              net.max_code_[layer.inputs[0]]);
+                                              qin.max_code);
         if (!packed) return invalid(where + packed.error().message);
         scratch = std::max(scratch, packed->scratch_bytes());
         step.index = net.convs_.size();
@@ -209,7 +204,7 @@ Result<Int8Network> Int8Network::create(const Model& model, Isa isa, NetworkOpti
         Result<AddParams> p = make_add_params(qin.scale, qin.zero_point, qb.scale, qb.zero_point, qout.scale,
                                               qout.zero_point, layer.relu);
         if (!p) return invalid(where + p.error().message);
-        p->output_max = std::min(p->output_max, net.max_code_[layer.output]);
+        p->output_max = std::min(p->output_max, qout.max_code);
         step.index = net.adds_.size();
         net.adds_.push_back(*p);
         break;
@@ -231,7 +226,7 @@ Result<Int8Network> Int8Network::create(const Model& model, Isa isa, NetworkOpti
         Result<AvgPoolParams> p = make_global_avgpool_params(static_cast<int>(in.h * in.w), static_cast<int>(in.c),
                                                              qin.scale, qin.zero_point, qout.scale, qout.zero_point);
         if (!p) return invalid(where + p.error().message);
-        p->output_max = std::min(p->output_max, net.max_code_[layer.output]);
+        p->output_max = std::min(p->output_max, qout.max_code);
         step.index = net.avgpools_.size();
         net.avgpools_.push_back(*p);
         break;
@@ -260,7 +255,7 @@ std::span<const std::uint8_t> Int8Network::tensor(std::size_t t) const {
 void Int8Network::set_tensor(std::size_t t, std::span<const float> hwc) {
   std::uint8_t* dst = arena_.data() + offsets_[t];
   const float inverse_scale = 1.0f / quant_[t].scale, zero_point = static_cast<float>(quant_[t].zero_point);
-  quantize_u8(isa_, inverse_scale, zero_point, hwc.data(), dst, hwc.size(), static_cast<std::uint8_t>(max_code_[t]));
+  quantize_u8(isa_, inverse_scale, zero_point, hwc.data(), dst, hwc.size(), static_cast<std::uint8_t>(quant_[t].max_code));
 }
 
 void Int8Network::dequantize_tensor(std::size_t t, std::span<float> hwc) const {
@@ -288,7 +283,7 @@ void Int8Network::run_layer(std::size_t i) {
       const float* w = head.weights.data() + o * n;
       for (std::size_t k = 0; k < n; ++k) acc += w[k] * dequantize_value(x[k], qin);
       f[o] = layer.relu ? std::max(acc, 0.0f) : acc;
-      y[o] = quantize_value(f[o], quant_[layer.output], max_code_[layer.output]);
+      y[o] = quantize_value(f[o], quant_[layer.output]);
     }
     return;
   }
@@ -314,7 +309,7 @@ void Int8Network::run_layer(std::size_t i) {
       const float norm = std::max(static_cast<float>(std::sqrt(sum)), layer.eps);
       for (std::size_t k = 0; k < f.size(); ++k) {
         f[k] /= norm;
-        y[k] = quantize_value(f[k], quant_[layer.output], max_code_[layer.output]);
+        y[k] = quantize_value(f[k], quant_[layer.output]);
       }
       break;
     }
@@ -331,7 +326,7 @@ Result<std::span<const float>> Int8Network::run(std::span<const float> input) {
   const std::size_t pixels = std::size_t{s.h} * s.w;
   const float inverse_scale = 1.0f / quant_[0].scale, zero_point = static_cast<float>(quant_[0].zero_point);
   std::uint8_t* planar = input_planar_.data();
-  quantize_u8(isa_, inverse_scale, zero_point, input.data(), planar, input.size(), static_cast<std::uint8_t>(max_code_[0]));
+  quantize_u8(isa_, inverse_scale, zero_point, input.data(), planar, input.size(), static_cast<std::uint8_t>(quant_[0].max_code));
   std::uint8_t* in = arena_.data() + offsets_[0];
   interleave_u8(isa_, planar, pixels, s.c, in);
   for (std::size_t i = 0; i < steps_.size(); ++i) run_layer(i);

@@ -35,25 +35,22 @@ Result<std::vector<std::int32_t>> quantize_bias(std::span<const float> bias, dou
                                                 std::span<const float> weight_scales);
 
 // A tensor's 7-bit parameters from its 8-bit ones: the same range
-// [-zp * scale, (255 - zp) * scale] over 127 steps, scale * 255 / 127 and
-// zero point round(zp * 127 / 255).
+// [-zp * scale, (255 - zp) * scale] over 127 steps, scale * 255 / 127,
+// zero point round(zp * 127 / 255) and max_code 127.
 TensorQuant activation_quant_7bit(const TensorQuant& q8);
 
-// Every tensor's activation parameters and largest code at a width, from
-// the model's int8 section: 8 (or 0) as stored, codes up to 255; 7, the
-// tensors that convolutions read (the only ones a kernel gains from:
-// fits_ubsw_s16) re-derived by activation_quant_7bit, codes up to 127, and
-// the others kept at 8 bits: those only residual adds, pools and fully
-// connected layers read (DRNet's head among them: with every tensor at 7
-// bits, commit 04f87ac, the two-pass translation error on validation pairs
-// was 0.792 mm, with this rule 0.710, at 8 bits 0.611; nn/README.md). A max
-// pool's or flatten's output and input share their parameters.
-struct ActivationParams {
-  std::vector<TensorQuant> quant;
-  std::vector<std::int32_t> max_code;
-};
+// Every tensor's activation parameters at a width, from the model's int8
+// section: 8 (or 0) as stored; 7, the 8-bit tensors that convolutions read
+// (the only ones a kernel gains from: fits_ubsw_s16) re-derived by
+// activation_quant_7bit, and the others kept as stored: those only residual
+// adds, pools and fully connected layers read (DRNet's head among them: with
+// every tensor at 7 bits, commit 04f87ac, the two-pass translation error on
+// validation pairs was 0.792 mm, with this rule 0.710, at 8 bits 0.611;
+// nn/README.md). A max pool's or flatten's output and input share their
+// parameters. A tensor the file already holds at 7 bits stays so at either
+// width (`sparseface nn quantize --activation-bits 7` writes such files).
 // Empty for a model without an int8 section.
-ActivationParams activation_params(const Model& model, int activation_bits);
+std::vector<TensorQuant> activation_params(const Model& model, int activation_bits);
 
 class Int8Network {
  public:
@@ -68,9 +65,8 @@ class Int8Network {
   static Result<Int8Network> open(const std::filesystem::path& path, NetworkOptions options = {});
 
   Isa isa() const { return isa_; }
-  // Tensor t's parameters and largest code (255, or 127 with 7-bit activations).
+  // Tensor t's parameters as this network runs them (max_code 127 for a tensor at 7 bits).
   const TensorQuant& tensor_quant(std::size_t t) const { return quant_[t]; }
-  std::int32_t max_code(std::size_t t) const { return max_code_[t]; }
   const TensorShape& input_shape() const { return tensors_[0]; }
   std::size_t output_count() const { return outputs_.size(); }
   const TensorShape& output_shape(std::size_t i) const { return tensors_[outputs_[i]]; }
@@ -112,7 +108,6 @@ class Int8Network {
   std::vector<FloatHead> float_heads_;
 
   Isa isa_ = Isa::scalar;
-  std::vector<std::int32_t> max_code_;  // per tensor
   std::vector<TensorShape> tensors_;
   std::vector<Layer> layers_;
   std::vector<TensorQuant> quant_;

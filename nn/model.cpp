@@ -142,8 +142,10 @@ Status validate_model(const Model& model) {
     if (q.tensors.size() != model.tensors.size()) return corrupt("int8 section: one (scale, zero point) per tensor");
     for (std::size_t t = 0; t < q.tensors.size(); ++t) {
       const TensorQuant tq = q.tensors[t];
-      if (!(tq.scale > 0.0f && std::isfinite(tq.scale)) || tq.zero_point < 0 || tq.zero_point > 255)
-        return corrupt("int8 section: tensor " + std::to_string(t) + " has an impossible scale or zero point");
+      if (!(tq.scale > 0.0f && std::isfinite(tq.scale)) || tq.max_code < 1 || tq.max_code > 255 ||
+          tq.zero_point < 0 || tq.zero_point > tq.max_code)
+        return corrupt("int8 section: tensor " + std::to_string(t) +
+                       " has an impossible scale, largest code or zero point (0 <= zero point <= largest code <= 255)");
     }
     if (q.weight_scales.size() != model.layers.size()) return corrupt("int8 section: one scale list per layer");
     for (std::size_t i = 0; i < model.layers.size(); ++i) {

@@ -62,10 +62,14 @@ struct Layer {
   bool operator==(const Layer&) const = default;
 };
 
-// Activation quantisation of one tensor: real = scale * (q - zero_point), q uint8.
+// Activation quantisation of one tensor: real = scale * (q - zero_point), q
+// uint8 in [0, max_code]. max_code is 255 (8-bit activations) or 127 (7-bit:
+// what the AVX2-only CPUs' fastest exact kernel needs of a convolution's
+// input, fits_ubsw_s16); every layer that writes the tensor clamps there.
 struct TensorQuant {
   float scale = 1.0f;
   std::int32_t zero_point = 0;
+  std::int32_t max_code = 255;
   bool operator==(const TensorQuant&) const = default;
 };
 

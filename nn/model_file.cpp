@@ -1,5 +1,6 @@
 #include "nn/model_file.h"
 
+#include <algorithm>
 #include <array>
 #include <fstream>
 #include <iterator>
@@ -86,13 +87,14 @@ std::vector<std::uint8_t> encode_weights(const Model& m) {
   return out;
 }
 
-std::vector<std::uint8_t> encode_int8(const QuantParams& q) {
+std::vector<std::uint8_t> encode_int8(const QuantParams& q, std::uint32_t version) {
   std::vector<std::uint8_t> out;
   ByteWriter w(out);
   w.u32(static_cast<std::uint32_t>(q.tensors.size()));
   for (const TensorQuant& t : q.tensors) {
     w.f32(t.scale);
     w.u32(static_cast<std::uint32_t>(t.zero_point));
+    if (version >= 2) w.u32(static_cast<std::uint32_t>(t.max_code));
   }
   w.u32(static_cast<std::uint32_t>(q.weight_scales.size()));
   for (const std::vector<float>& scales : q.weight_scales) {
@@ -160,7 +162,7 @@ Status decode_weights(std::span<const std::uint8_t> bytes, const std::string& na
   return ok_status();
 }
 
-Status decode_int8(std::span<const std::uint8_t> bytes, const std::string& name, Model& m) {
+Status decode_int8(std::span<const std::uint8_t> bytes, std::uint32_t version, const std::string& name, Model& m) {
   ByteReader r(bytes);
   QuantParams q;
   const std::uint32_t tensor_count = r.u32();
@@ -168,7 +170,10 @@ Status decode_int8(std::span<const std::uint8_t> bytes, const std::string& name,
   q.tensors.resize(tensor_count);
   for (TensorQuant& t : q.tensors) {
     t.scale = r.f32();
-    t.zero_point = static_cast<std::int32_t>(r.u32());
+    // Read as u32 and range-checked by validate_model; a huge value must not wrap into range.
+    const auto code = [](std::uint32_t v) { return static_cast<std::int32_t>(std::min<std::uint32_t>(v, 1u << 20)); };
+    t.zero_point = code(r.u32());
+    t.max_code = version >= 2 ? code(r.u32()) : 255;
   }
   const std::uint32_t layer_count = r.u32();
   if (!r.ok() || layer_count > kMaxLayers) return corrupt(name, "int8: impossible layer count");
@@ -187,11 +192,20 @@ Status decode_int8(std::span<const std::uint8_t> bytes, const std::string& name,
 
 }  // namespace
 
+std::uint32_t format_version_for(const Model& model) {
+  if (model.quant) {
+    for (const TensorQuant& t : model.quant->tensors)
+      if (t.max_code != 255) return 2;
+  }
+  return 1;
+}
+
 Result<std::vector<std::uint8_t>> encode_model(const Model& model) {
   if (Status s = validate_model(model); !s) return Error{ErrorCode::kInvalidArgument, s.error().message};
+  const std::uint32_t version = format_version_for(model);
   std::vector<std::uint8_t> out(kMagic.begin(), kMagic.end());
   ByteWriter w(out);
-  w.u32(kModelFormatVersion);
+  w.u32(version);
   w.u32(model.quant ? 3u : 2u);
   w.u32(crc32_of(out));
   const std::vector<std::uint8_t> graph = encode_graph(model);
@@ -200,7 +214,7 @@ Result<std::vector<std::uint8_t>> encode_model(const Model& model) {
     return Error{ErrorCode::kInvalidArgument, "model too large for the format (1 GiB per section)"};
   put_section(out, kGraphTag, graph);
   put_section(out, kWeightsTag, weights);
-  if (model.quant) put_section(out, kInt8Tag, encode_int8(*model.quant));
+  if (model.quant) put_section(out, kInt8Tag, encode_int8(*model.quant, version));
   return out;
 }
 
@@ -213,9 +227,9 @@ Result<Model> decode_model(std::span<const std::uint8_t> bytes, const std::strin
   const std::uint32_t version = header.u32();
   const std::uint32_t sections = header.u32();
   const std::uint32_t header_crc = header.u32();
-  if (version != kModelFormatVersion)
+  if (version < 1 || version > kModelFormatVersion)
     return Error{ErrorCode::kVersion, name + ": model format version " + std::to_string(version) +
-                                          ", this build reads version " + std::to_string(kModelFormatVersion)};
+                                          ", this build reads versions 1 to " + std::to_string(kModelFormatVersion)};
   if (header_crc != crc32_of(bytes.first(16))) return corrupt(name, "header checksum mismatch");
   if (sections != 2 && sections != 3) return corrupt(name, "impossible section count");
 
@@ -240,7 +254,7 @@ Result<Model> decode_model(std::span<const std::uint8_t> bytes, const std::strin
     at += std::size_t{length} + 4;
     Status decoded = section_tag == kGraphTag     ? decode_graph(payload, name, model)
                      : section_tag == kWeightsTag ? decode_weights(payload, name, model)
-                                                  : decode_int8(payload, name, model);
+                                                  : decode_int8(payload, version, name, model);
     if (!decoded) return decoded.error();
   }
   if (at != bytes.size()) return corrupt(name, "bytes after the last section");

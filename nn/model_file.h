@@ -15,7 +15,13 @@
 
 namespace sparseface::nn {
 
-inline constexpr std::uint32_t kModelFormatVersion = 1;
+// The newest version this build reads and writes. Version 2 adds each
+// tensor's largest code to the int8 section (7-bit activations); a model
+// whose tensors all keep 255 is written as version 1, byte for byte as
+// before, so that older readers still take every file they can run.
+inline constexpr std::uint32_t kModelFormatVersion = 2;
+// The version a model is written as: 2 if a tensor's largest code is below 255, else 1.
+std::uint32_t format_version_for(const Model& model);
 
 // The whole file's bytes (deterministic: the same model gives the same bytes).
 Result<std::vector<std::uint8_t>> encode_model(const Model& model);

@@ -30,9 +30,10 @@ struct NetworkOptions {
   // path run every layer on its vpmaddubsw kernel (nn/kernels/README.md).
   int weight_bits = 0;
   // Int8Network only: 0 or 8 keeps the file's activation parameters (codes
-  // in [0, 255]); 7 re-derives those of the tensors convolutions read over
-  // the same calibrated range with codes in [0, 127], and clamps the layers
-  // writing them there (activation_params() in int8_network.h). With 7-bit
+  // up to each tensor's max_code: 255, or 127 where the file holds 7-bit
+  // activations); 7 re-derives those of the 8-bit tensors convolutions read
+  // over the same calibrated range with codes in [0, 127], and clamps the
+  // layers writing them there (activation_params() in int8_network.h). With 7-bit
   // weights too, the AVX2-only path then adds two vpmaddubsw in s16
   // (DotKernel::ubsw_s16), a third fewer multiplies (nn/kernels/README.md).
   int activation_bits = 0;

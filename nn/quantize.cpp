@@ -93,6 +93,8 @@ Result<QuantParams> calibrate(const Model& model, std::span<const float> inputs,
     return Error{ErrorCode::kInvalidArgument, "calibration data is not a whole number of inputs of the model's shape"};
   if (options.method == RangeMethod::kPercentile && !(options.percentile > 50.0 && options.percentile <= 100.0))
     return Error{ErrorCode::kInvalidArgument, "percentile must lie in (50, 100]"};
+  if (options.activation_bits != 7 && options.activation_bits != 8)
+    return Error{ErrorCode::kInvalidArgument, "activation bits must be 7 or 8"};
   Result<std::vector<std::vector<float>>> scales = weight_scales(model, options.weight_bits);
   if (!scales) return scales.error();
   Result<Network> net = Network::create(model, NetworkOptions{.keep_every_tensor = true});
@@ -150,6 +152,13 @@ Result<QuantParams> calibrate(const Model& model, std::span<const float> inputs,
       q.tensors[layer.output] = q.tensors[layer.inputs[0]];
   }
   q.weight_scales = std::move(scales).value();
+  if (options.activation_bits == 7) {
+    // The runtime's own rule and derivation (activation_params), so that this
+    // file runs exactly as the 8-bit one does with activation_bits = 7.
+    Model with_quant = model;
+    with_quant.quant = q;
+    q.tensors = activation_params(with_quant, 7);
+  }
   return q;
 }
 
@@ -175,8 +184,7 @@ Result<std::vector<std::vector<float>>> weight_scales(const Model& model, int we
   return all;
 }
 
-Result<QuantizationReport> measure_quantization_error(const Model& quantized, std::span<const float> inputs, Isa isa,
-                                                      int activation_bits) {
+Result<QuantizationReport> measure_quantization_error(const Model& quantized, std::span<const float> inputs, Isa isa) {
   const TensorShape& in_shape = quantized.tensors.at(0);
   const std::size_t n = input_count(inputs, in_shape);
   if (n == 0 || inputs.size() % in_shape.elements() != 0)
@@ -184,7 +192,7 @@ Result<QuantizationReport> measure_quantization_error(const Model& quantized, st
   Result<Network> fp32 = Network::create(quantized, NetworkOptions{.keep_every_tensor = true});
   if (!fp32) return fp32.error();
   // Two int8 networks: one run whole ("through"), one fed fp32 tensors layer by layer ("added").
-  const NetworkOptions options{.keep_every_tensor = true, .activation_bits = activation_bits};
+  const NetworkOptions options{.keep_every_tensor = true};
   Result<Int8Network> whole = Int8Network::create(quantized, isa, options);
   if (!whole) return whole.error();
   Result<Int8Network> alone = Int8Network::create(quantized, isa, options);
@@ -230,7 +238,6 @@ Result<QuantizationReport> measure_quantization_error(const Model& quantized, st
       weight_max = max_abs_weight(w);
     }
     report.layers.push_back(LayerError{i, layer.kind, layer.output, weight_max, whole->tensor_quant(layer.output),
-                                       whole->max_code(layer.output),
                                        added[i].rms(), added[i].cosine(), through[i].rms(), through[i].cosine()});
   }
   return report;

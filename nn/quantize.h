@@ -35,6 +35,11 @@ struct CalibrationOptions {
   double percentile = 99.99;
   // 8: weights in [-127, 127]; 7: in [-63, 63]. Nothing else.
   int weight_bits = 8;
+  // 8: every tensor's codes in [0, 255]; 7: the tensors convolutions read in
+  // [0, 127] over the same calibrated range (activation_params() in
+  // int8_network.h: the runtime's rule, so the file runs as an 8-bit one does
+  // with NetworkOptions::activation_bits = 7). Nothing else.
+  int activation_bits = 8;
 };
 
 // The largest int8 weight level for `weight_bits` (127 or 63).
@@ -55,16 +60,14 @@ Result<QuantParams> calibrate(const Model& model, std::span<const float> inputs,
 // is the error this layer adds; "through" is the whole int8 network up to
 // this layer. Relative RMS = ||int8 - fp32|| / ||fp32||; cosine of the two.
 // weight_max: the largest |int8 weight| of the layer (0 without weights),
-// at most 63 with 7-bit weights; quant and max_code: its output's
-// activation parameters and largest code as the int8 network ran them (255,
-// or 127 for a tensor at 7 bits).
+// at most 63 with 7-bit weights; quant: its output's activation parameters
+// (max_code 127 for a tensor at 7 bits).
 struct LayerError {
   std::size_t layer = 0;
   LayerKind kind = LayerKind::kConv2d;
   std::uint32_t output = 0;
   int weight_max = 0;
   TensorQuant quant;
-  int max_code = 255;
   double added_relative_rms = 0.0, added_cosine = 1.0;
   double through_relative_rms = 0.0, through_cosine = 1.0;
 };
@@ -74,10 +77,8 @@ struct QuantizationReport {
   std::vector<double> output_cosines;  // per input, output 0 of int8 vs fp32
 };
 
-// activation_bits 7: the int8 network as it runs with
-// NetworkOptions::activation_bits = 7 (the file's parameters stay 8-bit).
-Result<QuantizationReport> measure_quantization_error(const Model& quantized, std::span<const float> inputs, Isa isa,
-                                                      int activation_bits = 8);
+// The model runs with its own int8 section (7-bit tensors where it holds them).
+Result<QuantizationReport> measure_quantization_error(const Model& quantized, std::span<const float> inputs, Isa isa);
 
 // A calibration file: raw little-endian float32, N x C x H x W for the
 // model's input shape (N from the file's size).

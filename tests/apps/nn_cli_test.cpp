@@ -100,11 +100,11 @@ TEST_F(NnQuantizeCli, SevenBitWeights) {
   EXPECT_NE(table.output.find("weights: 7-bit"), std::string::npos) << table.output;
 }
 
-// --activation-bits 7 reports the network as the runtime runs it with
-// 7-bit activations: the tensors convolutions read at codes up to 127 with
-// the 7-bit scale (255 / 127 of the 8-bit one), the others at 255; the
-// file written is the same as without it (its parameters stay 8-bit).
-TEST_F(NnQuantizeCli, SevenBitActivationsReportWhatTheRuntimeRuns) {
+// --activation-bits 7 writes and reports 7-bit activations: the tensors
+// convolutions read at codes up to 127 with the 7-bit scale (255 / 127 of the
+// 8-bit one), the others at 255, in the file (format version 2) as in the
+// report; the 8-bit file stays version 1.
+TEST_F(NnQuantizeCli, SevenBitActivationsAreWrittenAndReported) {
   const std::string common = "nn quantize -m " + model_.string() + " -c " + calibration_.string() + " --isa scalar";
   const CommandRun eight = run_exe(common + " -o " + (dir_ / "a8.sfnn").string() + " --json", false);
   const CommandRun seven =
@@ -137,7 +137,17 @@ TEST_F(NnQuantizeCli, SevenBitActivationsReportWhatTheRuntimeRuns) {
   }
   EXPECT_GT(sevens, 0);
   for (const auto& c : j7["output_cosines"]) EXPECT_GT(c.get<double>(), 0.98);
-  EXPECT_EQ(testing::read_bytes(dir_ / "a7.sfnn"), testing::read_bytes(dir_ / "a8.sfnn"));
+  Result<nn::Model> file8 = nn::read_model(dir_ / "a8.sfnn"), file7 = nn::read_model(dir_ / "a7.sfnn");
+  ASSERT_TRUE(file8 && file7);
+  EXPECT_EQ(nn::format_version_for(*file8), 1u);
+  EXPECT_EQ(testing::read_bytes(dir_ / "a7.sfnn")[8], 2);
+  for (std::size_t i = 0; i < j7["layers"].size(); ++i) {
+    const auto& l7 = j7["layers"][i];
+    const nn::TensorQuant& q = file7->quant->tensors[l7["output"].get<std::size_t>()];
+    EXPECT_EQ(q.max_code, l7["max_code"].get<int>());
+    EXPECT_EQ(q.scale, l7["scale"].get<float>());
+  }
+  EXPECT_EQ(file7->weights, file8->weights);
   const CommandRun table = run_exe(common + " -o " + (dir_ / "a7.sfnn").string() + " --activation-bits 7");
   EXPECT_NE(table.output.find("activations: 7-bit"), std::string::npos) << table.output;
   EXPECT_EQ(run_exe(common + " -o x --activation-bits 6").exit_code, 2);

@@ -1,6 +1,7 @@
 // Model files: what is written reads back equal; every cut is truncation,
 // every flipped bit corruption (or, in the version field, an unknown
-// version); a well-framed file with an inconsistent graph is refused.
+// version), in version 1 and in version 2 (7-bit activations); a
+// well-framed file with an inconsistent graph is refused.
 #include <gtest/gtest.h>
 #include <zlib.h>
 
@@ -54,7 +55,41 @@ TEST(ModelFile, RoundTripsWithAndWithoutInt8Section) {
   back = read_model(path);
   ASSERT_TRUE(back) << back.error().message;
   EXPECT_EQ(*back, m);
+  EXPECT_EQ(read_bytes(path)[8], 1);  // every largest code 255: version 1
+  m.quant = test::some_quant(m, 127);
+  ASSERT_TRUE(write_model(path, m));
+  EXPECT_EQ(read_bytes(path)[8], 2);
+  back = read_model(path);
+  ASSERT_TRUE(back) << back.error().message;
+  EXPECT_EQ(*back, m);
+  EXPECT_EQ(back->quant->tensors[0].max_code, 127);
   EXPECT_FALSE(std::filesystem::exists(scratch_dir() / "m.sfnn.partial"));
+}
+
+// A version-1 file is the version-2 layout without the largest codes: the
+// same model with every code at 255 reads back from both.
+TEST(ModelFile, VersionOneReadsAsLargestCode255) {
+  Model m = every_layer_model();
+  m.quant = test::some_quant(m);
+  const std::vector<std::uint8_t> v1 = encoded(m);
+  ASSERT_EQ(v1[8], 1);
+  Result<Model> back = decode_model(v1, "v1.sfnn");
+  ASSERT_TRUE(back) << back.error().message;
+  for (const TensorQuant& t : back->quant->tensors) EXPECT_EQ(t.max_code, 255);
+  // The version field of a v1 file set to 2 (its CRC made right) reads the section with
+  // the wrong layout: refused as corrupt, not misread.
+  std::vector<std::uint8_t> relabelled = v1;
+  relabelled[8] = 2;
+  const auto crc = static_cast<std::uint32_t>(crc32(crc32(0L, Z_NULL, 0), relabelled.data(), 16));
+  for (int i = 0; i < 4; ++i) relabelled[16 + i] = static_cast<std::uint8_t>(crc >> (8 * i));
+  Result<Model> misread = decode_model(relabelled, "relabelled.sfnn");
+  ASSERT_FALSE(misread);
+  EXPECT_EQ(misread.error().code, ErrorCode::kCorrupt) << misread.error().message;
+  // A newer version than this build reads.
+  relabelled[8] = static_cast<std::uint8_t>(kModelFormatVersion + 1);
+  Result<Model> newer = decode_model(relabelled, "newer.sfnn");
+  ASSERT_FALSE(newer);
+  EXPECT_EQ(newer.error().code, ErrorCode::kVersion);
 }
 
 TEST(ModelFile, SameModelSameBytes) {
@@ -63,8 +98,9 @@ TEST(ModelFile, SameModelSameBytes) {
 }
 
 TEST(ModelFile, EveryCutIsTruncation) {
+  for (const std::int32_t max_code : {255, 127}) {
   Model m = every_layer_model();
-  m.quant = test::some_quant(m);
+  m.quant = test::some_quant(m, max_code);
   const std::vector<std::uint8_t> whole = encoded(m);
   for (std::size_t cut = 0; cut < whole.size(); ++cut) {
     Result<Model> r = decode_model(std::span(whole).first(cut), "cut.sfnn");
@@ -72,11 +108,13 @@ TEST(ModelFile, EveryCutIsTruncation) {
     ASSERT_EQ(r.error().code, ErrorCode::kTruncated) << "cut at " << cut << ": " << r.error().message;
     ASSERT_NE(r.error().message.find("cut.sfnn"), std::string::npos);
   }
+  }
 }
 
 TEST(ModelFile, EveryFlippedBitIsCorruptOrWrongVersion) {
+  for (const std::int32_t max_code : {255, 127}) {
   Model m = every_layer_model();
-  m.quant = test::some_quant(m);
+  m.quant = test::some_quant(m, max_code);
   const std::vector<std::uint8_t> whole = encoded(m);
   for (std::size_t at = 0; at < whole.size(); ++at) {
     for (int bit = 0; bit < 8; ++bit) {
@@ -87,6 +125,7 @@ TEST(ModelFile, EveryFlippedBitIsCorruptOrWrongVersion) {
       const ErrorCode want = at >= 8 && at < 12 ? ErrorCode::kVersion : ErrorCode::kCorrupt;
       ASSERT_EQ(r.error().code, want) << "byte " << at << " bit " << bit << ": " << r.error().message;
     }
+  }
   }
 }
 
@@ -143,6 +182,18 @@ TEST(ModelFile, WellFramedButInconsistentGraphIsCorrupt) {
   Model bad_zero_point = q;
   bad_zero_point.quant->tensors[0].zero_point = 256;
   EXPECT_FALSE(validate_model(bad_zero_point));
+  // The largest code: in [1, 255], and at least the zero point.
+  for (const std::int32_t max_code : {0, 256, -1}) {
+    Model bad_code = q;
+    bad_code.quant->tensors[1].max_code = max_code;
+    EXPECT_FALSE(validate_model(bad_code)) << max_code;
+  }
+  Model zero_point_above_code = q;
+  zero_point_above_code.quant->tensors[1].zero_point = 100;
+  zero_point_above_code.quant->tensors[1].max_code = 99;
+  EXPECT_FALSE(validate_model(zero_point_above_code));
+  zero_point_above_code.quant->tensors[1].max_code = 100;
+  EXPECT_TRUE(validate_model(zero_point_above_code));
 }
 
 TEST(ModelFile, MissingFileIsIoError) {

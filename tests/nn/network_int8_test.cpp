@@ -254,7 +254,7 @@ TEST(NetworkInt8, SevenBitActivationsStayWithin127OnEveryPath) {
   const std::vector<bool> seven_bit = read_by_a_convolution(q.model);
   std::size_t eight_bit_tensors = 0;
   for (std::size_t t = 0; t < q.model.tensors.size(); ++t) {
-    ASSERT_EQ(reference->max_code(t), seven_bit[t] ? 127 : 255) << t;
+    ASSERT_EQ(reference->tensor_quant(t).max_code, seven_bit[t] ? 127 : 255) << t;
     eight_bit_tensors += !seven_bit[t];
   }
   EXPECT_TRUE(seven_bit[0]);        // the stem reads the input
@@ -319,11 +319,11 @@ TEST(NetworkInt8, ActivationBitsKeepTheRangeAndEightChangesNothing) {
   Result<Int8Network> seven = Int8Network::create(q.model, Isa::scalar, NetworkOptions{.activation_bits = 7});
   ASSERT_TRUE(file && eight && seven);
   for (std::size_t t = 0; t < q.model.tensors.size(); ++t) {
-    EXPECT_EQ(file->max_code(t), 255);
-    EXPECT_EQ(eight->max_code(t), 255);
+    EXPECT_EQ(file->tensor_quant(t).max_code, 255);
+    EXPECT_EQ(eight->tensor_quant(t).max_code, 255);
     EXPECT_EQ(file->tensor_quant(t), q.model.quant->tensors[t]);
     const TensorQuant& stored = q.model.quant->tensors[t];
-    EXPECT_EQ(seven->tensor_quant(t), seven->max_code(t) == 127 ? activation_quant_7bit(stored) : stored);
+    EXPECT_EQ(seven->tensor_quant(t), seven->tensor_quant(t).max_code == 127 ? activation_quant_7bit(stored) : stored);
   }
   const std::vector<float> a((*file->run(x)).begin(), (*file->run(x)).end());
   EXPECT_EQ(a, std::vector<float>((*eight->run(x)).begin(), (*eight->run(x)).end()));
@@ -333,6 +333,63 @@ TEST(NetworkInt8, ActivationBitsKeepTheRangeAndEightChangesNothing) {
     ASSERT_FALSE(bad) << bits;
     EXPECT_EQ(bad.error().code, ErrorCode::kInvalidArgument);
   }
+}
+
+// A model quantised with 7-bit activations (CalibrationOptions, as
+// `sparseface nn quantize --activation-bits 7` writes it) carries them in
+// its file (format version 2) and runs, with no option, byte for byte as the
+// 8-bit file does with activation_bits = 7, on every path; 8 does not widen
+// it, and an 8-bit file is still written as version 1.
+TEST(NetworkInt8, SevenBitActivationsInTheFileRunAsTheOptionDoes) {
+  const Quantized q8 = quantized_fixture("drnet", RangeMethod::kMinMax, 7);
+  Result<Model> m = read_model(test::torch_fixture("drnet").model);
+  ASSERT_TRUE(m);
+  const std::vector<float> calibration = random_inputs(m->tensors[0], 16, q8.input_range, 100);  // as the fixture's
+  CalibrationOptions options{RangeMethod::kMinMax, 99.99, 7};
+  options.activation_bits = 7;
+  Result<QuantParams> q7 = calibrate(*m, calibration, options);
+  ASSERT_TRUE(q7) << q7.error().message;
+  m->quant = *q7;
+  const std::vector<bool> seven_bit = read_by_a_convolution(*m);
+  for (std::size_t t = 0; t < m->tensors.size(); ++t) {
+    const TensorQuant& stored8 = q8.model.quant->tensors[t];
+    EXPECT_EQ(m->quant->tensors[t], seven_bit[t] ? activation_quant_7bit(stored8) : stored8) << t;
+  }
+  EXPECT_EQ(format_version_for(q8.model), 1u);
+  EXPECT_EQ(format_version_for(*m), 2u);
+  Result<std::vector<std::uint8_t>> bytes = encode_model(*m);
+  ASSERT_TRUE(bytes);
+  EXPECT_EQ((*bytes)[8], 2);  // the header's version
+  Result<Model> back = decode_model(*bytes, "seven-bit");
+  ASSERT_TRUE(back) << back.error().message;
+  EXPECT_EQ(*back, *m);
+
+  const NetworkOptions seven{.keep_every_tensor = true, .activation_bits = 7};
+  Result<Int8Network> reference = Int8Network::create(q8.model, Isa::scalar, seven);
+  ASSERT_TRUE(reference);
+  const std::vector<float> x = random_inputs(m->tensors[0], 1, 1.5f * q8.input_range, 520);
+  ASSERT_TRUE(reference->run(x));
+  for (Isa isa : available_isas()) {
+    for (int bits : {0, 7, 8}) {
+      Result<Int8Network> net =
+          Int8Network::create(*back, isa, NetworkOptions{.keep_every_tensor = true, .activation_bits = bits});
+      ASSERT_TRUE(net) << to_string(isa) << ": " << net.error().message;
+      ASSERT_TRUE(net->run(x));
+      for (std::size_t t = 0; t < m->tensors.size(); ++t) {
+        ASSERT_EQ(net->tensor_quant(t), reference->tensor_quant(t)) << to_string(isa) << " bits " << bits << " tensor " << t;
+        const std::span<const std::uint8_t> a = reference->tensor(t), b = net->tensor(t);
+        ASSERT_TRUE(std::equal(a.begin(), a.end(), b.begin())) << to_string(isa) << " differs at tensor " << t;
+      }
+      if (isa == Isa::avx2_madd) {  // every convolution on the kernel that needs codes <= 127
+        std::size_t s16 = 0, conv2d_layers = 0;
+        for (const PackedConv& c : net->convolutions()) s16 += c.dot_kernel() == DotKernel::ubsw_s16;
+        for (const Layer& l : m->layers) conv2d_layers += l.kind == LayerKind::kConv2d;
+        EXPECT_EQ(s16, conv2d_layers);
+      }
+    }
+  }
+  options.activation_bits = 6;
+  EXPECT_FALSE(calibrate(*m, calibration, options));
 }
 
 // SPARSEFACE_NN_ACTIVATION_BITS as SPARSEFACE_NN_WEIGHT_BITS.
@@ -345,8 +402,8 @@ TEST(NetworkInt8, ActivationBitsFromTheEnvironment) {
   Result<Int8Network> bad = Int8Network::create(q.model);
   unsetenv("SPARSEFACE_NN_ACTIVATION_BITS");
   ASSERT_TRUE(from_env && explicit8);
-  EXPECT_EQ(from_env->max_code(0), 127);
-  EXPECT_EQ(explicit8->max_code(0), 255);
+  EXPECT_EQ(from_env->tensor_quant(0).max_code, 127);
+  EXPECT_EQ(explicit8->tensor_quant(0).max_code, 255);
   ASSERT_FALSE(bad);
   EXPECT_NE(bad.error().message.find("SPARSEFACE_NN_ACTIVATION_BITS"), std::string::npos) << bad.error().message;
 }

@@ -98,9 +98,14 @@ inline Model every_layer_model(std::uint32_t seed = 1) {
   return m;
 }
 
-inline QuantParams some_quant(const Model& m) {
+// max_code below 255 on every other tensor (zero points within it) makes
+// the section one that needs format version 2.
+inline QuantParams some_quant(const Model& m, std::int32_t max_code = 255) {
   QuantParams q;
-  for (std::size_t t = 0; t < m.tensors.size(); ++t) q.tensors.push_back({0.01f * static_cast<float>(t + 1), static_cast<std::int32_t>(t * 7 % 256)});
+  for (std::size_t t = 0; t < m.tensors.size(); ++t) {
+    const std::int32_t top = t % 2 == 0 ? max_code : 255;
+    q.tensors.push_back({0.01f * static_cast<float>(t + 1), static_cast<std::int32_t>(t * 7 % (top + 1)), top});
+  }
   for (const Layer& l : m.layers) {
     std::vector<float> s;
     if (l.kind == LayerKind::kConv2d || l.kind == LayerKind::kFullyConnected)
