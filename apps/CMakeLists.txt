@@ -8,6 +8,7 @@ add_library(sparseface_apps
   cmd_eval.cpp
   cmd_record.cpp
   cmd_nn.cpp
+  cmd_nn_info.cpp
   cmd_bench.cpp
   bench_nn_layers.cpp
   eval_sensor.cpp

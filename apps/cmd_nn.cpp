@@ -154,6 +154,7 @@ void add_nn_command(CLI::App& app, int& exit_code) {
                                     "(default: SPARSEFACE_NN_ISA, else the CPU's best)");
   q->add_flag("--json", args->json, "Print the report as JSON");
   q->callback([args, &exit_code] { exit_code = run_quantize(*args); });
+  add_nn_info_command(*nn_app, exit_code);
 }
 
 }  // namespace sparseface::apps

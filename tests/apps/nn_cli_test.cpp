@@ -167,6 +167,55 @@ TEST_F(NnQuantizeCli, BadInputIsExitCodeOneWithTheFileNamed) {
   EXPECT_FALSE(fs::exists(dir_ / "q.sfnn"));
 }
 
+// `nn info` on the fp32 model, its 8-bit and its 7-bit quantisations: the
+// version each file was written as, the shapes, the layer count, and the
+// int8 widths (per-channel symmetric weights always reach the top level:
+// 127, or 63 with 7-bit weights; 7-bit activations on every tensor the file
+// holds at 127); a cut file is exit code 1 with the file named.
+TEST_F(NnQuantizeCli, InfoTellsWhatTheFileHolds) {
+  const std::string quantize = "nn quantize -m " + model_.string() + " -c " + calibration_.string() + " --isa scalar";
+  ASSERT_EQ(run_exe(quantize + " -o " + (dir_ / "i8.sfnn").string()).exit_code, 0);
+  ASSERT_EQ(run_exe(quantize + " -o " + (dir_ / "i7.sfnn").string() + " --weight-bits 7 --activation-bits 7").exit_code,
+            0);
+  const nn::Model m = int8_runnable_model();
+  const auto info = [&](const fs::path& p) {
+    const CommandRun r = run_exe("nn info --json " + p.string(), false);
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    return nlohmann::json::parse(r.output);
+  };
+  const nlohmann::json f = info(model_), e = info(dir_ / "i8.sfnn"), s = info(dir_ / "i7.sfnn");
+  for (const nlohmann::json* j : {&f, &e, &s}) {
+    EXPECT_EQ((*j)["layers"].get<std::size_t>(), m.layers.size());
+    EXPECT_EQ((*j)["parameters"].get<std::size_t>(), m.weights.size());
+    EXPECT_EQ((*j)["input"], nlohmann::json({m.tensors[0].c, m.tensors[0].h, m.tensors[0].w}));
+  }
+  EXPECT_EQ(f["format_version"].get<int>(), 1);
+  EXPECT_TRUE(f["int8"].is_null());
+  EXPECT_EQ(e["format_version"].get<int>(), 1);
+  EXPECT_EQ(e["int8"]["weight_max"].get<int>(), 127);
+  EXPECT_EQ(e["int8"]["seven_bit_tensors"].get<int>(), 0);
+  EXPECT_EQ(s["format_version"].get<int>(), 2);
+  EXPECT_EQ(s["int8"]["weight_max"].get<int>(), 63);
+  EXPECT_EQ(s["int8"]["weight_bits"].get<int>(), 7);
+  Result<nn::Model> seven = nn::read_model(dir_ / "i7.sfnn");
+  ASSERT_TRUE(seven);
+  int at_127 = 0;
+  for (const nn::TensorQuant& q : seven->quant->tensors) at_127 += q.max_code == 127;
+  EXPECT_GT(at_127, 0);
+  EXPECT_EQ(s["int8"]["seven_bit_tensors"].get<int>(), at_127);
+  const CommandRun table = run_exe("nn info " + (dir_ / "i7.sfnn").string());
+  EXPECT_NE(table.output.find("format version 2"), std::string::npos) << table.output;
+  EXPECT_NE(table.output.find("weights 7-bit"), std::string::npos) << table.output;
+
+  std::vector<std::uint8_t> bytes = testing::read_bytes(dir_ / "i7.sfnn");
+  bytes.resize(bytes.size() / 2);
+  testing::write_bytes(dir_ / "cut.sfnn", bytes);
+  const CommandRun cut = run_exe("nn info " + (dir_ / "cut.sfnn").string());
+  EXPECT_EQ(cut.exit_code, 1);
+  EXPECT_NE(cut.output.find("cut.sfnn"), std::string::npos) << cut.output;
+  EXPECT_EQ(run_exe("nn info").exit_code, 2);
+}
+
 TEST_F(NnQuantizeCli, BadCommandLineIsExitCodeTwo) {
   EXPECT_EQ(run_exe("nn quantize -m " + model_.string()).exit_code, 2);
   EXPECT_EQ(run_exe("nn quantize -m a -c b -o c --method entropy").exit_code, 2);
