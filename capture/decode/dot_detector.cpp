@@ -223,7 +223,18 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
   const std::size_t max_candidates = candidates_.size();
   std::size_t n_candidates = 0;
   constexpr std::uint32_t kMargin = 2;  // the 5 x 5 centroid window
-  const std::uint32_t n_chunks = (w + kChunk - 1) / kChunk;
+  const std::uint32_t n_chunks = (w + kChunk - 1) / kChunk, full_chunks = w / kChunk;
+  static_assert(kIrFrameMaxWidth / kChunk <= 32, "a row's chunks are one 32-bit mask");
+  // Per full chunk, the lanes outside the margin columns (a peak needs its 5 x 5 window).
+  std::array<std::uint64_t, kIrFrameMaxWidth / kChunk> chunk_margin{};
+  for (std::uint32_t chunk = 0; chunk < full_chunks; ++chunk) {
+    std::uint64_t m = ~std::uint64_t{0};
+    for (std::uint32_t b = 0; b < kChunk; ++b) {
+      const std::uint32_t x = chunk * kChunk + b;
+      if (x < kMargin || x + kMargin >= w) m &= ~(std::uint64_t{1} << b);
+    }
+    chunk_margin[chunk] = m;
+  }
   const auto* const px16 = reinterpret_cast<const std::int16_t*>(pixels);
   std::int16_t* const row_min = row_min_.data();
   for (std::uint32_t by = 0; by < nby; ++by) {
@@ -324,40 +335,61 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
       if (y < kMargin || y + kMargin >= h) continue;
       // Early rejection: only the 64-pixel chunks where a pixel exceeds the
       // threshold (one compare per pixel, OR-ed in registers) get the 3 x 3
-      // test. The margin columns may pass a chunk; the test leaves them out.
+      // test. Branches are what this costs on a face, where about half the
+      // chunks fire, unpredictably: so the row's chunks are tested first into
+      // a bit mask, the fired ones visited by their bits, and a chunk's peaks
+      // (all 64 lanes' tests in one mask) written out without a branch each.
       const std::int16_t* __restrict thr = thr_px;
       const std::int16_t* up = row - w;
       const std::int16_t* dn = row + w;
-      for (std::uint32_t chunk = 0; chunk < n_chunks; ++chunk) {
-        if (!any_above(row, thr, chunk * kChunk, std::min((chunk + 1) * kChunk, w))) continue;
-        const auto push = [&](std::uint32_t x) {
-          if (n_candidates < max_candidates) {
-            candidates[n_candidates++] = (y << 16) | x;
-          } else {
-            ++counters_.overflow;
-          }
-        };
-        // A lambda, not load16 itself: a call through a function pointer is
-        // not inlined at -O0, and load16 returns a vector (see Peaks).
-        const auto vector16 = [](const std::int16_t* p) __attribute__((always_inline)) { return load16(p); };
-        if ((chunk + 1) * kChunk <= w) {
-          // A full chunk: the test on 16 pixels at a time in registers; the
-          // rare group with a peak is read lane by lane. The first and last
-          // groups read one pixel beyond the row (the frame's previous or next
-          // row: y is inside the margin), and the margin's lanes are dropped.
-          for (std::uint32_t x = chunk * kChunk; x < (chunk + 1) * kChunk; x += 16) {
-            std::uint32_t bits = lane_bits(local_maxima<Peaks>(row + x, up + x, dn + x, thr + x, vector16));
-            while (bits != 0) {
-              const std::uint32_t px = x + static_cast<std::uint32_t>(std::countr_zero(bits));
-              bits &= bits - 1;
-              if (px >= kMargin && px + kMargin < w) push(px);
-            }
-          }
-          continue;
+      const auto push = [&](std::uint32_t x) {
+        if (n_candidates < max_candidates) {
+          candidates[n_candidates++] = (y << 16) | x;
+        } else {
+          ++counters_.overflow;
         }
+      };
+      // A lambda, not load16 itself: a call through a function pointer is
+      // not inlined at -O0, and load16 returns a vector (see Peaks).
+      const auto vector16 = [](const std::int16_t* p) __attribute__((always_inline)) { return load16(p); };
+      std::uint32_t fired = 0;
+      for (std::uint32_t chunk = 0; chunk < full_chunks; ++chunk)
+        fired |= static_cast<std::uint32_t>(any_above(row, thr, chunk * kChunk, (chunk + 1) * kChunk)) << chunk;
+      while (fired != 0) {
+        const auto chunk = static_cast<std::uint32_t>(std::countr_zero(fired));
+        fired &= fired - 1;
+        // The test on 16 pixels at a time in registers. The first and last
+        // groups read one pixel beyond the row (the frame's previous or next
+        // row: y is inside the margin); the margin's lanes are dropped.
+        const std::uint32_t x0 = chunk * kChunk;
+        std::uint64_t peaks = 0;
+        for (std::uint32_t part = 0; part < kChunk; part += 16) {
+          const std::uint32_t x = x0 + part;
+          peaks |= std::uint64_t{lane_bits(local_maxima<Peaks>(row + x, up + x, dn + x, thr + x, vector16))} << part;
+        }
+        peaks &= chunk_margin[chunk];
+        if (n_candidates + kChunk <= max_candidates) {
+          // Room for every peak a chunk can hold: the first four (a chunk
+          // rarely has more; dots are about 9 px apart) go to consecutive
+          // slots, each counted only if it exists (countr_zero(0) = 64 is
+          // written to a slot the next one overwrites).
+          for (int slot = 0; slot < 4; ++slot) {
+            candidates[n_candidates] = (y << 16) | (x0 + static_cast<std::uint32_t>(std::countr_zero(peaks)));
+            n_candidates += peaks != 0 ? 1u : 0u;
+            peaks &= peaks - 1;
+          }
+        }
+        while (peaks != 0) {
+          push(x0 + static_cast<std::uint32_t>(std::countr_zero(peaks)));
+          peaks &= peaks - 1;
+        }
+      }
+      if (full_chunks < n_chunks) {
         // The frame's partial last chunk, one pixel at a time (a 16-pixel
         // group could read past the frame's end on its last rows).
-        const std::uint32_t x0 = std::max(chunk * kChunk, kMargin), x1 = std::min((chunk + 1) * kChunk, w - kMargin);
+        const std::uint32_t chunk = full_chunks;
+        if (!any_above(row, thr, chunk * kChunk, w)) continue;
+        const std::uint32_t x0 = std::max(chunk * kChunk, kMargin), x1 = w - kMargin;
         const auto pixel = [](const std::int16_t* p) { return *p; };
         for (std::uint32_t x = x0; x < x1; ++x) {
           if (local_maxima<std::int16_t>(row + x, up + x, dn + x, thr + x, pixel)) push(x);
