@@ -443,11 +443,16 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
     // Gather: per lane the 5 x 5 window minus the bilinear background
     // between block centres (q[j * 5 + i] is pixel (x + i - 2, y + j - 2))
     // and the block's noise sigma. Missing lanes repeat the last candidate.
-    // The pixels are transposed as integers (one store each) and converted
-    // and background-subtracted a vector at a time.
-    alignas(16) std::uint16_t window[25][kLanes];
+    // The pixels are transposed as integers, converted and
+    // background-subtracted a vector at a time: each window row is eight
+    // pixels a lane, loaded whole and transposed in registers (an 8 x 8
+    // transpose of 16-bit lanes, the five columns the window needs); a lane
+    // whose last load would pass the end of the pixels (the frame's last
+    // rows, right edge) sends the group through a store per pixel instead.
     alignas(32) float bgs[kLanes], sigmas[kLanes];
     std::uint32_t xs[kLanes], ys[kLanes];
+    const std::uint16_t* bases[kLanes];
+    bool whole_rows = true;
     for (std::size_t l = 0; l < kLanes; ++l) {
       const std::uint32_t packed = candidates[c0 + std::min(l, lanes - 1)];
       const std::uint32_t x = packed & 0xffffu, y = packed >> 16;
@@ -467,21 +472,48 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
           (bg0[bx0] * (1.0f - ax) + bg0[bx1] * ax) * (1.0f - ay) + (bg1[bx0] * (1.0f - ax) + bg1[bx1] * ax) * ay;
       bgs[l] = bg;
       sigmas[l] = sigma_[static_cast<std::size_t>(y / kBlock) * nbx + x / kBlock];
-      const std::uint16_t* base = pixels + static_cast<std::size_t>(y - 2) * w + (x - 2);
-      for (int j = 0; j < 5; ++j) {
-        const std::uint16_t* r = base + static_cast<std::size_t>(j) * w;
-        for (int i = 0; i < 5; ++i) window[j * 5 + i][l] = r[i];
-      }
+      bases[l] = pixels + static_cast<std::size_t>(y - 2) * w + (x - 2);
+      // The last row's load covers pixels x - 2 .. x + 5 of row y + 2.
+      whole_rows &= static_cast<std::size_t>(y + 2) * w + x + 6 <= static_cast<std::size_t>(w) * h;
     }
-    using Pixels = std::uint16_t __attribute__((vector_size(16)));
     Vec bg, sigma;
     std::memcpy(&bg, bgs, sizeof bg);
     std::memcpy(&sigma, sigmas, sizeof sigma);
+    using Pixels = std::uint16_t __attribute__((vector_size(16)));
     Vec q[25];
-    for (int tap = 0; tap < 25; ++tap) {
-      Pixels p;
-      std::memcpy(&p, window[tap], sizeof p);
-      q[tap] = __builtin_convertvector(p, Vec) - bg;
+    if (whole_rows) {
+      const auto zip = [](Pixels a, Pixels b, Pixels order) __attribute__((always_inline)) {
+        return __builtin_shuffle(a, b, order);
+      };
+      constexpr Pixels kLo16 = {0, 8, 1, 9, 2, 10, 3, 11}, kHi16 = {4, 12, 5, 13, 6, 14, 7, 15};
+      constexpr Pixels kLo32 = {0, 1, 8, 9, 2, 3, 10, 11}, kHi32 = {4, 5, 12, 13, 6, 7, 14, 15};
+      constexpr Pixels kLo64 = {0, 1, 2, 3, 8, 9, 10, 11}, kHi64 = {4, 5, 6, 7, 12, 13, 14, 15};
+      for (int j = 0; j < 5; ++j) {
+        Pixels r[kLanes];
+        for (std::size_t l = 0; l < kLanes; ++l) std::memcpy(&r[l], bases[l] + static_cast<std::size_t>(j) * w, sizeof r[l]);
+        // t: lanes paired (a0 b0 a1 b1 ...), u: in fours, then columns: col[i] is pixel i of every lane.
+        const Pixels t0 = zip(r[0], r[1], kLo16), t1 = zip(r[0], r[1], kHi16), t2 = zip(r[2], r[3], kLo16),
+                     t3 = zip(r[2], r[3], kHi16), t4 = zip(r[4], r[5], kLo16), t5 = zip(r[4], r[5], kHi16),
+                     t6 = zip(r[6], r[7], kLo16), t7 = zip(r[6], r[7], kHi16);
+        const Pixels u0 = zip(t0, t2, kLo32), u1 = zip(t0, t2, kHi32), u2 = zip(t1, t3, kLo32);
+        const Pixels u4 = zip(t4, t6, kLo32), u5 = zip(t4, t6, kHi32), u6 = zip(t5, t7, kLo32);
+        const Pixels col[5] = {zip(u0, u4, kLo64), zip(u0, u4, kHi64), zip(u1, u5, kLo64), zip(u1, u5, kHi64),
+                               zip(u2, u6, kLo64)};
+        for (int i = 0; i < 5; ++i) q[j * 5 + i] = __builtin_convertvector(col[i], Vec) - bg;
+      }
+    } else {
+      alignas(16) std::uint16_t window[25][kLanes];
+      for (std::size_t l = 0; l < kLanes; ++l) {
+        for (int j = 0; j < 5; ++j) {
+          const std::uint16_t* r = bases[l] + static_cast<std::size_t>(j) * w;
+          for (int i = 0; i < 5; ++i) window[j * 5 + i][l] = r[i];
+        }
+      }
+      for (int tap = 0; tap < 25; ++tap) {
+        Pixels p;
+        std::memcpy(&p, window[tap], sizeof p);
+        q[tap] = __builtin_convertvector(p, Vec) - bg;
+      }
     }
     const auto at = [&](int j, int i) __attribute__((always_inline)) -> const Vec& { return q[j * 5 + i]; };
 
