@@ -8,7 +8,8 @@
 // the caches, so each arrives cold, as a frame the camera's DMA just wrote
 // would; the decoder's own tables stay warm, as in a capture thread that does
 // nothing else. BM_DecodeSameFrame decodes one frame again and again (all
-// warm: the lower bound); BM_DetectDots is detection alone. BM_LocalSurfaceFit
+// warm: the lower bound); BM_DetectDots is detection alone, BM_DetectBackground
+// detection on frames without dots (the pixel passes alone). BM_LocalSurfaceFit
 // is the refinement's quadratic alone (add the neighbours, predict), at the
 // neighbour counts of the 3 x 3 and the 5 x 5 tiles (most of the 400 and
 // 500 mm frames' decode time beyond detection).
@@ -22,6 +23,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <random>
 #include <vector>
 
 #include "bench/bench_face_model.h"
@@ -156,6 +158,31 @@ void BM_DetectDots(benchmark::State& state) {
   state.counters["dots"] = static_cast<double>(n);
 }
 BENCHMARK(BM_DetectDots)->Unit(benchmark::kMicrosecond);
+
+// Detection on 100 frames of background alone (flat, with noise; no dots),
+// in turn like BM_DecodeFrames: the pixel passes' own time, the floor under
+// BM_DetectDots (what the dots add: the 3 x 3 tests where chunks fire, the
+// sub-pixel centres).
+void BM_DetectBackground(benchmark::State& state) {
+  Fixture& f = fixture(300.0);
+  DotDetector detector(f.config);
+  std::vector<DetectedDot> dots(16384);
+  std::vector<std::unique_ptr<IrFrame>> frames;
+  std::mt19937 rng(1);
+  for (int k = 0; k < 100; ++k) {
+    auto fr = std::make_unique<IrFrame>(*f.frames[0]);
+    for (std::uint32_t i = 0; i < fr->width * fr->height; ++i) fr->pixels[i] = static_cast<std::uint16_t>(60 + rng() % 8);
+    frames.push_back(std::move(fr));
+  }
+  std::size_t n = 0, next = 0;
+  for (auto _ : state) {
+    n = detector.detect(*frames[next], dots);
+    next = next + 1 == frames.size() ? 0 : next + 1;
+    benchmark::DoNotOptimize(n);
+  }
+  state.counters["dots"] = static_cast<double>(n);
+}
+BENCHMARK(BM_DetectBackground)->Unit(benchmark::kMicrosecond);
 
 struct FitNeighbour {
   float du, dv, dd, inv_var, taper;  // inv_var: 1 / variance, px^-2
