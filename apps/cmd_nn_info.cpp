@@ -12,13 +12,11 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
-#include <span>
 #include <string>
 
 #include "apps/cmd_nn.h"
 #include "apps/options.h"
 #include "nn/int8_network.h"
-#include "nn/kernels/conv.h"
 #include "nn/model_file.h"
 #include "nn/quantize.h"
 
@@ -31,23 +29,15 @@ struct InfoArgs {
 };
 
 struct Int8Summary {
-  int weight_max = 0;           // the largest |int8 weight level| over every int8 layer
-  std::size_t seven_bit = 0;    // tensors whose codes stop at 127
+  int weight_max = 0;         // the largest |int8 weight level| over the int8 layers
+  int weight_bits = 8;        // 7 when every level lies in [-63, 63]
+  std::size_t seven_bit = 0;  // tensors whose codes stop at 127
 };
 
-// The int8 weights as the runtime derives them from the file (fp32 weights
-// and per-channel scales); a fully connected network output runs in float
-// (int8_network.h) and is left out.
 Int8Summary summarise_int8(const nn::Model& m) {
   Int8Summary s;
-  for (std::size_t i = 0; i < m.layers.size(); ++i) {
-    const nn::Layer& l = m.layers[i];
-    const bool is_output = std::find(m.outputs.begin(), m.outputs.end(), l.output) != m.outputs.end();
-    if (m.quant->weight_scales[i].empty() || (l.kind == nn::LayerKind::kFullyConnected && is_output)) continue;
-    const std::vector<std::int8_t> w =
-        nn::quantize_weights(std::span(m.weights).subspan(l.weight_offset, l.weight_count), m.quant->weight_scales[i]);
-    s.weight_max = std::max(s.weight_max, max_abs_weight(w));
-  }
+  for (std::size_t i = 0; i < m.layers.size(); ++i) s.weight_max = std::max(s.weight_max, nn::int8_weight_max(m, i));
+  s.weight_bits = s.weight_max <= nn::weight_levels(7) ? 7 : 8;
   for (const nn::TensorQuant& q : m.quant->tensors) s.seven_bit += q.max_code <= 127;
   return s;
 }
@@ -94,7 +84,7 @@ int run_info(const InfoArgs& a) {
     if (int8) {
       j["int8"] = nlohmann::json::object();
       j["int8"]["weight_max"] = int8->weight_max;
-      j["int8"]["weight_bits"] = int8->weight_max <= nn::weight_levels(7) ? 7 : 8;
+      j["int8"]["weight_bits"] = int8->weight_bits;
       j["int8"]["seven_bit_tensors"] = int8->seven_bit;
     }
     std::cout << j.dump(2) << "\n";
@@ -117,7 +107,7 @@ int run_info(const InfoArgs& a) {
     std::cout << "int8 section: none (fp32 only; sparseface nn quantize adds one)\n";
     return kExitOk;
   }
-  std::cout << "int8 section: weights " << (int8->weight_max <= nn::weight_levels(7) ? 7 : 8)
+  std::cout << "int8 section: weights " << int8->weight_bits
             << "-bit (largest level " << int8->weight_max << "), activations "
             << (int8->seven_bit > 0 ? "7-bit on " + std::to_string(int8->seven_bit) + " of " +
                                           std::to_string(m.tensors.size()) + " tensors (codes [0, 127]), 8-bit on the rest"

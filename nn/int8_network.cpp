@@ -78,6 +78,19 @@ Result<std::vector<std::int32_t>> quantize_bias(std::span<const float> bias, dou
   return q;
 }
 
+bool runs_in_float(const Model& model, const Layer& layer) {
+  return layer.kind == LayerKind::kFullyConnected &&
+         std::find(model.outputs.begin(), model.outputs.end(), layer.output) != model.outputs.end();
+}
+
+int int8_weight_max(const Model& model, std::size_t i) {
+  const Layer& layer = model.layers[i];
+  if (!model.quant || layer.weight_count == 0 || runs_in_float(model, layer) || model.quant->weight_scales[i].empty())
+    return 0;
+  return max_abs_weight(quantize_weights(std::span(model.weights).subspan(layer.weight_offset, layer.weight_count),
+                                         model.quant->weight_scales[i]));
+}
+
 TensorQuant activation_quant_7bit(const TensorQuant& q8) {
   TensorQuant q7;
   q7.scale = static_cast<float>(double{q8.scale} * 255.0 / 127.0);
@@ -162,9 +175,7 @@ Result<Int8Network> Int8Network::create(const Model& model, Isa isa, NetworkOpti
     const TensorQuant& qout = qp.tensors[layer.output];
     Step step{layer.kind, net.offsets_[layer.inputs[0]], layer.inputs.size() > 1 ? net.offsets_[layer.inputs[1]] : 0,
               net.offsets_[layer.output], 0};
-    const bool is_output =
-        std::find(model.outputs.begin(), model.outputs.end(), layer.output) != model.outputs.end();
-    if (layer.kind == LayerKind::kFullyConnected && is_output) {
+    if (runs_in_float(model, layer)) {
       FloatHead head;
       const auto w = std::span(model.weights).subspan(layer.weight_offset, layer.weight_count);
       const auto b = std::span(model.weights).subspan(layer.bias_offset, layer.bias_count);

@@ -34,6 +34,14 @@ std::vector<std::int8_t> quantize_weights(std::span<const float> weights, std::s
 Result<std::vector<std::int32_t>> quantize_bias(std::span<const float> bias, double input_scale,
                                                 std::span<const float> weight_scales);
 
+// Whether the int8 network runs this layer in float: a fully connected
+// layer whose output is a network output (a regression head; see FloatHead).
+bool runs_in_float(const Model& model, const Layer& layer);
+// Layer i's largest |int8 weight level| as the runtime derives it from the
+// fp32 weights and the int8 section's scales (at most 127, 63 for 7-bit
+// weights); 0 for a layer without int8 weights (none, or runs_in_float).
+int int8_weight_max(const Model& model, std::size_t layer);
+
 // A tensor's 7-bit parameters from its 8-bit ones: the same range
 // [-zp * scale, (255 - zp) * scale] over 127 steps, scale * 255 / 127,
 // zero point round(zp * 127 / 255) and max_code 127.

@@ -226,18 +226,8 @@ Result<QuantizationReport> measure_quantization_error(const Model& quantized, st
   }
   for (std::size_t i = 0; i < layers; ++i) {
     const Layer& layer = quantized.layers[i];
-    // The int8 weights' largest level; a fully connected network output runs
-    // in float (int8_network.h) and has none.
-    int weight_max = 0;
-    const bool float_head = layer.kind == LayerKind::kFullyConnected &&
-                            std::find(quantized.outputs.begin(), quantized.outputs.end(), layer.output) !=
-                                quantized.outputs.end();
-    if (layer.weight_count > 0 && !float_head && !quantized.quant->weight_scales[i].empty()) {
-      const std::vector<std::int8_t> w = quantize_weights(
-          std::span(quantized.weights).subspan(layer.weight_offset, layer.weight_count), quantized.quant->weight_scales[i]);
-      weight_max = max_abs_weight(w);
-    }
-    report.layers.push_back(LayerError{i, layer.kind, layer.output, weight_max, whole->tensor_quant(layer.output),
+    report.layers.push_back(LayerError{i, layer.kind, layer.output, int8_weight_max(quantized, i),
+                                       whole->tensor_quant(layer.output),
                                        added[i].rms(), added[i].cosine(), through[i].rms(), through[i].cosine()});
   }
   return report;

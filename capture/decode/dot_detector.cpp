@@ -223,16 +223,16 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
   const std::size_t max_candidates = candidates_.size();
   std::size_t n_candidates = 0;
   constexpr std::uint32_t kMargin = 2;  // the 5 x 5 centroid window
-  const std::uint32_t n_chunks = (w + kChunk - 1) / kChunk, full_chunks = w / kChunk;
+  const std::uint32_t full_chunks = w / kChunk;  // a partial last chunk is tested pixel by pixel
   static_assert(kIrFrameMaxWidth / kChunk <= 32, "a row's chunks are one 32-bit mask");
-  // Per full chunk, the lanes outside the margin columns (a peak needs its 5 x 5 window).
+  // Per full chunk, its lanes inside the margin columns (a peak needs its
+  // 5 x 5 window: kMargin <= x < w - kMargin); only the first and the last
+  // chunk lose any.
   std::array<std::uint64_t, kIrFrameMaxWidth / kChunk> chunk_margin{};
   for (std::uint32_t chunk = 0; chunk < full_chunks; ++chunk) {
-    std::uint64_t m = ~std::uint64_t{0};
-    for (std::uint32_t b = 0; b < kChunk; ++b) {
-      const std::uint32_t x = chunk * kChunk + b;
-      if (x < kMargin || x + kMargin >= w) m &= ~(std::uint64_t{1} << b);
-    }
+    const std::uint32_t x0 = chunk * kChunk, first = x0 < kMargin ? kMargin - x0 : 0, end = w - kMargin - x0;
+    std::uint64_t m = ~std::uint64_t{0} << first;
+    if (end < kChunk) m &= (std::uint64_t{1} << end) - 1;
     chunk_margin[chunk] = m;
   }
   const auto* const px16 = reinterpret_cast<const std::int16_t*>(pixels);
@@ -335,10 +335,10 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
       if (y < kMargin || y + kMargin >= h) continue;
       // Early rejection: only the 64-pixel chunks where a pixel exceeds the
       // threshold (one compare per pixel, OR-ed in registers) get the 3 x 3
-      // test. Branches are what this costs on a face, where about half the
-      // chunks fire, unpredictably: so the row's chunks are tested first into
-      // a bit mask, the fired ones visited by their bits, and a chunk's peaks
-      // (all 64 lanes' tests in one mask) written out without a branch each.
+      // test. On a face which chunks fire follows no pattern a branch
+      // predictor can learn, so the row's chunks are tested first into a bit
+      // mask, the fired ones visited by their bits, and a chunk's peaks (all
+      // 64 lanes' tests in one mask) written out without a branch each.
       const std::int16_t* __restrict thr = thr_px;
       const std::int16_t* up = row - w;
       const std::int16_t* dn = row + w;
@@ -369,10 +369,11 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
         }
         peaks &= chunk_margin[chunk];
         if (n_candidates + kChunk <= max_candidates) {
-          // Room for every peak a chunk can hold: the first four (a chunk
-          // rarely has more; dots are about 9 px apart) go to consecutive
-          // slots, each counted only if it exists (countr_zero(0) = 64 is
-          // written to a slot the next one overwrites).
+          // Room for every peak a chunk can hold: the first four go to
+          // consecutive slots, each counted only if it exists (countr_zero(0)
+          // = 64 is written to a slot the next one overwrites). A chunk
+          // rarely has more: the default pattern's 7,500 dots over 480 rows
+          // put about 1.6 peaks on a row's 64 pixels.
           for (int slot = 0; slot < 4; ++slot) {
             candidates[n_candidates] = (y << 16) | (x0 + static_cast<std::uint32_t>(std::countr_zero(peaks)));
             n_candidates += peaks != 0 ? 1u : 0u;
@@ -384,7 +385,7 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
           peaks &= peaks - 1;
         }
       }
-      if (full_chunks < n_chunks) {
+      if (full_chunks * kChunk < w) {
         // The frame's partial last chunk, one pixel at a time (a 16-pixel
         // group could read past the frame's end on its last rows).
         const std::uint32_t chunk = full_chunks;

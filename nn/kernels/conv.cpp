@@ -36,7 +36,7 @@ int max_abs_weight(std::span<const std::int8_t> weights) {
   return m;
 }
 
-bool weights_fit_ubsw(std::span<const std::int8_t> weights) { return max_abs_weight(weights) <= kUbswMaxWeight; }
+bool weights_fit_ubsw(std::span<const std::int8_t> weights) { return fits_ubsw(max_abs_weight(weights)); }
 
 Status check_conv_shape(const ConvShape& s) {
   if (s.in_h < 1 || s.in_w < 1 || s.in_c < 1 || s.out_c < 1 || s.kernel_h < 1 || s.kernel_w < 1) {

@@ -70,6 +70,8 @@ const char* to_string(DotKernel kernel);
 // so it never saturates. 7-bit quantisation ([-63, 63]) fits.
 inline constexpr int kUbswMaxWeight = 64;
 
+// Whether a layer whose largest |w| is max_abs_weight runs on ubsw exactly.
+constexpr bool fits_ubsw(int max_abs_weight) { return max_abs_weight <= kUbswMaxWeight; }
 // Whether every weight lies in [-kUbswMaxWeight, kUbswMaxWeight].
 bool weights_fit_ubsw(std::span<const std::int8_t> weights);
 

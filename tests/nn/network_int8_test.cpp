@@ -41,12 +41,13 @@ struct Quantized {
   float input_range;
 };
 
-Quantized quantized_fixture(const std::string& name, RangeMethod method = RangeMethod::kMinMax, int weight_bits = 8) {
+Quantized quantized_fixture(const std::string& name, RangeMethod method = RangeMethod::kMinMax, int weight_bits = 8,
+                            int activation_bits = 8) {
   Result<Model> m = read_model(test::torch_fixture(name).model);
   EXPECT_TRUE(m) << m.error().message;
   const float range = name == "drnet" ? 100.0f : 1.0f;  // as the fixture's input (torch_fixtures.h)
   const std::vector<float> calibration = random_inputs(m->tensors[0], 16, range, 100);
-  Result<QuantParams> q = calibrate(*m, calibration, CalibrationOptions{method, 99.99, weight_bits});
+  Result<QuantParams> q = calibrate(*m, calibration, CalibrationOptions{method, 99.99, weight_bits, activation_bits});
   EXPECT_TRUE(q) << q.error().message;
   m->quant = *q;
   return {*m, range};
@@ -342,32 +343,26 @@ TEST(NetworkInt8, ActivationBitsKeepTheRangeAndEightChangesNothing) {
 // it, and an 8-bit file is still written as version 1.
 TEST(NetworkInt8, SevenBitActivationsInTheFileRunAsTheOptionDoes) {
   const Quantized q8 = quantized_fixture("drnet", RangeMethod::kMinMax, 7);
-  Result<Model> m = read_model(test::torch_fixture("drnet").model);
-  ASSERT_TRUE(m);
-  const std::vector<float> calibration = random_inputs(m->tensors[0], 16, q8.input_range, 100);  // as the fixture's
-  CalibrationOptions options{RangeMethod::kMinMax, 99.99, 7};
-  options.activation_bits = 7;
-  Result<QuantParams> q7 = calibrate(*m, calibration, options);
-  ASSERT_TRUE(q7) << q7.error().message;
-  m->quant = *q7;
-  const std::vector<bool> seven_bit = read_by_a_convolution(*m);
-  for (std::size_t t = 0; t < m->tensors.size(); ++t) {
+  const Quantized q7 = quantized_fixture("drnet", RangeMethod::kMinMax, 7, 7);
+  const Model& m = q7.model;
+  const std::vector<bool> seven_bit = read_by_a_convolution(m);
+  for (std::size_t t = 0; t < m.tensors.size(); ++t) {
     const TensorQuant& stored8 = q8.model.quant->tensors[t];
-    EXPECT_EQ(m->quant->tensors[t], seven_bit[t] ? activation_quant_7bit(stored8) : stored8) << t;
+    EXPECT_EQ(m.quant->tensors[t], seven_bit[t] ? activation_quant_7bit(stored8) : stored8) << t;
   }
   EXPECT_EQ(format_version_for(q8.model), 1u);
-  EXPECT_EQ(format_version_for(*m), 2u);
-  Result<std::vector<std::uint8_t>> bytes = encode_model(*m);
+  EXPECT_EQ(format_version_for(m), 2u);
+  Result<std::vector<std::uint8_t>> bytes = encode_model(m);
   ASSERT_TRUE(bytes);
   EXPECT_EQ((*bytes)[8], 2);  // the header's version
   Result<Model> back = decode_model(*bytes, "seven-bit");
   ASSERT_TRUE(back) << back.error().message;
-  EXPECT_EQ(*back, *m);
+  EXPECT_EQ(*back, m);
 
   const NetworkOptions seven{.keep_every_tensor = true, .activation_bits = 7};
   Result<Int8Network> reference = Int8Network::create(q8.model, Isa::scalar, seven);
   ASSERT_TRUE(reference);
-  const std::vector<float> x = random_inputs(m->tensors[0], 1, 1.5f * q8.input_range, 520);
+  const std::vector<float> x = random_inputs(m.tensors[0], 1, 1.5f * q8.input_range, 520);
   ASSERT_TRUE(reference->run(x));
   for (Isa isa : available_isas()) {
     for (int bits : {0, 7, 8}) {
@@ -375,7 +370,7 @@ TEST(NetworkInt8, SevenBitActivationsInTheFileRunAsTheOptionDoes) {
           Int8Network::create(*back, isa, NetworkOptions{.keep_every_tensor = true, .activation_bits = bits});
       ASSERT_TRUE(net) << to_string(isa) << ": " << net.error().message;
       ASSERT_TRUE(net->run(x));
-      for (std::size_t t = 0; t < m->tensors.size(); ++t) {
+      for (std::size_t t = 0; t < m.tensors.size(); ++t) {
         ASSERT_EQ(net->tensor_quant(t), reference->tensor_quant(t)) << to_string(isa) << " bits " << bits << " tensor " << t;
         const std::span<const std::uint8_t> a = reference->tensor(t), b = net->tensor(t);
         ASSERT_TRUE(std::equal(a.begin(), a.end(), b.begin())) << to_string(isa) << " differs at tensor " << t;
@@ -383,13 +378,13 @@ TEST(NetworkInt8, SevenBitActivationsInTheFileRunAsTheOptionDoes) {
       if (isa == Isa::avx2_madd) {  // every convolution on the kernel that needs codes <= 127
         std::size_t s16 = 0, conv2d_layers = 0;
         for (const PackedConv& c : net->convolutions()) s16 += c.dot_kernel() == DotKernel::ubsw_s16;
-        for (const Layer& l : m->layers) conv2d_layers += l.kind == LayerKind::kConv2d;
+        for (const Layer& l : m.layers) conv2d_layers += l.kind == LayerKind::kConv2d;
         EXPECT_EQ(s16, conv2d_layers);
       }
     }
   }
-  options.activation_bits = 6;
-  EXPECT_FALSE(calibrate(*m, calibration, options));
+  const std::vector<float> calibration = random_inputs(m.tensors[0], 2, q8.input_range, 100);
+  for (int bits : {6, 9}) EXPECT_FALSE(calibrate(m, calibration, CalibrationOptions{RangeMethod::kMinMax, 99.99, 7, bits}));
 }
 
 // SPARSEFACE_NN_ACTIVATION_BITS as SPARSEFACE_NN_WEIGHT_BITS.

@@ -187,7 +187,7 @@ void pack_conv_avx2_madd(PackedConv& c, std::span<const std::int8_t> weights_ohw
                          std::span<const std::int32_t> bias) {
   // The choice is the layer's: one weight beyond [-64, 64] could saturate a pair sum anywhere it meets 255.
   const int weight_max = max_abs_weight(weights_ohwi);
-  const bool ubsw = weight_max <= kUbswMaxWeight;  // weights_fit_ubsw
+  const bool ubsw = fits_ubsw(weight_max);
   if (fits_ubsw_s16(c.input_max, weight_max)) {
     // Row taps and im2col pad to groups of eight; a direct layer needs in_c % 8 == 0.
     ymm::set_layout(c, UbswS16Dot::kGatherPixels, /*row_taps=*/true, UbswS16Dot::kGroupK);
