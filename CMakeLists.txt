@@ -22,6 +22,7 @@ set(SPARSEFACE_SKIP_COMPONENTS "" CACHE STRING "Components to leave out of the b
 
 include(cmake/warnings.cmake)
 include(cmake/sanitizers.cmake)
+include(cmake/layers.cmake)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(PkgConfig REQUIRED)
@@ -32,7 +33,7 @@ find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
 find_path(NANOFLANN_INCLUDE_DIR nanoflann.hpp REQUIRED)
-include(cmake/opencv_stereo.cmake)
+include(cmake/opencv.cmake)
 
 enable_testing()
 find_package(GTest REQUIRED)
@@ -41,7 +42,7 @@ find_package(GTest REQUIRED)
 # otherwise: ../shared/facemodel next to the checkout.
 get_filename_component(SPARSEFACE_DEFAULT_FACEMODEL "${CMAKE_SOURCE_DIR}/../shared/facemodel" ABSOLUTE)
 
-foreach(component common geometry io synth capture nn pipeline ipc config baselines apps python bench tests)
+foreach(component common frames geometry io synth capture nn pipeline ipc config baselines eval apps python bench tests)
   if(EXISTS "${CMAKE_SOURCE_DIR}/${component}/CMakeLists.txt")
     if(component IN_LIST SPARSEFACE_SKIP_COMPONENTS)
       continue()
@@ -52,6 +53,15 @@ foreach(component common geometry io synth capture nn pipeline ipc config baseli
     if(component STREQUAL "bench" AND NOT SPARSEFACE_BENCH)
       continue()
     endif()
+    if(component MATCHES "^(eval|apps)$" AND NOT TARGET sparseface_opencv_imgproc)
+      continue()
+    endif()
     add_subdirectory(${component})
   endif()
 endforeach()
+
+# Device libraries link nothing of the lab (cmake/layers.cmake).
+sparseface_check_layers()
+
+# The include rule of the layers, as a test.
+add_test(NAME layers COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/scripts/check_layers.py --root ${CMAKE_SOURCE_DIR})

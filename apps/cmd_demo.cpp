@@ -7,8 +7,8 @@
 #include <memory>
 
 #include "apps/options.h"
-#include "apps/previews.h"
-#include "apps/registration_methods.h"
+#include "eval/previews.h"
+#include "eval/registration_methods.h"
 #include "geometry/frame_points.h"
 #include "io/dataset_file.h"
 #include "io/ply.h"
@@ -27,7 +27,7 @@ struct DemoArgs {
   std::string out = "out/demo";
   std::uint64_t first_identity = 0;
   std::uint32_t identities = 3;
-  std::string drnet_model = default_drnet_model().string();
+  std::string drnet_model = eval::default_drnet_model().string();
 };
 
 // One colour per frame of a sequence.
@@ -150,11 +150,11 @@ int run_demo(const DemoArgs& a) {
     w.file(id + "_frame0_coordinates.png",
            std::to_string(a.maps.size) + " x " + std::to_string(a.maps.size) +
                " coordinate map of the reference frame (x, y, z as R, G, B)",
-           [&](const auto& p) { return write_coordinate_map_png(p, make_coordinate_map(frame_points(reference), geometry)); });
+           [&](const auto& p) { return eval::write_coordinate_map_png(p, make_coordinate_map(frame_points(reference), geometry)); });
     w.file(id + "_frame0_depth.png", "depth map of the reference frame, filled between the sparse points",
-           [&](const auto& p) { return write_depth_map_png(p, make_depth_map(frame_points(reference), geometry)); });
+           [&](const auto& p) { return eval::write_depth_map_png(p, make_depth_map(frame_points(reference), geometry)); });
     w.file(id + "_dense_depth.png", "depth map of the dense scan",
-           [&](const auto& p) { return write_depth_map_png(p, make_depth_map(dense.points, geometry)); });
+           [&](const auto& p) { return eval::write_depth_map_png(p, make_depth_map(dense.points, geometry)); });
     w.file(id + "_sequence.sfd", "the sequence with its ground-truth poses (sparseface dataset file)",
            [&](const auto& p) { return write_sequences(p, std::span(&*sequence, 1)); });
   }

@@ -4,17 +4,17 @@
 #include <memory>
 #include <optional>
 
-#include "apps/eval_registration.h"
-#include "apps/eval_sensor.h"
+#include "eval/eval_registration.h"
+#include "eval/eval_sensor.h"
 #include "apps/options.h"
-#include "apps/registration_methods.h"
+#include "eval/registration_methods.h"
 
 namespace sparseface::apps {
 namespace {
 
 struct SensorArgs {
   ModelOption model;
-  SensorEvalOptions eval;
+  eval::SensorEvalOptions eval;
   std::string config_path;
   bool json = false;
   bool no_opencv = false;
@@ -38,12 +38,12 @@ int run_sensor(SensorArgs& a) {
   a.eval.compare_opencv = !a.no_opencv;
   auto model = a.model.load();
   if (!model) return kExitNoModel;
-  auto report = evaluate_sensor(*model, a.eval);
+  auto report = eval::evaluate_sensor(*model, a.eval);
   if (!report) {
     std::cerr << "sparseface eval sensor: " << report.error().message << "\n";
     return kExitFailure;
   }
-  std::cout << (a.json ? format_json(*report, a.eval.config) + "\n" : format_table(*report));
+  std::cout << (a.json ? eval::format_json(*report, a.eval.config) + "\n" : eval::format_table(*report));
   if (!a.eval.png_dir.empty() && !a.json) {
     std::cout << "images: " << a.eval.png_dir << "/sensor_<distance>mm_{ir_dots,decoded_depth}.png\n";
   }
@@ -53,12 +53,12 @@ int run_sensor(SensorArgs& a) {
 struct RegistrationArgs {
   ModelOption model;
   ProtocolOptions protocol;
-  RegistrationEvalOptions eval;
+  eval::RegistrationEvalOptions eval;
   std::string set = "standard";
   std::vector<std::string> methods;
   bool json = false;
   bool list_methods = false;
-  std::string drnet_model = default_drnet_model().string();
+  std::string drnet_model = eval::default_drnet_model().string();
   std::optional<std::uint64_t> first_identity;
   std::optional<std::uint32_t> refine_iterations;
   std::optional<float> refine_distance_mm;
@@ -69,15 +69,15 @@ struct RegistrationArgs {
 
 int run_registration(RegistrationArgs& a) {
   if (a.list_methods) {
-    for (const RegistrationMethodEntry& e : registration_methods()) std::cout << e.name << "  " << e.description << "\n";
+    for (const eval::RegistrationMethodEntry& e : eval::registration_methods()) std::cout << e.name << "  " << e.description << "\n";
     return kExitOk;
   }
   if (a.first_identity) a.eval.first_identity = a.first_identity;
   a.eval.decoded_frames = a.frames == "decoded";
   if (!apply_sensor_config(a.sensor_config, "sparseface eval registration", a.eval.sensor)) return kExitFailure;
-  MethodContext context{a.drnet_model, a.refine_iterations, a.refine_distance_mm, {}};
+  eval::MethodContext context{a.drnet_model, a.refine_iterations, a.refine_distance_mm, {}};
   if (!a.refine_search.empty()) context.refine_grid = a.refine_search == "grid";
-  auto methods = make_registration_methods(a.methods, context);
+  auto methods = eval::make_registration_methods(a.methods, context);
   if (!methods) {
     std::cerr << "sparseface eval registration: " << methods.error().message << "\n";
     return kExitUsage;
@@ -87,15 +87,15 @@ int run_registration(RegistrationArgs& a) {
   a.eval.protocol = a.protocol.registration;
   auto model = a.model.load();
   if (!model) return kExitNoModel;
-  auto report = evaluate_registration(*model, a.eval, *methods);
+  auto report = eval::evaluate_registration(*model, a.eval, *methods);
   if (!report) {
     std::cerr << "sparseface eval registration: " << report.error().message << "\n";
     return kExitFailure;
   }
-  std::cout << (a.json ? format_json(*report) + "\n" : format_table(*report));
+  std::cout << (a.json ? eval::format_json(*report) + "\n" : eval::format_table(*report));
   if (!a.eval.png_dir.empty() && !a.json) {
-    std::cout << "image: " << a.eval.png_dir << "/registration_" << a.set << "_cdf.png\n"
-              << registration_png_legend(*report);
+    std::cout << "image: " << a.eval.png_dir << "/registration_" << a.set
+              << "_cdf.png (CDF of the rotation and translation errors, one curve per method)\n";
   }
   return kExitOk;
 }

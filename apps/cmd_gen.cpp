@@ -7,8 +7,9 @@
 #include <thread>
 
 #include "apps/options.h"
-#include "apps/ordered_parallel.h"
-#include "apps/previews.h"
+#include "eval/progress.h"
+#include "eval/ordered_parallel.h"
+#include "eval/previews.h"
 #include "io/dataset_file.h"
 #include "synth/recognition_sets.h"
 #include "synth/registration_sets.h"
@@ -68,15 +69,15 @@ int run_registration(const RegistrationArgs& a) {
 
   auto writer = DatasetWriter::create(a.out, DatasetKind::kPairs);
   if (!writer) return report(writer.error(), a.out);
-  Progress progress("gen registration " + a.set, a.count, a.common.quiet);
+  eval::Progress progress("gen registration " + a.set, a.count, a.common.quiet);
   std::uint64_t previews_left = a.previews.empty() ? 0 : a.preview_count;
-  const Status status = generate_ordered<PairRecord>(
+  const Status status = eval::generate_ordered<PairRecord>(
       a.count, a.common.threads,
       [&](std::uint64_t i) { return make_registration_pair(synth, set, first + i, a.common.protocol.registration); },
       [&](const PairRecord& pair) -> Status {
         if (previews_left > 0) {
           --previews_left;
-          if (Status s = write_pair_previews(a.previews, pair, a.maps); !s) return s;
+          if (Status s = eval::write_pair_previews(a.previews, pair, a.maps.geometry(Eigen::Vector3f::Zero())); !s) return s;
         }
         return writer->append(pair);
       },
@@ -105,8 +106,8 @@ int run_sequences(const SequenceArgs& a) {
   const FaceSynthesizer synth(*model, a.common.protocol.synth);
   auto writer = DatasetWriter::create(a.out, DatasetKind::kSequences);
   if (!writer) return report(writer.error(), a.out);
-  Progress progress("gen sequences", a.count, a.common.quiet);
-  const Status status = generate_ordered<SequenceRecord>(
+  eval::Progress progress("gen sequences", a.count, a.common.quiet);
+  const Status status = eval::generate_ordered<SequenceRecord>(
       a.count, a.common.threads,
       [&](std::uint64_t i) {
         return make_protocol_sequence(synth, a.first_identity + i, a.scan, a.common.protocol.registration);
@@ -149,8 +150,8 @@ Status write_entries(const FaceSynthesizer& synth, const RegistrationProtocol& p
                      const GenCommon& common, const std::string& label) {
   auto writer = DatasetWriter::create(path, DatasetKind::kSequences);
   if (!writer) return writer.error();
-  Progress progress(label, entries.size(), common.quiet);
-  Status status = generate_ordered<SequenceRecord>(
+  eval::Progress progress(label, entries.size(), common.quiet);
+  Status status = eval::generate_ordered<SequenceRecord>(
       entries.size(), common.threads,
       [&](std::uint64_t i) { return make_recognition_sequence(synth, entries[i], protocol); },
       [&](const SequenceRecord& r) { return writer->append(r); }, [&](std::uint64_t done) { progress.update(done); });

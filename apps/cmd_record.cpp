@@ -4,10 +4,11 @@
 #include <memory>
 
 #include "apps/options.h"
+#include "eval/progress.h"
 #include "capture/dot_pattern.h"
 #include "capture/sim/sensor_scene.h"
 #include "capture/sim/structured_light_simulator.h"
-#include "io/dataset_file.h"
+#include "capture/ir_recording.h"
 #include "synth/registration_sets.h"
 
 namespace sparseface::apps {
@@ -44,14 +45,14 @@ int run_record(const RecordArgs& a) {
   const PreparedScan scan = synth.prepare(registration_scan_spec(synth, a.identity, 0));
   ProtocolRng poses(scan_seed(a.identity, 0, static_cast<std::uint32_t>(Purpose::kPoses)));
   ProtocolRng noise(scan_seed(a.identity, 0, static_cast<std::uint32_t>(Purpose::kSensorNoise)));
-  auto writer = DatasetWriter::create(a.out, DatasetKind::kIrFrames);
+  auto writer = IrRecordingWriter::create(a.out);
   if (!writer) {
     std::cerr << "sparseface record: " << writer.error().message << "\n";
     return kExitFailure;
   }
   auto frame = std::make_unique<IrFrame>();
   const auto period_ns = static_cast<std::int64_t>(1e9 / config.frame_rate_hz);
-  Progress progress("record", a.frames, a.quiet);
+  eval::Progress progress("record", a.frames, a.quiet);
   for (std::uint32_t k = 0; k < a.frames; ++k) {
     Status s = ok_status();
     if (a.calibration) {

@@ -3,7 +3,6 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
-#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -45,18 +44,5 @@ struct MapOptions {
   MapGeometry geometry(const Eigen::Vector3f& center) const;
 };
 
-// "label 1200/4000 (30%), 85/s, 23 s left" on stderr, at most twice a second.
-class Progress {
- public:
-  Progress(std::string label, std::uint64_t total, bool quiet);
-  void update(std::uint64_t done);
-  void finish();
-
- private:
-  std::string label_;
-  std::uint64_t total_;
-  bool quiet_;
-  std::chrono::steady_clock::time_point start_, last_;
-};
 
 }  // namespace sparseface::apps

@@ -11,6 +11,15 @@ if(SPARSEFACE_OPEN3D)
   endif()
 endif()
 
+# OpenCV's stereo matchers (baselines/opencv), the speckle decoder's
+# comparison.
+if(TARGET sparseface_opencv_calib3d AND TARGET sparseface_capture)
+  add_subdirectory(opencv)
+else()
+  message(STATUS "OpenCV calib3d not found: sparseface eval sensor runs without StereoSGBM/StereoBM "
+                 "(scripts/bootstrap.sh installs libopencv-calib3d-dev)")
+endif()
+
 # oneDNN's int8 executor (baselines/onednn), the whole-network reference for
 # the int8 runtime. Found by hand: Debian's dnnl-config.cmake insists on
 # OpenCL (its GPU runtime), which the CPU path never uses.

@@ -11,7 +11,7 @@ add_executable(capture_bench capture_bench.cpp)
 # BM_LocalSurfaceFit's x86-64-v3 clone compiled as the decoder's (capture/CMakeLists.txt): no FMA contraction.
 set_source_files_properties(capture_bench.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-Wno-psabi")
 target_include_directories(capture_bench PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(capture_bench PRIVATE sparseface_capture sparseface_warnings benchmark::benchmark)
+target_link_libraries(capture_bench PRIVATE sparseface_capture_sim sparseface_warnings benchmark::benchmark)
 
 # Whole networks on the nn runtime (issue 3): fp32 and int8 per kernel path.
 if(TARGET sparseface_nn)

@@ -1,10 +1,11 @@
-# Capture: sensor sources, the simulated structured-light module (sim/) and
-# the speckle decoder (decode/).
+# capture/: sensor sources, IR recordings and the speckle decoder (decode/),
+# the device's library: it links no synthesis and no evaluation code.
+# capture/sim/, the simulated structured-light module, is its own library
+# (lab only: it renders the synthesiser's faces).
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 
 file(GLOB capture_sources CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/sim/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/decode/*.cpp)
 add_library(sparseface_capture ${capture_sources})
 # The decoder's hot functions are built twice, for x86-64-v3 and the baseline
@@ -21,5 +22,12 @@ set_source_files_properties(decode/dot_detector.cpp decode/speckle_decoder.cpp
 set_source_files_properties(decode/dot_detector.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-Wno-psabi;-fno-math-errno")
 target_include_directories(sparseface_capture PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sparseface_capture
-  PUBLIC sparseface_synth sparseface_io
+  PUBLIC sparseface_frames sparseface_io sparseface_common
   PRIVATE sparseface_warnings PkgConfig::TOMLPP)
+
+file(GLOB capture_sim_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sim/*.cpp)
+add_library(sparseface_capture_sim ${capture_sim_sources})
+target_include_directories(sparseface_capture_sim PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(sparseface_capture_sim
+  PUBLIC sparseface_capture sparseface_synth
+  PRIVATE sparseface_warnings)

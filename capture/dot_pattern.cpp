@@ -3,7 +3,7 @@
 #include <cmath>
 #include <unordered_map>
 
-#include "synth/random.h"
+#include "common/random.h"
 
 namespace sparseface {
 

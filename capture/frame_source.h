@@ -3,7 +3,7 @@
 // replayed). The pipeline pulls; a source never paces itself unless it says so.
 #pragma once
 
-#include "capture/ir_frame.h"
+#include "frames/ir_frame.h"
 #include "common/result.h"
 
 namespace sparseface {

@@ -22,7 +22,7 @@
 #include <string_view>
 #include <variant>
 
-#include "capture/ir_frame.h"
+#include "frames/ir_frame.h"
 
 namespace sparseface {
 namespace {

@@ -2,7 +2,6 @@ add_library(sparseface_geometry
   quaternion.cpp
   rigid_transform.cpp
   point_cloud.cpp
-  sparse_frame.cpp
   kdtree.cpp
   cell_grid.cpp
   normals.cpp
@@ -16,5 +15,5 @@ add_library(sparseface_geometry
 target_include_directories(sparseface_geometry PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(sparseface_geometry SYSTEM PUBLIC ${NANOFLANN_INCLUDE_DIR})
 target_link_libraries(sparseface_geometry
-  PUBLIC sparseface_common Eigen3::Eigen
-  PRIVATE sparseface_warnings ZLIB::ZLIB)
+  PUBLIC sparseface_frames sparseface_common Eigen3::Eigen
+  PRIVATE sparseface_warnings)

@@ -5,7 +5,7 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "geometry/sparse_frame.h"
+#include "frames/sparse_frame.h"
 
 namespace sparseface {
 

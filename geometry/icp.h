@@ -19,7 +19,7 @@
 #include "geometry/icp_target.h"
 #include "geometry/rigid_transform.h"
 #include "geometry/robust_kernel.h"
-#include "geometry/sparse_frame.h"
+#include "frames/sparse_frame.h"
 
 namespace sparseface {
 

@@ -14,7 +14,7 @@
 #include "geometry/cell_grid.h"
 #include "geometry/kdtree.h"
 #include "geometry/normals.h"
-#include "geometry/sparse_frame.h"
+#include "frames/sparse_frame.h"
 
 namespace sparseface {
 

@@ -1,5 +1,6 @@
 # io: files in and out. PLY point clouds and PNG images for looking at data,
-# and the project's own checksummed dataset format (FORMAT.md) for records.
+# and the project's own checksummed dataset format (FORMAT.md) for records
+# (records.h) and IR recordings.
 add_library(sparseface_io
   ply.cpp
   png.cpp
@@ -12,5 +13,5 @@ add_library(sparseface_io
 )
 target_include_directories(sparseface_io PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sparseface_io
-  PUBLIC sparseface_geometry
+  PUBLIC sparseface_geometry sparseface_frames
   PRIVATE sparseface_warnings PNG::PNG ZLIB::ZLIB)

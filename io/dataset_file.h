@@ -18,9 +18,9 @@
 #include <vector>
 
 // Only the header-only struct: capture links io, not the other way round.
-#include "capture/ir_frame.h"
+#include "frames/ir_frame.h"
 #include "common/result.h"
-#include "synth/records.h"
+#include "io/records.h"
 
 namespace sparseface {
 

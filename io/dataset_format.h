@@ -2,12 +2,12 @@
 // reader so that the two cannot drift apart. Internal to io/.
 #pragma once
 
-#include <zlib.h>
-
 #include <array>
 #include <cstddef>
 #include <cstdint>
 #include <span>
+
+#include "common/crc32.h"
 
 namespace sparseface::io_detail {
 
@@ -36,15 +36,5 @@ inline constexpr std::size_t kTrailerBytes = kFrameHeaderBytes + 8 + 8 + 4;
 // capacity; 256 MiB allows sequences of more than 4,000 full frames.
 inline constexpr std::uint32_t kMaxPayloadBytes = 256u << 20;
 
-inline std::uint32_t crc32_of(std::span<const std::uint8_t> bytes) {
-  uLong crc = crc32(0L, Z_NULL, 0);
-  // zlib takes uInt lengths; feed in pieces so no size is ever truncated.
-  constexpr std::size_t kPiece = 1u << 30;
-  for (std::size_t at = 0; at < bytes.size(); at += kPiece) {
-    const std::size_t n = bytes.size() - at < kPiece ? bytes.size() - at : kPiece;
-    crc = crc32(crc, bytes.data() + at, static_cast<uInt>(n));
-  }
-  return static_cast<std::uint32_t>(crc);
-}
 
 }  // namespace sparseface::io_detail

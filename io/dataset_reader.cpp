@@ -9,7 +9,7 @@
 #include <system_error>
 #include <utility>
 
-#include "io/byte_codec.h"
+#include "common/byte_codec.h"
 #include "io/dataset_file.h"
 #include "io/dataset_format.h"
 #include "io/record_codec.h"
@@ -17,8 +17,8 @@
 namespace sparseface {
 namespace {
 
-using io_detail::ByteReader;
-using io_detail::crc32_of;
+using bytes::ByteReader;
+using bytes::crc32_of;
 
 std::string hex(std::uint32_t v) {
   char text[11];
@@ -178,7 +178,7 @@ Result<bool> DatasetReader::read_trailer() {
   // The end marker and its crc were checked already; rebuild them for the
   // trailer's own checksum, which covers them too.
   std::vector<std::uint8_t> opening;
-  io_detail::ByteWriter w(opening);
+  bytes::ByteWriter w(opening);
   w.u32(io_detail::kEndMarker);
   w.u32(crc32_of(std::span<const std::uint8_t>(opening).first(4)));
   std::copy(opening.begin(), opening.end(), trailer.begin());

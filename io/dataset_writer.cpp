@@ -6,7 +6,7 @@
 #include <system_error>
 #include <utility>
 
-#include "io/byte_codec.h"
+#include "common/byte_codec.h"
 #include "io/dataset_file.h"
 #include "io/dataset_format.h"
 #include "io/record_codec.h"
@@ -14,8 +14,8 @@
 namespace sparseface {
 namespace {
 
-using io_detail::ByteWriter;
-using io_detail::crc32_of;
+using bytes::ByteWriter;
+using bytes::crc32_of;
 
 std::string errno_text() { return std::strerror(errno); }
 

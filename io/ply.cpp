@@ -9,13 +9,13 @@
 #include <string>
 #include <system_error>
 
-#include "io/byte_codec.h"
+#include "common/byte_codec.h"
 
 namespace sparseface {
 namespace {
 
-using io_detail::ByteReader;
-using io_detail::ByteWriter;
+using bytes::ByteReader;
+using bytes::ByteWriter;
 
 constexpr Rgb8 kNoisyColor = {230, 40, 40};
 constexpr Rgb8 kOccluderColor = {40, 90, 230};

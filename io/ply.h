@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "common/result.h"
-#include "geometry/sparse_frame.h"
+#include "frames/sparse_frame.h"
 
 namespace sparseface {
 

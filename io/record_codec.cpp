@@ -5,10 +5,13 @@
 #include <iterator>
 #include <string>
 
-#include "io/byte_codec.h"
+#include "common/byte_codec.h"
 
 namespace sparseface::io_detail {
 namespace {
+
+using bytes::ByteReader;
+using bytes::ByteWriter;
 
 // Encoded sizes, used to bound counts before anything is allocated.
 constexpr std::size_t kFrameFixedBytes = 8 + 8 + 4 + 4 + 4;
@@ -143,16 +146,11 @@ constexpr std::size_t kIrHeaderBytes = 8 + 8 + 4 + 4 + 4 + 4;
 
 std::size_t ir_bytes_per_pixel(std::uint32_t bits) { return bits == 8 ? 1 : 2; }
 
-// What check(frame, true) in capture/ir_frame.cpp checks about the header,
-// as text, or nullptr when the header is fine. Reimplemented here because io
-// does not link capture; RecordingCodec.WriterAgreesWithCheck
-// (tests/capture/recording_replay_test.cpp) pins the two to the same rules.
+// The header rule of frames/ir_frame.h (check_ir_header) as text, or
+// nullptr when the header is fine: for payloads, which have no IrFrame yet.
 const char* ir_header_problem(std::uint32_t width, std::uint32_t height, std::uint32_t bits) {
-  switch (check_ir_header(width, height, bits)) {
-    case IrFrameCheck::kBadSize: return "width or height out of range";
-    case IrFrameCheck::kBadBitDepth: return "bits per pixel must be 8 or 10";
-    default: return nullptr;
-  }
+  const IrFrameCheck header = check_ir_header(width, height, bits);
+  return header == IrFrameCheck::kOk ? nullptr : to_string(header);
 }
 
 std::string ir_size_text(std::uint32_t width, std::uint32_t height, std::uint32_t bits) {
@@ -252,23 +250,26 @@ Status decode_pair(std::span<const std::uint8_t> payload, PairRecord& out) {
 }
 
 Status encode_ir_frame(const IrFrame& frame, std::vector<std::uint8_t>& out) {
-  if (frame.version != kIrFrameVersion) {
-    return invalid("IR frame version " + std::to_string(frame.version) + ", this build writes version " +
-                   std::to_string(kIrFrameVersion));
-  }
-  if (const char* problem = ir_header_problem(frame.width, frame.height, frame.bits_per_pixel)) {
-    return invalid(std::string("IR frame ") + problem + ": " +
-                   ir_size_text(frame.width, frame.height, frame.bits_per_pixel));
-  }
-  if (frame.valid != 1) return invalid("IR frame not marked valid by its source (valid = " +
-                                       std::to_string(frame.valid) + ")");
+  // The frame's own check decides; the messages only add where it failed.
   const std::size_t n = std::size_t{frame.width} * frame.height;
-  const std::uint32_t limit = 1u << frame.bits_per_pixel;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (frame.pixels[i] >= limit) {
-      return invalid("IR frame pixel (" + std::to_string(i % frame.width) + ", " +
-                     std::to_string(i / frame.width) + ") is " + std::to_string(frame.pixels[i]) +
-                     ", over the " + std::to_string(frame.bits_per_pixel) + "-bit depth");
+  switch (check(frame, true)) {
+    case IrFrameCheck::kOk: break;
+    case IrFrameCheck::kBadVersion:
+      return invalid("IR frame version " + std::to_string(frame.version) + ", this build writes version " +
+                     std::to_string(kIrFrameVersion));
+    case IrFrameCheck::kBadSize:
+    case IrFrameCheck::kBadBitDepth:
+      return invalid(std::string("IR frame ") + ir_header_problem(frame.width, frame.height, frame.bits_per_pixel) +
+                     ": " + ir_size_text(frame.width, frame.height, frame.bits_per_pixel));
+    case IrFrameCheck::kNotValid:
+      return invalid("IR frame not marked valid by its source (valid = " + std::to_string(frame.valid) + ")");
+    case IrFrameCheck::kPixelOverflow: {
+      const std::uint32_t limit = 1u << frame.bits_per_pixel;
+      std::size_t i = 0;
+      while (i < n && frame.pixels[i] < limit) ++i;
+      return invalid("IR frame pixel (" + std::to_string(i % frame.width) + ", " + std::to_string(i / frame.width) +
+                     ") is " + std::to_string(frame.pixels[i]) + ", over the " +
+                     std::to_string(frame.bits_per_pixel) + "-bit depth");
     }
   }
 

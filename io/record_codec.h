@@ -9,9 +9,9 @@
 #include <span>
 #include <vector>
 
-#include "capture/ir_frame.h"
+#include "frames/ir_frame.h"
 #include "common/result.h"
-#include "synth/records.h"
+#include "io/records.h"
 
 namespace sparseface::io_detail {
 
@@ -20,8 +20,7 @@ namespace sparseface::io_detail {
 // record leaves `out` as it was. Errors are kInvalidArgument.
 Status encode_sequence(const SequenceRecord& record, std::vector<std::uint8_t>& out);
 Status encode_pair(const PairRecord& record, std::vector<std::uint8_t>& out);
-// The frame must pass check(frame, true) (reimplemented here: io does not
-// link capture).
+// The frame must pass check(frame, true) (frames/ir_frame.h).
 Status encode_ir_frame(const IrFrame& frame, std::vector<std::uint8_t>& out);
 
 // Decode a payload whose checksum has already been verified, so anything

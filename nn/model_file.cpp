@@ -6,15 +6,15 @@
 #include <iterator>
 #include <system_error>
 
-#include "io/byte_codec.h"
-#include "io/dataset_format.h"
+#include "common/byte_codec.h"
+#include "common/crc32.h"
 
 namespace sparseface::nn {
 namespace {
 
-using io_detail::ByteReader;
-using io_detail::ByteWriter;
-using io_detail::crc32_of;
+using bytes::ByteReader;
+using bytes::ByteWriter;
+using bytes::crc32_of;
 
 constexpr std::array<std::uint8_t, 8> kMagic = {'S', 'P', 'F', 'N', 'N', 'E', 'T', '\0'};
 // magic[8], version u32, section count u32, crc u32 of the 16 bytes before it.

@@ -10,5 +10,5 @@ add_library(sparseface_pipeline
 )
 target_include_directories(sparseface_pipeline PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sparseface_pipeline
-  PUBLIC sparseface_common sparseface_geometry sparseface_nn Eigen3::Eigen
+  PUBLIC sparseface_common sparseface_frames sparseface_geometry sparseface_nn Eigen3::Eigen
   PRIVATE sparseface_warnings)

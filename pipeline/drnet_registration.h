@@ -24,7 +24,7 @@
 #include "common/result.h"
 #include "geometry/coordinate_map.h"
 #include "geometry/rigid_transform.h"
-#include "geometry/sparse_frame.h"
+#include "frames/sparse_frame.h"
 #include "pipeline/pose_network.h"
 
 namespace sparseface {

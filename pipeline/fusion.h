@@ -23,7 +23,7 @@
 
 #include "common/result.h"
 #include "geometry/rigid_transform.h"
-#include "geometry/sparse_frame.h"
+#include "frames/sparse_frame.h"
 
 namespace sparseface {
 

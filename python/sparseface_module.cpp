@@ -14,7 +14,7 @@
 #include "geometry/coordinate_map.h"
 #include "geometry/frame_points.h"
 #include "synth/face.h"
-#include "synth/random.h"
+#include "common/random.h"
 #include "synth/recognition_sets.h"
 #include "synth/registration_sets.h"
 

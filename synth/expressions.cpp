@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <numeric>
 
-#include "synth/random.h"
+#include "common/random.h"
 
 namespace sparseface {
 namespace {

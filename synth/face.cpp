@@ -1,6 +1,6 @@
 #include "synth/face.h"
 
-#include "synth/random.h"
+#include "common/random.h"
 
 namespace sparseface {
 

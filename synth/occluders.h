@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "synth/face.h"
-#include "synth/random.h"
+#include "common/random.h"
 
 namespace sparseface {
 

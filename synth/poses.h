@@ -1,8 +1,8 @@
 // Head-pose draws of the protocol (P = 2).
 #pragma once
 
-#include "synth/random.h"
-#include "synth/records.h"
+#include "common/random.h"
+#include "io/records.h"
 
 namespace sparseface {
 

@@ -2,7 +2,7 @@
 
 #include <array>
 
-#include "synth/random.h"
+#include "common/random.h"
 
 // How the probes vary (the protocol leaves the recognition sets' expression
 // draws to the implementation; this file is where they are written down).

@@ -7,8 +7,8 @@
 #include <cstdint>
 
 #include "common/result.h"
-#include "geometry/sparse_frame.h"
-#include "synth/random.h"
+#include "frames/sparse_frame.h"
+#include "common/random.h"
 #include "synth/render.h"
 
 namespace sparseface {

@@ -1,6 +1,6 @@
 #include "synth/synthesizer.h"
 
-#include "synth/random.h"
+#include "common/random.h"
 
 namespace sparseface {
 namespace {

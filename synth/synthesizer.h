@@ -10,7 +10,7 @@
 #include "synth/face.h"
 #include "synth/face_model.h"
 #include "synth/occluders.h"
-#include "synth/records.h"
+#include "io/records.h"
 #include "synth/render.h"
 #include "synth/sparse.h"
 

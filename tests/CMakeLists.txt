@@ -13,13 +13,24 @@ function(sparseface_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
-# One test binary per component: tests/<component>/*_test.cpp.
-foreach(component geometry io synth capture nn pipeline baselines apps)
+# One test binary per component: tests/<component>/*_test.cpp, linked to
+# that component's library.
+foreach(component common frames geometry io synth capture nn pipeline eval apps)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${component}/*_test.cpp)
   if(sources AND TARGET sparseface_${component})
     sparseface_test(${component}_tests SOURCES ${sources} LIBS sparseface_${component})
   endif()
 endforeach()
+# The simulator's tests (tests/capture/sim_*, decoded pairs) and the
+# decoder's tests on simulated frames need capture/sim.
+if(TARGET capture_tests)
+  target_link_libraries(capture_tests PRIVATE sparseface_capture_sim)
+endif()
+# Open3D's ICP against ours on the protocol's synthetic pairs.
+file(GLOB open3d_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/baselines/*_test.cpp)
+if(open3d_sources AND TARGET sparseface_open3d)
+  sparseface_test(baselines_tests SOURCES ${open3d_sources} LIBS sparseface_open3d sparseface_synth)
+endif()
 # The int8 kernels' tests (tests/nn/kernels/): their own binary, linked to the
 # kernels alone and needing no face model, so that it also cross-builds for
 # aarch64 and runs under qemu (scripts/test_aarch64.sh).
@@ -38,6 +49,13 @@ endif()
 if(TARGET io_tests)
   target_link_libraries(io_tests PRIVATE PNG::PNG ZLIB::ZLIB)
 endif()
+# The eval tests read the committed DRNet (models/) and write PNGs they read back.
+if(TARGET eval_tests)
+  target_compile_definitions(eval_tests PRIVATE SPARSEFACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(eval_tests PRIVATE nlohmann_json::nlohmann_json PNG::PNG)
+  add_dependencies(eval_tests sparseface)
+  target_compile_definitions(eval_tests PRIVATE SPARSEFACE_EXE="$<TARGET_FILE:sparseface>")
+endif()
 # The apps tests run the sparseface executable as a separate process.
 if(TARGET apps_tests)
   add_dependencies(apps_tests sparseface)
@@ -53,10 +71,6 @@ endif()
 # The ICP tests register the protocol's synthetic pairs against their truth.
 if(TARGET geometry_tests)
   target_link_libraries(geometry_tests PRIVATE sparseface_synth)
-endif()
-# The Open3D comparison runs both ICPs on the protocol's synthetic pairs.
-if(TARGET baselines_tests)
-  target_link_libraries(baselines_tests PRIVATE sparseface_synth)
 endif()
 # The nn tests fix up checksums of damaged model files with zlib themselves.
 if(TARGET nn_tests)

@@ -37,7 +37,7 @@
 #include <span>
 #include <vector>
 
-#include "capture/ir_frame.h"
+#include "frames/ir_frame.h"
 #include "capture/sensor_config.h"
 
 namespace sparseface {

@@ -6,7 +6,7 @@
 #include <span>
 #include <vector>
 
-#include "capture/ir_frame.h"
+#include "frames/ir_frame.h"
 #include "capture/sensor_config.h"
 #include "common/result.h"
 

@@ -55,10 +55,10 @@
 
 #include "capture/decode/dot_detector.h"
 #include "capture/decode/reference_pattern.h"
-#include "capture/ir_frame.h"
+#include "frames/ir_frame.h"
 #include "common/aligned_buffer.h"
 #include "common/result.h"
-#include "geometry/sparse_frame.h"
+#include "frames/sparse_frame.h"
 
 namespace sparseface {
 

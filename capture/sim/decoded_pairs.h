@@ -17,11 +17,11 @@
 #include <memory>
 
 #include "capture/decode/speckle_decoder.h"
-#include "capture/ir_frame.h"
+#include "frames/ir_frame.h"
 #include "capture/sensor_config.h"
 #include "capture/sim/structured_light_simulator.h"
 #include "common/result.h"
-#include "synth/records.h"
+#include "io/records.h"
 #include "synth/registration_sets.h"
 
 namespace sparseface {

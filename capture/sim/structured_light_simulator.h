@@ -36,10 +36,10 @@
 #include <vector>
 
 #include "capture/dot_pattern.h"
-#include "capture/ir_frame.h"
+#include "frames/ir_frame.h"
 #include "capture/sensor_config.h"
 #include "common/result.h"
-#include "synth/random.h"
+#include "common/random.h"
 #include "synth/render.h"
 
 namespace sparseface {

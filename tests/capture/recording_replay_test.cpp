@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "common/scratch_dir.h"
-#include "capture/ir_frame.h"
-#include "capture/replay_source.h"
+#include "frames/ir_frame.h"
+#include "capture/ir_recording.h"
 #include "io/dataset_file.h"
 
 namespace sparseface {

@@ -12,7 +12,7 @@
 #include <optional>
 
 #include "synth/face_model.h"
-#include "synth/random.h"
+#include "common/random.h"
 #include "synth/synthesizer.h"
 #include "common/test_model.h"
 

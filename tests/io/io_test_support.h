@@ -16,8 +16,8 @@
 
 #include "common/file_bytes.h"
 #include "common/scratch_dir.h"
-#include "capture/ir_frame.h"
-#include "synth/records.h"
+#include "frames/ir_frame.h"
+#include "io/records.h"
 
 namespace sparseface::test {
 

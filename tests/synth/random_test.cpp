@@ -2,7 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "synth/face.h"
-#include "synth/random.h"
+#include "common/random.h"
 
 namespace sparseface {
 namespace {
