@@ -1,13 +1,23 @@
 # Outside implementations the evaluations compare against. Each is optional:
 # the project builds and passes its tests without them, and the evaluation
-# lists only the methods that were built.
+# lists only the methods that were built. CI sets SPARSEFACE_REQUIRE_BASELINES
+# so that a baseline it is meant to run cannot go missing silently.
+option(SPARSEFACE_REQUIRE_BASELINES "Fail the configure step when a baseline (Open3D, oneDNN, OpenCV stereo) is missing" OFF)
+function(sparseface_missing_baseline)
+  string(JOIN "" what ${ARGV})
+  if(SPARSEFACE_REQUIRE_BASELINES)
+    message(FATAL_ERROR "${what} (SPARSEFACE_REQUIRE_BASELINES is on)")
+  else()
+    message(STATUS "${what}")
+  endif()
+endfunction()
 option(SPARSEFACE_OPEN3D "Build Open3D's ICP as the registration reference (Debian's libopen3d-dev)" ON)
 if(SPARSEFACE_OPEN3D)
   find_package(Open3D QUIET GLOBAL)
   if(Open3D_FOUND)
     add_subdirectory(open3d)
   else()
-    message(STATUS "Open3D not found: the registration evaluation runs without its reference (scripts/bootstrap.sh installs libopen3d-dev)")
+    sparseface_missing_baseline("Open3D not found: the registration evaluation runs without its reference (scripts/bootstrap.sh installs libopen3d-dev)")
   endif()
 endif()
 
@@ -16,8 +26,8 @@ endif()
 if(TARGET sparseface_opencv_calib3d AND TARGET sparseface_capture)
   add_subdirectory(opencv)
 else()
-  message(STATUS "OpenCV calib3d not found: sparseface eval sensor runs without StereoSGBM/StereoBM "
-                 "(scripts/bootstrap.sh installs libopencv-calib3d-dev)")
+  sparseface_missing_baseline("OpenCV calib3d not found: sparseface eval sensor runs without StereoSGBM/StereoBM "
+                              "(scripts/bootstrap.sh installs libopencv-calib3d-dev)")
 endif()
 
 # oneDNN's int8 executor (baselines/onednn), the whole-network reference for
@@ -31,7 +41,7 @@ if(SPARSEFACE_ONEDNN AND TARGET sparseface_nn)
   if(SPARSEFACE_DNNL_LIBRARY AND SPARSEFACE_DNNL_INCLUDE_DIR AND OpenMP_CXX_FOUND)
     add_subdirectory(onednn)
   else()
-    message(STATUS "oneDNN not found: sparseface bench nn runs without its oneDNN rows "
-                   "(scripts/bootstrap.sh installs libdnnl-dev)")
+    sparseface_missing_baseline("oneDNN not found: sparseface bench nn runs without its oneDNN rows "
+                                "(scripts/bootstrap.sh installs libdnnl-dev)")
   endif()
 endif()

@@ -19,6 +19,8 @@ done
 packages=(
   # toolchain
   build-essential cmake ninja-build pkg-config git
+  # the C++ style (.clang-format), checked in CI by scripts/check_format.sh
+  clang-format
   # geometry, I/O, options
   libeigen3-dev libnanoflann-dev nlohmann-json3-dev libcli11-dev
   libpng-dev zlib1g-dev libsodium-dev libtomlplusplus-dev

@@ -6,7 +6,8 @@
 #   scripts/test.sh              release build (build/release)
 #   scripts/test.sh --sanitize   debug build with ASan + UBSan (build/debug-asan)
 #
-# Warnings are errors when CI=true. Exit code: CTest's (0 = all passed).
+# Warnings are errors when CI=true, and a missing baseline (Open3D, oneDNN,
+# OpenCV stereo) fails the configure step. Exit code: CTest's (0 = all passed).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -21,8 +22,12 @@ done
 
 scripts/bootstrap.sh
 werror=OFF
-[ "${CI:-}" = true ] && werror=ON
+require_baselines=OFF
+if [ "${CI:-}" = true ]; then
+  werror=ON
+  require_baselines=ON  # a baseline CI is meant to run may not go missing silently
+fi
 jobs=$(nproc)
-cmake --preset "$preset" -DSPARSEFACE_WERROR="$werror" >/dev/null
+cmake --preset "$preset" -DSPARSEFACE_WERROR="$werror" -DSPARSEFACE_REQUIRE_BASELINES="$require_baselines" >/dev/null
 cmake --build --preset "$preset" -j "$jobs"
 ctest --preset "$preset" -j "$jobs" --timeout 900
