@@ -150,11 +150,21 @@ int run_demo(const DemoArgs& a) {
     w.file(id + "_frame0_coordinates.png",
            std::to_string(a.maps.size) + " x " + std::to_string(a.maps.size) +
                " coordinate map of the reference frame (x, y, z as R, G, B)",
-           [&](const auto& p) { return eval::write_coordinate_map_png(p, make_coordinate_map(frame_points(reference), geometry)); });
+           [&](const auto& p) {
+             return eval::write_coordinate_map_png(p, make_coordinate_map(frame_points(reference), geometry),
+                                                   "Coordinate map of the reference frame (" + id + ")",
+                                                   geometry.pixel_mm);
+           });
     w.file(id + "_frame0_depth.png", "depth map of the reference frame, filled between the sparse points",
-           [&](const auto& p) { return eval::write_depth_map_png(p, make_depth_map(frame_points(reference), geometry)); });
+           [&](const auto& p) {
+             return eval::write_depth_map_png(p, make_depth_map(frame_points(reference), geometry),
+                                              "Depth map of the reference frame (" + id + ")", geometry.pixel_mm);
+           });
     w.file(id + "_dense_depth.png", "depth map of the dense scan",
-           [&](const auto& p) { return eval::write_depth_map_png(p, make_depth_map(dense.points, geometry)); });
+           [&](const auto& p) {
+             return eval::write_depth_map_png(p, make_depth_map(dense.points, geometry),
+                                              "Depth map of the dense scan (" + id + ")", geometry.pixel_mm);
+           });
     w.file(id + "_sequence.sfd", "the sequence with its ground-truth poses (sparseface dataset file)",
            [&](const auto& p) { return write_sequences(p, std::span(&*sequence, 1)); });
   }

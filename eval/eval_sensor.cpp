@@ -1,5 +1,6 @@
 #include "eval/eval_sensor.h"
 
+#include "eval/plot.h"
 #include "eval/progress.h"
 #include "eval/stats.h"
 
@@ -96,11 +97,20 @@ Status write_sensor_pngs(const std::filesystem::path& dir, double distance, cons
     rgb[3 * i + 2] = 40;
   }
   const std::string stem = "sensor_" + std::to_string(static_cast<int>(distance)) + "mm";
-  if (Status s = write_png_rgb8(dir / (stem + "_ir_dots.png"), w, h, rgb); !s) return s;
+  const std::string at = std::to_string(static_cast<int>(distance)) + " mm";
+  ImageFigure ir;
+  ir.title = "Simulated IR frame at " + at + " with the decoded dots";
+  ir.image = {w, h, std::move(rgb)};
+  const double tick = w > 600 ? 100.0 : 50.0;
+  ir.x = {"u (pixels)", 0.0, double(w), tick};
+  ir.y = {"v (pixels, down)", 0.0, double(h), tick};
+  ir.legend = {{"decoded dot (its centroid)", {255, 40, 40}}, {"IR intensity, square-root stretch", {150, 150, 150}}};
+  if (Status s = write_png(dir / (stem + "_ir_dots.png"), ir); !s) return s;
   const auto points = frame_points(decoded);
   MapGeometry g;
   g.center = PointCloud{points}.centroid().cast<float>();
-  return write_depth_map_png(dir / (stem + "_decoded_depth.png"), make_depth_map(points, g));
+  return write_depth_map_png(dir / (stem + "_decoded_depth.png"), make_depth_map(points, g),
+                             "Depth map of the decoded frame at " + at, g.pixel_mm);
 }
 
 }  // namespace

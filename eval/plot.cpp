@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <span>
 
+#include "io/colormap.h"
 #include "io/png.h"
 
 namespace sparseface::eval {
@@ -61,6 +62,7 @@ PixelRect vertical_text(cv::Mat& image, const std::string& s, int cx, int cy) {
 }
 
 std::string tick_label(double v, double tick) {
+  if (std::fabs(v) < 1e-9 * tick) v = 0.0;  // no "-0"
   char s[32];
   const int decimals = tick >= 1.0 ? 0 : tick >= 0.1 ? 1 : 2;
   std::snprintf(s, sizeof s, "%.*f", decimals, v);
@@ -277,6 +279,77 @@ Result<RgbImage> render(const BarChart& chart, PlotLayout* layout) {
   return to_image(image);
 }
 
+Result<RgbImage> render(const ImageFigure& f, PlotLayout* layout) {
+  if (f.title.empty()) return invalid("an image without a title");
+  if (f.image.width <= 0 || f.image.height <= 0 ||
+      f.image.pixels.size() != static_cast<std::size_t>(f.image.width) * f.image.height * 3) {
+    return invalid("an image whose pixels do not match its size");
+  }
+  if (Status s = check_axis(f.x, "image x"); !s) return s.error();
+  if (Status s = check_axis(f.y, "image y"); !s) return s.error();
+  if (f.legend.empty() && !f.colour_bar) return invalid("an image without a legend or colour bar");
+  for (const auto& [name, colour] : f.legend)
+    if (name.empty()) return invalid("an image with an unnamed legend entry");
+
+  // Small maps are shown at twice their size, so that their ticks and text fit.
+  const int scale = f.image.width < 400 ? 2 : 1;
+  const int w = f.image.width * scale, h = f.image.height * scale;
+  constexpr int kLeft = 80, kRight = 30, kTop = 50, kBelow = 62;
+  const int width = std::max(kLeft + w + kRight, 520);
+  const int legend_rows = 1 + static_cast<int>(f.legend.size()) / 4;
+  const int height = kTop + h + kBelow + legend_rows * 22 + (f.colour_bar ? 68 : 0) + 10;
+  cv::Mat image(height, width, CV_8UC3, kWhite);
+  PlotLayout local;
+  PlotLayout& l = layout ? *layout : local;
+  l = PlotLayout{};
+  l.title = text(image, f.title, 12, 30, kTitleScale);
+
+  const cv::Mat source(f.image.height, f.image.width, CV_8UC3, const_cast<std::uint8_t*>(f.image.pixels.data()));
+  cv::Mat shown;
+  cv::resize(source, shown, cv::Size(w, h), 0, 0, cv::INTER_NEAREST);
+  const int left = kLeft, top = kTop, bottom = top + h;
+  shown.copyTo(image(cv::Rect(left, top, w, h)));
+  cv::rectangle(image, cv::Point(left - 1, top - 1), cv::Point(left + w, bottom), kBlack, 1);
+  // Ticks along the bottom (x, left to right) and the left (y, top to bottom).
+  // Ticks at the multiples of the tick within the extent.
+  for (double v = std::ceil(f.x.min / f.x.tick - 1e-9) * f.x.tick; v <= f.x.max + 1e-9; v += f.x.tick) {
+    const int x = left + static_cast<int>(std::lround((v - f.x.min) / (f.x.max - f.x.min) * w));
+    cv::line(image, {x, bottom}, {x, bottom + 5}, kBlack, 1);
+    const std::string t = tick_label(v, f.x.tick);
+    text(image, t, x - text_width(t) / 2, bottom + 20);
+  }
+  for (double v = std::ceil(f.y.min / f.y.tick - 1e-9) * f.y.tick; v <= f.y.max + 1e-9; v += f.y.tick) {
+    const int y = top + static_cast<int>(std::lround((v - f.y.min) / (f.y.max - f.y.min) * h));
+    cv::line(image, {left - 5, y}, {left, y}, kBlack, 1);
+    const std::string t = tick_label(v, f.y.tick);
+    text(image, t, left - 9 - text_width(t), y + 5);
+  }
+  l.x_labels.push_back(text(image, f.x.label, left + (w - text_width(f.x.label)) / 2, bottom + 44));
+  l.y_labels.push_back(vertical_text(image, f.y.label, left - 62, top + h / 2));
+  int y = bottom + kBelow;
+  if (!f.legend.empty()) y = draw_legend(image, left, y, width - kRight, f.legend, true, &l);
+  if (f.colour_bar) {
+    // near (left) to far (right), as colorize_depth maps them.
+    constexpr int kBarHeight = 12;
+    const int bar_width = std::min(w, 300);
+    l.legend_text.push_back(text(image, f.colour_bar->label, left, y + 12));
+    y += 18;
+    for (int x = 0; x < bar_width; ++x) {
+      const auto c = viridis(1.0f - static_cast<float>(x) / static_cast<float>(bar_width - 1));
+      cv::line(image, {left + x, y + 4}, {left + x, y + 4 + kBarHeight}, scalar({c[0], c[1], c[2]}), 1);
+    }
+    cv::rectangle(image, cv::Point(left, y + 4), cv::Point(left + bar_width, y + 4 + kBarHeight), kBlack, 1);
+    char ends[64];
+    std::snprintf(ends, sizeof ends, "%.1f", f.colour_bar->near);
+    text(image, ends, left, y + 34);
+    std::snprintf(ends, sizeof ends, "%.1f", f.colour_bar->far);
+    text(image, ends, left + bar_width - text_width(ends), y + 34);
+    l.legend_swatch.push_back({left, y + 4, bar_width, kBarHeight});
+    l.legend_colour.push_back({0, 0, 0});
+  }
+  return to_image(image);
+}
+
 namespace {
 
 template <typename Figure>
@@ -290,5 +363,6 @@ Status write_figure(const std::filesystem::path& path, const Figure& figure) {
 
 Status write_png(const std::filesystem::path& path, const LineFigure& figure) { return write_figure(path, figure); }
 Status write_png(const std::filesystem::path& path, const BarChart& chart) { return write_figure(path, chart); }
+Status write_png(const std::filesystem::path& path, const ImageFigure& figure) { return write_figure(path, figure); }
 
 }  // namespace sparseface::eval

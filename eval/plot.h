@@ -1,13 +1,14 @@
 // The plots the tools write as PNG, in one module: line figures (panels of
 // curves, such as error CDFs) and horizontal bar charts. Every figure has a
 // title, axes labelled with their units and a legend naming each series, by
-// construction: render() refuses a figure without them. OpenCV draws,
-// io/png.h writes.
+// construction: render() refuses a figure without them. Pictures of data
+// (ImageFigure) get the same frame. OpenCV draws, io/png.h writes.
 #pragma once
 
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -77,6 +78,30 @@ struct BarChart {
   std::array<std::string, 3> kind_names{"ours", "reference", "other"};
 };
 
+struct RgbImage {
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> pixels;  // row-major RGB
+};
+
+// A depth colour scale (io/colormap.h's viridis, near = yellow): the
+// values at its two ends, with their label.
+struct ColourBar {
+  std::string label;  // e.g. "depth relative to the centre (mm)"
+  double near = 0.0, far = 1.0;
+};
+
+// A picture of data (an IR frame, a depth or coordinate map) with its title,
+// its extent along labelled axes (x left to right, y top to bottom, as the
+// camera's axes point), a legend of what the marks and colours mean and,
+// for depth, the colour bar.
+struct ImageFigure {
+  std::string title;
+  RgbImage image;
+  Axis x, y;
+  std::vector<std::pair<std::string, Rgb>> legend;
+  std::optional<ColourBar> colour_bar;
+};
+
 struct PixelRect {
   int x = 0, y = 0, width = 0, height = 0;
 };
@@ -90,18 +115,16 @@ struct PlotLayout {
   std::vector<Rgb> legend_colour;
 };
 
-struct RgbImage {
-  int width = 0, height = 0;
-  std::vector<std::uint8_t> pixels;  // row-major RGB
-};
-
 // kInvalidArgument for a figure without a title, an axis without a label or
 // range, a panel without series, an unnamed series, or a chart without bars.
 Result<RgbImage> render(const LineFigure& figure, PlotLayout* layout = nullptr);
 Result<RgbImage> render(const BarChart& chart, PlotLayout* layout = nullptr);
+// Also kInvalidArgument for an empty image or pixels that do not match its size.
+Result<RgbImage> render(const ImageFigure& figure, PlotLayout* layout = nullptr);
 
 // render() and write the PNG.
 Status write_png(const std::filesystem::path& path, const LineFigure& figure);
 Status write_png(const std::filesystem::path& path, const BarChart& chart);
+Status write_png(const std::filesystem::path& path, const ImageFigure& figure);
 
 }  // namespace sparseface::eval

@@ -132,6 +132,55 @@ TEST(Plot, RefusesAFigureWithoutTitleLabelsOrNames) {
   EXPECT_FALSE(render(no_axis));
 }
 
+ImageFigure small_image() {
+  ImageFigure f;
+  f.title = "Depth map (test)";
+  f.image = {64, 48, std::vector<std::uint8_t>(64 * 48 * 3, 90)};
+  f.x = {"x (mm)", -32.0, 32.0, 10.0};
+  f.y = {"y (mm, down)", -24.0, 24.0, 10.0};
+  f.legend = {{"no data", {0, 0, 0}}};
+  f.colour_bar = ColourBar{"depth (mm)", -5.0, 5.0};
+  return f;
+}
+
+TEST(Plot, ImageFigureFramesThePictureWithTitleAxesLegendAndColourBar) {
+  PlotLayout layout;
+  Result<RgbImage> image = render(small_image(), &layout);
+  ASSERT_TRUE(image) << image.error().message;
+  expect_text(*image, layout.title, "title");
+  ASSERT_EQ(layout.x_labels.size(), 1u);
+  ASSERT_EQ(layout.y_labels.size(), 1u);
+  expect_text(*image, layout.x_labels[0], "x label");
+  expect_text(*image, layout.y_labels[0], "y label");
+  // The legend entry and the colour bar's label.
+  ASSERT_EQ(layout.legend_text.size(), 2u);
+  for (const PixelRect& r : layout.legend_text) expect_text(*image, r, "legend");
+  // The colour bar runs from yellow (near) to dark purple (far).
+  const PixelRect& bar = layout.legend_swatch.back();
+  const Rgb near = pixel(*image, bar.x + 2, bar.y + bar.height / 2);
+  const Rgb far = pixel(*image, bar.x + bar.width - 3, bar.y + bar.height / 2);
+  EXPECT_GT(near[0] + near[1], far[0] + far[1]);
+  // The picture itself is inside, at twice its size (small maps are enlarged).
+  EXPECT_GE(image->width, 2 * 64);
+  EXPECT_GE(image->height, 2 * 48);
+}
+
+TEST(Plot, RefusesAnImageWithoutTitleLegendOrMatchingPixels) {
+  ImageFigure f = small_image();
+  f.title.clear();
+  EXPECT_FALSE(render(f));
+  f = small_image();
+  f.legend.clear();
+  f.colour_bar.reset();
+  EXPECT_FALSE(render(f));
+  f = small_image();
+  f.image.pixels.pop_back();
+  EXPECT_EQ(render(f).error().code, ErrorCode::kInvalidArgument);
+  f = small_image();
+  f.y.label.clear();
+  EXPECT_FALSE(render(f));
+}
+
 TEST(Plot, CdfSeriesStepsUpOneSampleAtATimeAndStaysBelowOneForMissingSamples) {
   // 3 of 4 samples answered, one of them past the edge: half within it.
   const Series s = cdf_series("m", series_colour(0), {2.0, 1.0, 7.0}, 4, 5.0);
