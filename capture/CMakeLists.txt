@@ -25,9 +25,11 @@ target_link_libraries(sparseface_capture
   PUBLIC sparseface_frames sparseface_io sparseface_common
   PRIVATE sparseface_warnings PkgConfig::TOMLPP)
 
-file(GLOB capture_sim_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sim/*.cpp)
-add_library(sparseface_capture_sim ${capture_sim_sources})
-target_include_directories(sparseface_capture_sim PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(sparseface_capture_sim
-  PUBLIC sparseface_capture sparseface_synth
-  PRIVATE sparseface_warnings)
+if(TARGET sparseface_synth)
+  file(GLOB capture_sim_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sim/*.cpp)
+  add_library(sparseface_capture_sim ${capture_sim_sources})
+  target_include_directories(sparseface_capture_sim PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(sparseface_capture_sim
+    PUBLIC sparseface_capture sparseface_synth
+    PRIVATE sparseface_warnings)
+endif()
