@@ -110,6 +110,11 @@ SpeckleDecoder::SpeckleDecoder(ReferencePattern reference, const SpeckleDecoderO
   owner_.resize(std::max<std::size_t>(n_ref, 1));
 }
 
+// The steps are always_inline: decode() is cloned for x86-64-v3 and the
+// baseline, and a function inlined into it is compiled in each clone (one
+// called from it would be compiled for the baseline only).
+#define SPARSEFACE_DECODE_STEP inline __attribute__((always_inline))
+
 SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, SparseFrame& out, DecodeStats* stats) {
   DecodeStats st;
   out.count = 0;
@@ -132,10 +137,26 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
   out.capture_time_ns = frame.capture_time_ns;
   out.sensor_id = frame.sensor_id;
 
+  detect_dots(frame);
+  st.detected = static_cast<std::uint32_t>(n_dots_);
+  collect_candidates();
+  vote_on_candidates();
+  check_consistency(st);
+  sort_decoded_by_tile();
+  grow_at_edges(st);
+  refine_disparities();
+  const std::uint32_t count = emit_points(out, st);
+  st.decoded = count;
+  out.count = count;
+  seal(out);
+  if (stats != nullptr) *stats = st;
+  return ok_status();
+}
+
+SPARSEFACE_DECODE_STEP void SpeckleDecoder::detect_dots(const IrFrame& frame) {
   // 1. Dots.
   const std::size_t n = detector_.detect(frame, std::span<DetectedDot>(dots_.data(), kMaxDots));
   n_dots_ = n;
-  st.detected = static_cast<std::uint32_t>(n);
   const DetectedDot* dots = dots_.data();
 
   // Tiles of kTile px (with a border of empty tiles, so that every 3 x 3
@@ -176,8 +197,12 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
       }
     }
   }
+}
 
+SPARSEFACE_DECODE_STEP void SpeckleDecoder::collect_candidates() {
   // 2. Candidates along the row.
+  const std::size_t n = n_dots_;
+  const DetectedDot* const dots = dots_.data();
   const float row_tol_min = options_.row_tolerance_px;
   const float c_noise = options_.centroid_noise_factor, ref_sigma = options_.reference_sigma_px;
   const auto max_row = static_cast<std::int32_t>(reference_.config.camera.height) - 1;
@@ -249,31 +274,36 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
     }
   }
   cand_begin[n] = n_cand;
+}
 
-  // Sum over the 3 x 3 tiles around `tile` of bins [bin - 1, bin + 1]: one
-  // entry per tile, the histograms hold each candidate in three bins.
-  const std::ptrdiff_t rows[3] = {-static_cast<std::ptrdiff_t>(stride) * kBins, 0,
-                                  static_cast<std::ptrdiff_t>(stride) * kBins};
-  const auto votes = [&rows](const std::uint8_t* hist, std::uint32_t tile, std::uint32_t bin) {
-    const std::uint8_t* h = hist + static_cast<std::size_t>(tile) * kBins + bin;
-    std::uint32_t s = 0;
-    for (const std::ptrdiff_t r : rows) {
-      const std::uint8_t* q = h + r;
-      s += static_cast<std::uint32_t>(q[-static_cast<std::ptrdiff_t>(kBins)]) + q[0] + q[kBins];
-    }
-    return s;
-  };
+// Sum over the 3 x 3 tiles around `tile` of bins [bin - 1, bin + 1]: one
+// entry per tile, the histograms hold each candidate in three bins.
+SPARSEFACE_DECODE_STEP std::uint32_t SpeckleDecoder::votes(const std::uint8_t* hist, std::uint32_t tile,
+                                                           std::uint32_t bin, std::ptrdiff_t row) {
+  const std::ptrdiff_t rows[3] = {-row, 0, row};
+  const std::uint8_t* h = hist + static_cast<std::size_t>(tile) * kBins + bin;
+  std::uint32_t s = 0;
+  for (const std::ptrdiff_t r : rows) {
+    const std::uint8_t* q = h + r;
+    s += static_cast<std::uint32_t>(q[-static_cast<std::ptrdiff_t>(kBins)]) + q[0] + q[kBins];
+  }
+  return s;
+}
 
-  // Per-dot scratch as local pointers too (see step 2): the byte stores below
-  // (histograms, outcomes) would otherwise make GCC reload them.
-  std::int32_t* const choice = choice_.data();
-  std::uint16_t* const support = support_.data();
-  std::int32_t* const final_of = final_.data();
-  DotOutcome* const outcome = outcome_.data();
-  std::int32_t* const owner = owner_.data();
-
+SPARSEFACE_DECODE_STEP void SpeckleDecoder::vote_on_candidates() {
   // 3. Votes: support of each candidate from the neighbours' candidates
   // (minus the dot's own candidates in the window).
+  const std::size_t n = n_dots_;
+  const std::ptrdiff_t row = static_cast<std::ptrdiff_t>(tiles_x_ + 2) * kBins;
+  // The tables as local pointers (see step 2).
+  const std::uint8_t* const cand_hist = cand_hist_.data();
+  const std::uint32_t* const dot_tile = tile_.data();
+  const std::uint32_t* const cand_begin = cand_begin_.data();
+  const std::uint32_t* const cand_ref = cand_ref_.data();
+  const std::uint8_t* const cand_bin = cand_bin_.data();
+  std::int32_t* const choice = choice_.data();
+  std::uint16_t* const support = support_.data();
+  std::int32_t* const owner = owner_.data();
   for (std::size_t i = 0; i < n; ++i) {
     std::int32_t best = -1;
     std::uint32_t s1 = 0, s2 = 0;
@@ -283,7 +313,7 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
       for (std::uint32_t c2 = c0; c2 < c1; ++c2) {
         own += static_cast<std::uint32_t>(std::abs(static_cast<int>(cand_bin[c2]) - cand_bin[c]) <= 1);
       }
-      const std::uint32_t s = votes(cand_hist, dot_tile[i], cand_bin[c]) - own;
+      const std::uint32_t s = votes(cand_hist, dot_tile[i], cand_bin[c], row) - own;
       if (best < 0 || s > s1) {
         s2 = best < 0 ? 0 : s1;
         s1 = s;
@@ -312,9 +342,25 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
       choice[i] = -1;
     }
   }
+}
 
+SPARSEFACE_DECODE_STEP void SpeckleDecoder::check_consistency(DecodeStats& st) {
   // 4. Consistency with the neighbours' choices: the same histograms for the
   // chosen disparities, and a count of the dots that chose, per tile.
+  const std::size_t n = n_dots_;
+  const std::uint32_t stride = tiles_x_ + 2;
+  const std::ptrdiff_t row = static_cast<std::ptrdiff_t>(stride) * kBins;
+  // The tables and per-dot scratch as local pointers (see step 2): the byte
+  // stores below (histograms, outcomes) would otherwise make GCC reload them.
+  std::uint8_t* const cand_hist = cand_hist_.data();
+  const std::uint32_t* const dot_tile = tile_.data();
+  const std::uint32_t* const cand_begin = cand_begin_.data();
+  const std::uint32_t* const cand_ref = cand_ref_.data();
+  const std::uint8_t* const cand_bin = cand_bin_.data();
+  const std::int32_t* const choice = choice_.data();
+  std::int32_t* const final_of = final_.data();
+  DotOutcome* const outcome = outcome_.data();
+  std::int32_t* const owner = owner_.data();
   std::uint8_t* const chosen_hist = chosen_hist_.data();
   std::uint8_t* const chosen_count = chosen_count_.data();
   for (std::size_t i = 0; i < n; ++i) {
@@ -341,8 +387,8 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
     const bool chose = choice[i] >= 0;
     const std::uint32_t own_bin = chose ? cand_bin[static_cast<std::size_t>(choice[i])] : 0;
     std::uint32_t voters = 0;
-    for (const std::ptrdiff_t r : rows) {
-      const std::uint8_t* cc = chosen_count + static_cast<std::ptrdiff_t>(t) + r / kBins;
+    for (std::ptrdiff_t r = -1; r <= 1; ++r) {
+      const std::uint8_t* cc = chosen_count + static_cast<std::ptrdiff_t>(t) + r * static_cast<std::ptrdiff_t>(stride);
       voters += static_cast<std::uint32_t>(cc[-1]) + cc[0] + cc[1];
     }
     voters -= chose ? 1u : 0u;
@@ -351,7 +397,7 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
     for (std::uint32_t c = c0; c < c1; ++c) {
       const std::uint32_t bin = cand_bin[c];
       const std::uint32_t own = chose && (own_bin + 1 >= bin) && (own_bin <= bin + 1) ? 1u : 0u;
-      const std::uint32_t a = votes(chosen_hist, t, bin) - own;
+      const std::uint32_t a = votes(chosen_hist, t, bin, row) - own;
       if (best < 0 || a > a1) {
         a2 = best < 0 ? 0 : a1;
         a1 = a;
@@ -384,6 +430,7 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
     std::memset(chosen_hist + at, 0, kBins);
     chosen_count[dot_tile[i]] = 0;
   }
+  const std::size_t n_ref = ref_u_.size();
   std::fill(owner_.begin(), owner_.begin() + static_cast<std::ptrdiff_t>(n_ref), -1);
   for (std::size_t i = 0; i < n; ++i) {
     if (final_of[i] < 0) continue;
@@ -402,9 +449,14 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
       outcome[i] = DotOutcome::kAmbiguous;
     }
   }
+}
 
+SPARSEFACE_DECODE_STEP void SpeckleDecoder::sort_decoded_by_tile() {
   // Counting sort of the decoded dots by tile (tile_count_ is then each
   // tile's start): the neighbour lists of steps 4b and 5.
+  const std::size_t n = n_dots_;
+  const std::uint32_t* const dot_tile = tile_.data();
+  const std::int32_t* const final_of = final_.data();
   std::uint32_t* const tile_count = tile_count_.data();
   std::uint32_t* const tile_items = tile_items_.data();
   for (std::size_t i = 0; i < n; ++i) {
@@ -417,7 +469,9 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
   }
   for (std::size_t t = n_tiles; t > 0; --t) tile_count[t] = tile_count[t - 1];
   tile_count[0] = 0;
+}
 
+SPARSEFACE_DECODE_STEP void SpeckleDecoder::grow_at_edges(DecodeStats& st) {
   // 4b. Growth at the edges of the decoded surface: a dot at the face's
   // silhouette or beside a depth step has too few voters on its side for
   // step 4 (about 7 a frame at 250 mm, most of the bright dots missed there).
@@ -435,47 +489,60 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
   // own candidate has no decoded neighbour may take the face's disparity, a
   // point at the face's depth on the wall's pixel. Grown dots are neighbours
   // neither here nor in step 5 (the neighbour lists are sorted before this).
-  if (options_.min_grow > 0) {
-    const float tol0 = options_.grow_tolerance_px, slope = options_.grow_slope;
-    for (std::size_t i = 0; i < n; ++i) {
-      if (final_of[i] >= 0 || outcome[i] != DotOutcome::kInconsistent) continue;
-      const std::uint32_t c0 = cand_begin[i], c1 = cand_begin[i + 1];
-      const std::uint32_t t0 = dot_tile[i];
-      std::int32_t best = -1;
-      std::uint32_t best_agree = 0, others = 0, neighbours = 0;
-      for (std::uint32_t c = c0; c < c1; ++c) {
-        const bool free = owner[cand_ref[c]] < 0;
-        const float dc = cand_disp[c];
-        std::uint32_t agree = 0;
-        neighbours = 0;
-        for (std::int32_t r = -1; r <= 1; ++r) {
-          const std::size_t row = static_cast<std::size_t>(static_cast<std::int64_t>(t0) + r * static_cast<std::int64_t>(stride));
-          for (std::uint32_t q = tile_count[row - 1]; q < tile_count[row + 2]; ++q) {
-            const std::uint32_t k = tile_items[q];
-            const float du = dots[k].u - dots[i].u, dv = dots[k].v - dots[i].v;
-            const float tol = tol0 + slope * std::sqrt(du * du + dv * dv);
-            agree += std::fabs(cand_disp[static_cast<std::size_t>(final_of[k])] - dc) <= tol ? 1u : 0u;
-            ++neighbours;
-          }
-        }
-        if (agree == 0) continue;
-        if (free && best < 0) {
-          best = static_cast<std::int32_t>(c);
-          best_agree = agree;
-        } else {
-          ++others;  // a second candidate with support (or the first one's reference dot is taken): ambiguous
+  if (options_.min_grow == 0) return;
+  const std::size_t n = n_dots_;
+  const std::uint32_t stride = tiles_x_ + 2;
+  const DetectedDot* const dots = dots_.data();
+  const std::uint32_t* const dot_tile = tile_.data();
+  const std::uint32_t* const cand_begin = cand_begin_.data();
+  const std::uint32_t* const cand_ref = cand_ref_.data();
+  const float* const cand_disp = cand_disp_.data();
+  const std::uint32_t* const tile_count = tile_count_.data();
+  const std::uint32_t* const tile_items = tile_items_.data();
+  std::int32_t* const final_of = final_.data();
+  const DotOutcome* const outcome = outcome_.data();
+  std::int32_t* const owner = owner_.data();
+  const float tol0 = options_.grow_tolerance_px, slope = options_.grow_slope;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (final_of[i] >= 0 || outcome[i] != DotOutcome::kInconsistent) continue;
+    const std::uint32_t c0 = cand_begin[i], c1 = cand_begin[i + 1];
+    const std::uint32_t t0 = dot_tile[i];
+    std::int32_t best = -1;
+    std::uint32_t best_agree = 0, others = 0, neighbours = 0;
+    for (std::uint32_t c = c0; c < c1; ++c) {
+      const bool free = owner[cand_ref[c]] < 0;
+      const float dc = cand_disp[c];
+      std::uint32_t agree = 0;
+      neighbours = 0;
+      for (std::int32_t r = -1; r <= 1; ++r) {
+        const std::size_t row = static_cast<std::size_t>(static_cast<std::int64_t>(t0) + r * static_cast<std::int64_t>(stride));
+        for (std::uint32_t q = tile_count[row - 1]; q < tile_count[row + 2]; ++q) {
+          const std::uint32_t k = tile_items[q];
+          const float du = dots[k].u - dots[i].u, dv = dots[k].v - dots[i].v;
+          const float tol = tol0 + slope * std::sqrt(du * du + dv * dv);
+          agree += std::fabs(cand_disp[static_cast<std::size_t>(final_of[k])] - dc) <= tol ? 1u : 0u;
+          ++neighbours;
         }
       }
-      if (best < 0 || others > 0 || best_agree < options_.min_grow) continue;
-      final_of[i] = best;
-      owner[cand_ref[static_cast<std::size_t>(best)]] = static_cast<std::int32_t>(i);
-      agree_[i] = static_cast<std::uint16_t>(best_agree);
-      voters_[i] = static_cast<std::uint16_t>(std::min<std::uint32_t>(neighbours, 0xffffu));
-      --st.inconsistent;
-      ++st.grown;
+      if (agree == 0) continue;
+      if (free && best < 0) {
+        best = static_cast<std::int32_t>(c);
+        best_agree = agree;
+      } else {
+        ++others;  // a second candidate with support (or the first one's reference dot is taken): ambiguous
+      }
     }
+    if (best < 0 || others > 0 || best_agree < options_.min_grow) continue;
+    final_of[i] = best;
+    owner[cand_ref[static_cast<std::size_t>(best)]] = static_cast<std::int32_t>(i);
+    agree_[i] = static_cast<std::uint16_t>(best_agree);
+    voters_[i] = static_cast<std::uint16_t>(std::min<std::uint32_t>(neighbours, 0xffffu));
+    --st.inconsistent;
+    ++st.grown;
   }
+}
 
+SPARSEFACE_DECODE_STEP void SpeckleDecoder::refine_disparities() {
   // 5. Precision and refinement. A dot's disparity variance is its
   // centroid's (c / SNR)^2 plus the reference's; where the depth that gives is
   // worse than refine_sigma_z_mm, the disparity is fused (inverse variance)
@@ -485,6 +552,17 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
   // its variance inflated by its residual chi^2; a dot more than 3 sigma from
   // the surface keeps its own value). Points whose depth sigma stays above
   // max_sigma_z_mm are not output (counted inconsistent, outcome uncertain).
+  const std::size_t n = n_dots_;
+  const std::uint32_t stride = tiles_x_ + 2;
+  const DetectedDot* const dots = dots_.data();
+  const std::uint32_t* const dot_tile = tile_.data();
+  const std::uint32_t* const cand_ref = cand_ref_.data();
+  const float* const cand_disp = cand_disp_.data();
+  const float* const ref_inv_z0 = ref_inv_z0_.data();
+  const std::uint32_t* const tile_count = tile_count_.data();
+  const std::uint32_t* const tile_items = tile_items_.data();
+  const std::int32_t* const final_of = final_.data();
+  const float c_noise = options_.centroid_noise_factor;
   const float ref_var = options_.reference_sigma_px * options_.reference_sigma_px;
   const float inv_fb = inv_fb_;
   for (std::size_t i = 0; i < n; ++i) {
@@ -566,8 +644,21 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
       refined_var_[i] = kept_var;
     }
   }
+}
 
+SPARSEFACE_DECODE_STEP std::uint32_t SpeckleDecoder::emit_points(SparseFrame& out, DecodeStats& st) {
   // 6. Points.
+  const std::size_t n = n_dots_;
+  const DetectedDot* const dots = dots_.data();
+  const std::uint32_t* const cand_ref = cand_ref_.data();
+  const float* const cand_disp = cand_disp_.data();
+  const float* const ref_inv_z0 = ref_inv_z0_.data();
+  const std::int32_t* const final_of = final_.data();
+  DotOutcome* const outcome = outcome_.data();
+  std::uint32_t* const tile_count = tile_count_.data();
+  const float inv_fb = inv_fb_;
+  const float max_var_z = options_.max_sigma_z_mm * options_.max_sigma_z_mm;
+  const float max_own_var_z = options_.max_own_sigma_z_mm * options_.max_own_sigma_z_mm;
   const float full_votes = options_.full_confidence_votes;
   std::uint32_t count = 0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -602,12 +693,11 @@ SPARSEFACE_X86_64_V3_CLONE Status SpeckleDecoder::decode(const IrFrame& frame, S
     outcome[i] = DotOutcome::kDecoded;
     ++count;
   }
-  std::fill(tile_count, tile_count + n_tiles + 1, 0u);
-  st.decoded = count;
-  out.count = count;
-  seal(out);
-  if (stats != nullptr) *stats = st;
-  return ok_status();
+  const std::size_t n_tiles = static_cast<std::size_t>(tiles_x_ + 2) * (tiles_y_ + 2);
+  std::fill(tile_count, tile_count + n_tiles + 1, 0u);  // for the next frame's counting sort
+  return count;
 }
+
+#undef SPARSEFACE_DECODE_STEP
 
 }  // namespace sparseface

@@ -130,6 +130,23 @@ class SpeckleDecoder {
 
 
  private:
+  // decode()'s steps (numbered as in the comment at the top), in order, each
+  // on the scratch below for the frame's n_dots_ detections. All are inlined
+  // into decode(), so that each of its target clones compiles them for its
+  // target (common/target_clones.h).
+  inline void detect_dots(const IrFrame& frame);   // 1: dots_, n_dots_, tile_ (and prefetches)
+  inline void collect_candidates();                // 2: cand_begin_, cand_ref_, cand_disp_, cand_bin_, cand_hist_
+  inline void vote_on_candidates();                // 3: choice_, support_, owner_
+  inline void check_consistency(DecodeStats& st);  // 4: final_, agree_, voters_, outcome_, owner_; histograms emptied
+  inline void sort_decoded_by_tile();              // 4: tile_count_, tile_items_ (the dots step 4 decoded)
+  inline void grow_at_edges(DecodeStats& st);      // 4b: final_, owner_, agree_, voters_ of dots left inconsistent
+  inline void refine_disparities();                // 5: disp_, var_, inv_var_, refined_, refined_var_
+  inline std::uint32_t emit_points(SparseFrame& out, DecodeStats& st);  // 6: out's points, their count
+  // The votes of the 3 x 3 tiles around `tile` for `bin`: histograms of kBins
+  // bytes a tile, `row` bytes from one row of tiles to the next.
+  static inline std::uint32_t votes(const std::uint8_t* hist, std::uint32_t tile, std::uint32_t bin,
+                                    std::ptrdiff_t row);
+
   ReferencePattern reference_;
   SpeckleDecoderOptions options_;
   DotDetector detector_;
