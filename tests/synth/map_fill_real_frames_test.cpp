@@ -41,8 +41,8 @@ TEST(MapFillOnProtocolFrames, CoversTheFaceAndStaysInsideIt) {
   }
   std::printf("[ measured ] fill on 20 protocol frames: %.2f%% of the face covered, %.2f%% of its area spilled\n",
               100.0 * covered / inside, 100.0 * spilled / inside);
-  // Measured (sigma 3 mm, min_support 0.3): 99.7% covered, spill 8% of the
-  // face's area, a ring about 1.7 mm wide: half the cell an outline sample stands for.
+  // The spill is a thin ring outside the outline, about half the cell an
+  // outline sample stands for (the figures: bench/README.md, "Map fill").
   EXPECT_GT(covered / inside, 0.99);
   EXPECT_LT(spilled / inside, 0.10);
 }
