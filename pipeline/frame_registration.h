@@ -20,16 +20,12 @@ namespace sparseface {
 
 struct RefineOptions {
   bool enabled = true;
-  // A few point-to-plane iterations from DRNet's two passes, which leave
-  // about 1 degree and 1.5 mm. A short reach keeps only correspondences on
-  // the same patch of skin: on 200 difficult validation pairs (identities
-  // 100,000..) the refined mean error was 0.52 deg / 0.56 mm with a 20 mm
-  // reach, 0.21 / 0.27 with 5 mm, 0.14 / 0.18 with 3 mm, 0.13 / 0.17 with
-  // 2.5 mm and 0.12 / 0.15 with 2 mm; 2.5 mm keeps a margin for a worse
-  // first estimate. More iterations changed nothing (4, 8 and 20 iterations
-  // gave the same errors to 0.01 deg). The image-cell
-  // grid finds the correspondences (the start is close), about 3x cheaper
-  // than the KD-tree per iteration with the same errors.
+  // A few point-to-plane iterations from DRNet's two passes. A short reach
+  // keeps only correspondences on the same patch of skin (2.5 mm leaves a
+  // margin for a worse first estimate); more iterations change nothing; the
+  // image-cell grid finds the correspondences (the start is close) for less
+  // than the KD-tree, with the same errors. How reach, iterations and search
+  // were chosen: models/drnet/README.md, "Refinement after DRNet".
   IcpOptions icp = [] {
     IcpOptions o;
     o.criteria.max_correspondence_distance_mm = 2.5f;
