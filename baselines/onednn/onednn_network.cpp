@@ -482,10 +482,10 @@ Status Executor::float_head(std::size_t i) {
 }
 
 // x / max(||x||, eps) in float, as F.normalize and our runtime. oneDNN
-// 2.6's lp-norm reductions have reference kernels only (37 us for 512
-// values), so the norm is a sum of squares on its jit kernels: x * x
-// (binary), summed over 1 x C (reduction) with sqrt and max(., eps) as
-// post-ops, then x / norm (binary). All on flat 1 x C views.
+// 2.6's lp-norm reductions have reference kernels only (slow: bench/README.md,
+// "Against oneDNN called directly"), so the norm is a sum of squares on its
+// jit kernels: x * x (binary), summed over 1 x C (reduction) with sqrt and
+// max(., eps) as post-ops, then x / norm (binary). All on flat 1 x C views.
 Status Executor::l2_normalize(std::size_t i) {
   const nn::Layer& layer = model_->layers[i];
   const std::uint32_t x = layer.inputs[0];
@@ -610,8 +610,8 @@ Status Executor::build(const nn::Model& model, const OnednnOptions& options) {
     switch (layer.kind) {
       case nn::LayerKind::kConv2d: s = conv(i); break;
       // Inside the network an int8 1 x 1 convolution: oneDNN's int8 inner
-      // product (gemm_s8u8s32) took 64 us for 512 -> 512 in the network
-      // against 23-27 us for the convolution (on a Zen 3 core).
+      // product (gemm_s8u8s32) was slower there (bench/README.md, "Against
+      // oneDNN called directly").
       case nn::LayerKind::kFullyConnected: s = is_output(layer.output) ? float_head(i) : conv(i); break;
       case nn::LayerKind::kAdd: s = add(i); break;
       case nn::LayerKind::kMaxPool: s = pool(i); break;
