@@ -659,8 +659,9 @@ TEST(DecodeSpeckle, HotPixelsAndMissingDotsMakeNoOutliers) {
             ball.stats.detected);
   // A hot pixel inside a dim spot shifts it by a few tenths of a pixel, and
   // on the wall at 650 mm (beyond the 250-500 mm the targets are for, but its
-  // dots are decoded) a pixel is 30 mm of depth. Measured: 4 of 574 points
-  // (0.7%) are outliers, 0 without the hot pixels (SphereBeforeAWall).
+  // dots are decoded) a pixel is 30 mm of depth: a few outliers there, none
+  // without the hot pixels (SphereBeforeAWall). Counts: bench/README.md,
+  // "Margins of the tests".
   EXPECT_LE(ball.eval.outlier_fraction(), 0.01);
 }
 

@@ -70,7 +70,7 @@ TEST(LocalSurfaceFit, ClaimedVarianceMatchesTheScatterOfItsPredictions) {
   const double mean = sum / trials, var = sum2 / trials - mean * mean;
   EXPECT_NEAR(mean, 0.0, 4.0 * std::sqrt(var / trials));  // unbiased
   // The sandwich is exact for pure noise; the chi^2 inflation (max(1, chi^2 / E))
-  // adds on average ~20-40% at this many neighbours, never removes.
+  // only adds (by how much: bench/README.md, "Margins of the tests").
   EXPECT_GT(claimed / trials, 0.95 * var);
   EXPECT_LT(claimed / trials, 1.6 * var);
 }

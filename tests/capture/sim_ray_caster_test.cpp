@@ -34,7 +34,7 @@ RenderMesh face_mesh(std::uint64_t identity_seed, double yaw_deg = 0.0) {
   return mesh;
 }
 
-// Unoptimised sanitizer builds run the brute force ~100x slower: fewer rays there.
+// Unoptimised sanitizer builds run the brute force far slower: fewer rays there.
 #if defined(NDEBUG) && !defined(__SANITIZE_ADDRESS__)
 constexpr int kRayDivisor = 1;
 #else

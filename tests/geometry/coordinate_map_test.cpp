@@ -191,13 +191,12 @@ TEST(CoordinateMap, SparsePlaneFillLiesOnThePlaneAndCoversTheDisk) {
   EXPECT_LT(s.max_surface_error, 1e-3f);
   // The filled (x, y) is the weighted centroid of the samples, off the pixel
   // centre by the jitter (+-0.75 mm) and the pixel quantisation of the weights
-  // (+-0.39 mm) averaged over about 8 samples. Where the kernel (radius
-  // 3 sigma, 2.4 spacings) lies inside the disk, 3 spacings in, that is
-  // 0.73 mm at worst over ten seeds, 1 mm allowed. Nearer the outline the
-  // centroid leans inward, to the side that holds the samples: 1.2 mm here
-  // one spacing inside it (1.4 mm over ten seeds), 1.5 mm allowed. Read at
-  // the pixel centre, as a depth map is, the error is the slope (0.25) times
-  // that offset.
+  // (+-0.39 mm) averaged over about 8 samples: 1 mm allowed where the kernel
+  // (radius 3 sigma, 2.4 spacings) lies inside the disk, 3 spacings in.
+  // Nearer the outline the centroid leans inward, to the side that holds the
+  // samples: 1.5 mm allowed one spacing inside it (the worst offsets over ten
+  // seeds: bench/README.md, "Margins of the tests"). Read at the pixel centre, as a
+  // depth map is, the error is the slope (0.25) times that offset.
   EXPECT_LT(s.max_interior_offset, 1.5f);
   EXPECT_LT(s.max_center_depth_error, 0.25f * 1.5f);
   const FillStats deep = fill_stats(map, g, plane_z, 0.0f, 0.0f, radius, radius - 3.0f * kSpacing);
@@ -235,19 +234,18 @@ TEST(CoordinateMap, SparseSphereFillIsCloseToTheSphere) {
   // An average of points on a sphere lies inside it by about
   // spread^2 / (2 R): (2 sigma^2 + jitter^2) / 160 mm ~ 0.12 mm facing the
   // camera, more where it slopes and the samples spread wider along the
-  // surface than across the map (by 1 / cos, 1.5 at 60 mm): 0.22 mm here,
-  // 0.23 mm at worst over ten seeds (0.25 mm with a 1.2 mm jitter); 0.3 mm
-  // allowed.
+  // surface than across the map (by 1 / cos, 1.5 at 60 mm); 0.3 mm allowed
+  // (the worst over ten seeds: bench/README.md, "Margins of the tests").
   const float radial = max_radial_error(map, g, 60.0f);
   std::printf("[ measured ] sphere r<60: max | |p - c| - R | of filled points %.4f mm\n",
               static_cast<double>(radial));
   EXPECT_LT(radial, 0.3f);
 
   // Read at the pixel centre: slope times the centroid offset (< 1 mm this
-  // far, 4 spacings, inside the outline, as on the plane; 0.83 mm at worst
-  // over ten seeds) plus that shortfall inside the curve (< 0.3 mm), so
-  // < 1.13 * 1 + 0.3 mm within 60 mm of the axis (0.96 mm at worst over ten
-  // seeds) and < 0.6 * 1 + 0.3 mm within 40 mm (0.5 mm).
+  // far, 4 spacings, inside the outline, as on the plane) plus that shortfall
+  // inside the curve (< 0.3 mm), so < 1.13 * 1 + 0.3 mm within 60 mm of the
+  // axis and < 0.6 * 1 + 0.3 mm within 40 mm (the worst over ten seeds:
+  // bench/README.md, "Margins of the tests").
   EXPECT_LT(s.max_interior_offset, 1.0f);
   EXPECT_LT(s.max_center_depth_error, 1.13f * 1.0f + 0.3f);
   const FillStats inner = fill_stats(map, g, sphere_z, 0.0f, 0.0f, radius, 40.0f);
@@ -279,13 +277,10 @@ bool outside_lattice_holes(float x, float y) {
   return !kDropout.cuts(x, y) && !kPairHole.cuts(x, y) && !kTripleHole.cuts(x, y);
 }
 
-// The support (weight / full weight) at the default threshold, measured on
-// jittered lattices: its range inside the face, at the centre of holes of 1,
-// 2 and 3 missing samples across, and past the outline. Over 40 seeds: inside
-// 0.75..1.25 (0.87..1.14 on the exact lattice, whose ripple comes from
-// rounding the samples to pixels), at one missing sample >= 0.67 (0.70
-// exact), 2 x 2 >= 0.28 (0.36), 3 x 3 <= 0.14 (0.10), beyond 1.5 spacings
-// outside <= 0.093 (0.044).
+// The support (weight / full weight) at the default threshold, on jittered
+// lattices: its range inside the face, at the centre of holes of 1, 2 and 3
+// missing samples across, and past the outline (the ranges over 40 seeds and
+// on the exact lattice: bench/README.md, "Margins of the tests").
 TEST(CoordinateMap, SupportMarginsOfTheDefaultThreshold) {
   const MapGeometry g = test_geometry();
   const FillOptions options;
@@ -328,7 +323,7 @@ TEST(CoordinateMap, SupportMarginsOfTheDefaultThreshold) {
   // a real frame (one point at random per cell) still fill.
   EXPECT_GT(interior_min, 2.0f * options.min_support);
   // A one-sample hole is bridged, three across are not; two across sit at
-  // the threshold (0.30 at worst over these seeds), bridged or not by chance.
+  // the threshold, bridged or not by chance.
   EXPECT_GT(dropout, options.min_support);
   EXPECT_GT(pair_hole, 0.5f * options.min_support);
   EXPECT_LT(triple_hole, options.min_support);
@@ -366,12 +361,11 @@ TEST(CoordinateMap, SmallHolesAreFilledOnTheSurfaceButBigHolesAreNot) {
     EXPECT_LT(std::abs(z - plane_z(c.x(), c.y())), 0.25f * 1.0f) << hole.width;
   }
   // Three missing samples across (15 mm between the samples around it) keep
-  // an unfilled core: its centre, and over 40 seeds at least 1 mm around it
-  // (1.8 mm on the exact lattice).
+  // an unfilled core around the centre.
   EXPECT_FALSE(valid_at(kTripleHole.centre()));
-  // A 20 mm hole fills about 5 mm in from its rim, as the fill passes the
-  // outline; no pixel within 4 mm of its centre fills (4.8 mm over 40 seeds,
-  // 6.4 mm on the exact lattice).
+  // A 20 mm hole fills in from its rim, as the fill passes the outline; no
+  // pixel within 4 mm of its centre fills (the cores' measured radii:
+  // bench/README.md, "Margins of the tests").
   int core = 0;
   for (int row = 0; row < map.height; ++row) {
     for (int col = 0; col < map.width; ++col) {

@@ -141,9 +141,8 @@ TEST(Fuse, TrueTransformsPutTheBurstOnTheReferenceSurfaceAndDenoisingHelps) {
     // (a face seen from another angle shows a little more or less of itself,
     // hence a mean, not a maximum).
     EXPECT_LT(mean(before.clean), 0.6) << identity;
-    // Noisy points (sigma 2 mm along the ray) come much closer to it
-    // (measured: identity 150000 1.28 -> 0.72 mm, 150001 1.23 -> 0.76 mm; the
-    // clean ones 0.27 -> 0.29 and 0.29 -> 0.32 mm, about 6 % of the points changed).
+    // Noisy points (sigma 2 mm along the ray) come much closer to it (the
+    // distances before and after: bench/README.md, "Margins of the tests").
     EXPECT_GT(mean(before.noisy), 1.2) << identity;
     EXPECT_LT(mean(after.noisy), 0.7 * mean(before.noisy)) << identity;
     // And the clean ones are hardly disturbed.

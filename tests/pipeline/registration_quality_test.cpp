@@ -34,8 +34,8 @@ TEST(RegistrationQuality, TrueTransformScoresHighAndWrongOnesLow) {
           RigidTransform{Quaternion{}, Eigen::Vector3d(0.0, 0.0, 4.0)} * truth;
       const RegistrationQuality bad_r = assess_registration(target, source, turned);
       const RegistrationQuality bad_t = assess_registration(target, source, shifted);
-      // Measured on these pairs: true 0.80-0.96 (inlier RMS 0.41-0.51 mm),
-      // 5 degrees of yaw 0.27-0.44, 4 mm along z 0.08-0.18.
+      // The true transform scores well above the wrong ones (the scores on
+      // these pairs: bench/README.md, "Margins of the tests").
       EXPECT_GT(good.score, 0.6);
       EXPECT_TRUE(good.trusted);
       EXPECT_LT(bad_r.score, good.score - 0.15);

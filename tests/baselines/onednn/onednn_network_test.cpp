@@ -33,9 +33,10 @@ const std::filesystem::path kDrnet = std::filesystem::path(SPARSEFACE_SOURCE_DIR
 // with vpmaddubsw, which adds pairs of products into int16 with saturation:
 // two inputs above 128 against weights near +-127 overflow it, and the
 // result is not the network's (oneDNN documents this and asks for 7-bit
-// weights there). Measured on a Zen 3 (AVX2 only): the 6-channel stem, whose
-// input uses the whole u8 range, then differs by up to 21 quanta from ours,
-// but by at most 1 with inputs kept at or below 128.
+// weights there). On an AVX2-only CPU the 6-channel stem, whose input uses
+// the whole u8 range, then differs from ours by many quanta, but by at most 1
+// with inputs kept at or below 128 (bench/README.md, "Against oneDNN called
+// directly").
 bool convolutions_use_dot_products(const OnednnNetwork& net) {
   for (const OnednnStep& s : net.steps()) {
     if (s.primitive.rfind("convolution", 0) != 0) continue;
@@ -141,9 +142,8 @@ nn::Model single_layer(const nn::Model& m, std::size_t i) {
 // then differ only in how they round the requantised value, by at most 1
 // quantum and rarely. Without dot-product kernels oneDNN's int16 pair
 // saturation also shows on the few outputs where two inputs above 128 meet
-// large weights (on the shipped DRNet: 2 to 16 outputs of 2,048-8,192 in
-// three layers, 2 to 7 quanta off); those may exceed 1 quantum, on at most
-// 0.5% of the values.
+// large weights (how many on the shipped DRNet: bench/README.md, "Margins of
+// the tests"); those may exceed 1 quantum, on at most 0.5% of the values.
 void expect_each_layer_agrees(const nn::Model& model, std::uint32_t seed) {
   Result<nn::Int8Network> whole = nn::Int8Network::create(model, nn::NetworkOptions{.keep_every_tensor = true});
   ASSERT_TRUE(whole) << whole.error().message;
