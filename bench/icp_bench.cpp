@@ -1,7 +1,7 @@
 // ICP costs on protocol frames (~1,000 points): target preparation (KD-tree,
 // normals), one iteration (correspondences + estimate), a few iterations from
 // a close start (the refinement after DRNet), and the full protocol baseline
-// from the centroid guess. Run with taskset -c 1; shared VMs drift 20-30%.
+// from the centroid guess. Run with taskset -c 1; shared VMs drift (bench/README.md).
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>

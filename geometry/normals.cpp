@@ -47,8 +47,8 @@ Status estimate_normals(const KdTree& tree, std::span<Eigen::Vector3f> normals, 
       normals[i] = -points[i].normalized();
       continue;
     }
-    // The closed-form 3x3 solver: several times faster than the iterative
-    // one, and exact enough in double for a mean-centred covariance.
+    // The closed-form 3x3 solver: cheaper than the iterative one, and exact
+    // enough in double for a mean-centred covariance.
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver;
     solver.computeDirect(covariance);
     // Eigenvalues come sorted ascending: column 0 is the plane's normal.
