@@ -11,8 +11,8 @@
 // warm: the lower bound); BM_DetectDots is detection alone, BM_DetectBackground
 // detection on frames without dots (the pixel passes alone). BM_LocalSurfaceFit
 // is the refinement's quadratic alone (add the neighbours, predict), at the
-// neighbour counts of the 3 x 3 and the 5 x 5 tiles (most of the 400 and
-// 500 mm frames' decode time beyond detection).
+// neighbour counts of the 3 x 3 and the 5 x 5 tiles (its share of the far
+// frames' decode time: bench/README.md, "Time per frame").
 #include <benchmark/benchmark.h>
 #include <time.h>
 

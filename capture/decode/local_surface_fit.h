@@ -8,9 +8,9 @@
 // neighbours, and a plane's prediction at the centre is biased by that
 // curvature (a nose tip sits above the plane through the cheeks around it).
 // The bias is systematic, so no variance estimate from the residuals covers
-// it: with a plane at radius 6 px, 1.3% of the decoded points at 500 mm were
-// more than 5 mm off. A quadratic is unbiased to second order; its intercept
-// is noisier than a plane's, and the variance says so.
+// it (a plane's outliers at 500 mm: bench/README.md, "Accuracy, the sensor
+// protocol"). A quadratic is unbiased to second order; its intercept is
+// noisier than a plane's, and the variance says so.
 //
 // Coordinates are offsets from the dot in units of `scale` px (about the
 // neighbourhood's radius, so that the normal matrix is well conditioned);
@@ -37,7 +37,9 @@ class LocalSurfaceFit {
 
   explicit LocalSurfaceFit(float scale_px) : inv_scale_(1.0f / scale_px) {}
 
-  static constexpr std::uint32_t kMaxNeighbours = 128;  // more are left out (3 x 3 tiles hold ~30, 5 x 5 ~85)
+  // More are left out: the decoder's 3 x 3 and 5 x 5 tiles hold far fewer
+  // (BM_LocalSurfaceFit in bench/capture_bench.cpp times their usual counts).
+  static constexpr std::uint32_t kMaxNeighbours = 128;
 
   // One neighbour at offset (du, dv) px with value offset dd, the inverse of
   // its variance (the caller has it per dot: one division per dot, not per
@@ -107,7 +109,7 @@ class LocalSurfaceFit {
     // z) d_k: the dot's own value cancels, and the prediction's variance is
     // sum_k w_k^2 var_k (phi_k . z)^2 = z^T S z (the sandwich, S the spread
     // matrix), not z[0] = (N^-1)_00, which is right only for untapered
-    // inverse-variance weights and overstates it by up to ~2x here.
+    // inverse-variance weights and overstates it with the taper.
     double z[kTerms];
     #pragma GCC unroll 6
     for (int i = kTerms - 1; i >= 0; --i) {

@@ -474,17 +474,16 @@ SPARSEFACE_DECODE_STEP void SpeckleDecoder::sort_decoded_by_tile() {
 SPARSEFACE_DECODE_STEP void SpeckleDecoder::grow_at_edges(DecodeStats& st) {
   // 4b. Growth at the edges of the decoded surface: a dot at the face's
   // silhouette or beside a depth step has too few voters on its side for
-  // step 4 (about 7 a frame at 250 mm, most of the bright dots missed there).
+  // step 4 (most of the bright dots missed at near distances).
   // It takes the candidate that min_grow decoded neighbours in the 3 x 3
   // tiles agree with, closely (grow_tolerance_px plus grow_slope per px of
   // distance: a surface's disparity changes by about 1 px over 12 px where it
   // is turned 45 degrees at 300 mm), when no other candidate of it has any
   // such neighbour and its reference dot is free. One pass: grown dots do not
   // seed further growth, so nothing spreads far from what step 4 decoded.
-  // One agreeing neighbour is enough (min_grow 1) on a face: on validation
-  // faces (identities 100,000 on) growth cut the detected dots left
-  // inconsistent at 250 mm from ~0.5% to 0.29% (min_grow 2) and 0.17%
-  // (min_grow 1), the outliers staying at 0.05-0.06%. The risk it takes: a
+  // One agreeing neighbour is enough (min_grow 1) on a face: growth leaves
+  // fewer dots inconsistent without more outliers (bench/README.md, "Choice
+  // of the decoder's limits"). The risk it takes: a
   // dot of another surface beside a depth step (a wall next to the face) whose
   // own candidate has no decoded neighbour may take the face's disparity, a
   // point at the face's depth on the wall's pixel. Grown dots are neighbours
@@ -622,7 +621,7 @@ SPARSEFACE_DECODE_STEP void SpeckleDecoder::refine_disparities() {
     const float dz_dd = inv_fb / (inv_z * inv_z);
     if (var_[i] * dz_dd * dz_dd <= refine_var_z) continue;
     // The 3 x 3 tiles first; a dot still too uncertain for the output after
-    // them (far and dim: about 8% of the dots at 500 mm) tries the 5 x 5,
+    // them (far and dim dots) tries the 5 x 5,
     // whose more numerous neighbours predict it better, at a little more risk
     // of curvature bias (the quadratic's chi^2 inflation guards it).
     // (A 3 x 3 fit may also fail outright: fewer than 8 agreeing neighbours.)
@@ -632,8 +631,9 @@ SPARSEFACE_DECODE_STEP void SpeckleDecoder::refine_disparities() {
     // Not for a dot already good enough, nor for one step 6 drops for its own sigma anyway.
     if (refined_var_[i] * dz_dd * dz_dd <= max_var_z || var_[i] * dz_dd * dz_dd > max_own_var_z) continue;
     // Bounded: a far wall behind the face can make most of a frame's dots
-    // uncertain (4 ms a frame for a 650 mm wall, unbounded); a face at 500 mm
-    // needs ~40.
+    // uncertain, and unbounded second tries cost it milliseconds; a face at
+    // the far end needs far fewer than the bound (bench/README.md, "Choice of
+    // the decoder's limits").
     if (wide_tries == options_.max_wide_refinements) continue;
     ++wide_tries;
     const float kept = refined_[i], kept_var = refined_var_[i];

@@ -33,9 +33,9 @@
 //     curvature does not bias it: local_surface_fit.h; its variance inflated by
 //     its residual chi^2), and where that leaves it too uncertain, of the 5 x 5
 //     tiles (at most max_wide_refinements a frame). Points still above
-//     max_sigma_z_mm are not output: at the far end of the range (a face at
-//     500 mm) about 4% of the dots are dropped rather than emitted with > 5 mm
-//     errors.
+//     max_sigma_z_mm are not output: at the far end of the range a dot is
+//     dropped rather than emitted with a large error (how many:
+//     bench/README.md, "Accuracy, the sensor protocol").
 //  6. Depth 1 / Z = 1 / Z0 + d / (f B), point Z ((u - cx) / f, (v - cy) / f, 1),
 //     confidence from the agreeing votes, the share of voters agreeing and
 //     the depth sigma (from the SNR).
@@ -45,7 +45,7 @@
 //
 // Cost: no allocation per frame (an error value's message aside); the votes
 // are branch-free sums over the tiles' histograms (no neighbour lists), so
-// matching is ~70 ns a dot, detection ~0.1 ms a VGA frame plus ~70 ns a dot.
+// matching is linear in the dots. Times: bench/README.md, "Time per frame".
 #pragma once
 
 #include <cstddef>
@@ -91,16 +91,14 @@ struct SpeckleDecoderOptions {
   float refine_radius_px = 6.0f;        // the refinement's weights fall as 1 / (1 + (r / this)^2)
   std::uint32_t max_wide_refinements = 128;  // second tries over 5 x 5 tiles per frame (their time is bounded)
   // Output no point whose depth sigma (after refinement) exceeds this: at
-  // 2 mm a point at the limit is > 5 mm off 1.2% of the time. On validation
-  // faces at 500 mm (identities 100,000 on) it keeps 95.4% of the visible dots
-  // with 0.23% outliers. Looser limits kept more, not reliably: with the 3 x 3
-  // refinement alone, 3.25 mm gave 96.2% and 0.38% on faces but 3.3% outliers
-  // on a wall at 650 mm behind a sphere (2 mm: none).
+  // 2 mm a point at the limit is > 5 mm off 1.2% of the time. Looser limits
+  // kept more points on faces but let outliers through on a far wall behind
+  // a sphere (the trials: bench/README.md, "Choice of the decoder's limits").
   float max_sigma_z_mm = 2.0f;
   // ... and none whose own measurement's sigma exceeds this, however well
   // its neighbours predict it: the centroid's sigma model (1 / SNR) holds
-  // for clear spots, not for those near the detection threshold (with 10 mm
-  // here, a wall at 650 mm behind a sphere gave 0.6% outliers, 4 mm none).
+  // for clear spots, not for those near the detection threshold (a looser
+  // limit let outliers through on that wall: the same section).
   float max_own_sigma_z_mm = 4.0f;
   float full_confidence_votes = 6.0f;   // agreeing neighbours at which the vote factor saturates
 };
