@@ -113,7 +113,8 @@ class PackedConv {
   AlignedBuffer<std::int8_t> weights;     // Isa-specific order
   AlignedBuffer<std::int32_t> bias;       // per output channel, zero points folded in (Isa-specific)
   AlignedBuffer<std::int32_t> requant_lanes;  // per output channel vectors for SIMD requant (Isa-specific)
-  AlignedBuffer<std::int32_t> tap_corrections;  // ymm direct paths: taps x oc_padded, zp_in * sum of the tap's weights
+  AlignedBuffer<std::uint8_t> zp_row;     // direct and row-tap layouts: tap_bytes of zp_in, a padded tap's input
+  AlignedBuffer<std::int32_t> tap_corrections;  // direct and row-tap layouts: taps x oc_padded, a padded tap's (zp_in - offset) * sum(w)
   int k_padded = 0;                       // reduction length as packed (Isa-specific)
   int taps = 0;                           // kernel positions the packed layout loops over
   int tap_bytes = 0;                      // packed reduction bytes per tap (a multiple of 4)

@@ -1,44 +1,57 @@
-// The tiling driver of the ymm convolution kernels (avx2_vnni/, avx2_madd/):
-// output channels in blocks of Dot::kBlockVecs ymm of 8 (the last block has
-// only the ymm it needs), tiles of N pixels x M ymm held in N*M
-// accumulators, in place for in_c % 4 == 0, and for the stems either whole
-// kernel rows in place (row taps, gathered at the borders) or im2col
-// (conv_ymm_pack.h's set_layout); padded taps are skipped (their zp_in * w
-// added from tap_corrections), the zero point folded into the bias, AVX2
-// requantisation. Only the dot product of one group of kGroupK k differs
-// between the paths, so that is the template parameter `Dot`:
+// The tiling driver of every SIMD convolution path (avx512_vnni, avx2_vnni,
+// avx2_madd's three microkernels, neon_dot), as XNNPACK splits it: the
+// driver owns the loops, a microkernel computes one tile. Output channels in
+// blocks of K::kBlockVecs vectors (the last block has only the vectors it
+// needs), tiles of N pixels x M vectors held in N*M accumulators; in place
+// for in_c % 4 == 0, and for the stems either whole kernel rows in place
+// (row taps, gathered at the borders) or im2col (conv_pack.h's set_layout);
+// padded taps are skipped (their (zp_in - offset) * w added from
+// tap_corrections), the zero point folded into the bias. What differs
+// between the ISAs is the microkernel K, the template parameter:
 //
-//   struct Dot {
-//     static constexpr int kBlockVecs;         // ymm per output-channel block (2, 3 or 4)
+//   struct K {
+//     using Vec;                               // a vector of int32 accumulators
+//     static constexpr int kLanes;             // int32 lanes (output channels) per Vec
+//     static constexpr int kBlockVecs;         // Vecs per output-channel block (2, 3 or 4)
 //     static constexpr int kGroupK;            // k per group: 4, or 8 (tap_bytes a multiple of it)
-//     static constexpr int kGroupVecBytes;     // packed weight bytes per group and ymm
+//     static constexpr int kGroupVecBytes;     // packed weight bytes per group and Vec
 //     static constexpr int kGatherPixels;      // im2col rows gathered at once (a multiple of every tile)
-//     static constexpr int tile_pixels(int m); // N for M ymm of channels (16 ymm in all)
+//     static constexpr int kInputOffset;       // the dot products sum (q - kInputOffset) * w
+//     static constexpr int tile_pixels(int m); // N for M Vecs of channels
+//     static Vec load_i32(const std::int32_t* p);  // kLanes int32, any alignment
+//     static Vec add_i32(Vec a, Vec b);
 //     template <int N, int M>                  // a[n][m] += x[n][k..k+kGroupK-1] . w[m] (one
-//     static void group(__m256i (&a)[N][M],    // group; w: that group's packed weights, M *
+//     static void group(Vec (&a)[N][M],        // group; w: that group's packed weights, M *
 //                       const std::uint8_t* const (&x)[N], const std::int8_t* w, int k);
-//   };                                         // kGroupVecBytes bytes)
+//     template <int M> struct Epilogue {       // one block's requantisation and store
+//       Epilogue(const PackedConv& c, int oc0);
+//       template <bool kLeftShifts>            // one pixel's M Vecs to its out_c - oc0 bytes
+//       void store(const Vec (&acc)[M], std::uint8_t* out) const;  // (at most M * kLanes)
+//     };
+//   };
 //
-// Internal linkage (as conv_gather.h): each kernel file compiles its own copy
-// with its own -m flags.
+// Microkernels are named by operation, full-block tile and ISA:
+// QU8ConvTile<N>x<channels>c<kGroupK><Isa> (nn/kernels/README.md).
+//
+// Internal linkage (as conv_gather.h): each ISA's kernel file compiles its
+// own copy with its own -m flags, so no instruction of one ISA reaches a
+// caller of another.
 #pragma once
-
-#include <immintrin.h>
 
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
 
-#include "nn/kernels/avx2/requant_avx2.h"
 #include "nn/kernels/conv.h"
 #include "nn/kernels/conv_gather.h"
-#include "nn/kernels/conv_ymm_pack.h"
+#include "nn/kernels/conv_pack.h"
 
 namespace sparseface {
 namespace {
-namespace ymm {
+namespace conv {
 
+// A pixel's four input bytes of one group, for the microkernels' broadcasts.
 inline std::uint32_t load_u32(const std::uint8_t* p) {
   std::uint32_t v;
   std::memcpy(&v, p, 4);
@@ -47,12 +60,11 @@ inline std::uint32_t load_u32(const std::uint8_t* p) {
 
 // Runs body(a) on a local copy `a` of the tile: on acc itself (the
 // caller's array) GCC 12 stores every accumulator back to the stack each
-// group (a review found that in the first avx2_vnni kernel). The body runs
-// every tap and group of the tile, so the accumulators stay in registers
-// from the bias to the requantisation.
-template <int N, int M, class Body>
-inline void with_local_tile(__m256i (&acc)[N][M], Body&& body) {
-  __m256i a[N][M];
+// group. The body runs every tap and group of the tile, so the accumulators
+// stay in registers from the bias to the requantisation.
+template <class Vec, int N, int M, class Body>
+inline void with_local_tile(Vec (&acc)[N][M], Body&& body) {
+  Vec a[N][M];
 #pragma GCC unroll 12
   for (int n = 0; n < N; ++n)
 #pragma GCC unroll 4
@@ -67,14 +79,16 @@ inline void with_local_tile(__m256i (&acc)[N][M], Body&& body) {
 // One block of M vectors of output channels starting at oc0, over the pixels
 // [p_begin, p_end). In im2col mode `cols` holds those pixels' patches; in
 // row-tap mode it is room for one gathered row per tile pixel.
-template <class Dot, int M, bool kLeftShifts>
-void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, const std::uint8_t* cols, int oc0, const std::int8_t* w_block, int p_begin, int p_end) {
-  constexpr int N = Dot::tile_pixels(M);
+template <class K, int M, bool kLeftShifts>
+void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, const std::uint8_t* cols, int oc0,
+                const std::int8_t* w_block, int p_begin, int p_end) {
+  using Vec = typename K::Vec;
+  constexpr int N = K::tile_pixels(M);
   const ConvShape& s = c.shape();
   const int out_w = s.out_w();
   static_assert(N <= kMaxTilePixels, "a row-tap gather slot per tile pixel");
-  const int groups_per_tap = c.tap_bytes / Dot::kGroupK;
-  const std::size_t tap_stride = std::size_t(groups_per_tap) * M * Dot::kGroupVecBytes;
+  const int groups_per_tap = c.tap_bytes / K::kGroupK;
+  const std::size_t tap_stride = std::size_t(groups_per_tap) * M * K::kGroupVecBytes;
   // The last tap's offset from a pixel's top-left input position.
   const int kh_reach = (s.kernel_h - 1) * s.dilation_h, kw_reach = (s.kernel_w - 1) * s.dilation_w;
   const int taps_w = c.row_taps ? 1 : s.kernel_w;  // taps per kernel row
@@ -84,42 +98,30 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
   // tap_bytes lie inside, else gathered into slot n of `cols` (scratch).
   // Fixed-size moves only (conv_gather.h): a library call here would make
   // the compiler keep the tile's accumulators in memory.
-  const int row_bytes = s.kernel_w * s.in_c;
   auto row_tap = [&](int ih, int iw0, int n) -> const std::uint8_t* {
     const std::size_t start = std::size_t(ih) * s.in_w * s.in_c;
     if (iw0 >= 0 && iw0 + s.kernel_w <= s.in_w &&
         start + std::size_t(iw0) * s.in_c + std::size_t(c.tap_bytes) <= input_size) {
       return in + start + std::size_t(iw0) * s.in_c;
     }
+    // The columns inside, [kw_lo, kw_hi), are one contiguous run (row taps
+    // have dilation_w 1); zp_in before it and after it to tap_bytes.
     std::uint8_t* slot = const_cast<std::uint8_t*>(cols) + std::size_t(n) * c.tap_bytes;
     const std::uint8_t zp = std::uint8_t(c.input_zero_point);
-    for (int kw = 0; kw < s.kernel_w; ++kw) {
-      const int iw = iw0 + kw;
-      if (iw >= 0 && iw < s.in_w) copy_run(slot + kw * s.in_c, in + start + std::size_t(iw) * s.in_c, std::size_t(s.in_c));
-      else fill_run(slot + kw * s.in_c, zp, std::size_t(s.in_c));
-    }
-    fill_run(slot + row_bytes, zp, std::size_t(c.tap_bytes - row_bytes));
+    const int kw_lo = std::max(0, -iw0), kw_hi = std::max(kw_lo, std::min(s.kernel_w, s.in_w - iw0));
+    const std::size_t lo = std::size_t(kw_lo) * s.in_c, hi = std::size_t(kw_hi) * s.in_c;
+    fill_run(slot, zp, lo);
+    copy_run(slot + lo, in + start + std::size_t(iw0 + kw_lo) * s.in_c, hi - lo);
+    fill_run(slot + hi, zp, std::size_t(c.tap_bytes) - hi);
     return slot;
   };
 
-  auto load = [](const std::int32_t* p) { return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)); };
-  __m256i bias[M];
-  avx2::RequantLanes lanes[M];
-  const std::int32_t* rq = c.requant_lanes.data();
-  for (int m = 0; m < M; ++m) {
-    const int oc = oc0 + m * kLanes;
-    bias[m] = load(c.bias.data() + oc);
-    lanes[m] = avx2::make_lanes(load(rq + oc), load(rq + c.oc_padded + oc), load(rq + 2 * c.oc_padded + oc));
-  }
-  const avx2::RequantOutput qout =
-      avx2::make_output(c.requant.output_zero_point, c.requant.output_min, c.requant.output_max);
-  // Only the last block of a layer whose out_c is not a multiple of 8 * M
-  // stores fewer bytes than its vectors hold.
-  constexpr int kFullBytes = M * kLanes;
-  const int out_bytes = std::min(s.out_c - oc0, kFullBytes);
+  Vec bias[M];
+  for (int m = 0; m < M; ++m) bias[m] = K::load_i32(c.bias.data() + oc0 + m * K::kLanes);
+  const typename K::template Epilogue<M> epilogue(c, oc0);
 
   // The tile's first output pixel as (row, column), stepped from tile to
-  // tile: two integer divisions per tile were 3% of a 64-channel 3x3 layer.
+  // tile (no integer divisions per tile).
   int tile_oh = p_begin / out_w, tile_ow = p_begin % out_w;
   for (int p0 = p_begin; p0 < p_end; p0 += N) {
     const int count = std::min(N, p_end - p0);
@@ -138,20 +140,20 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
       tile_ow -= out_w;
       ++tile_oh;
     }
-    __m256i acc[N][M];
+    Vec acc[N][M];
 #pragma GCC unroll 12
     for (int n = 0; n < N; ++n)
 #pragma GCC unroll 4
       for (int m = 0; m < M; ++m) acc[n][m] = bias[m];
 
-    constexpr std::size_t kGroupBytes = std::size_t(M) * Dot::kGroupVecBytes;
-    with_local_tile(acc, [&](__m256i (&a)[N][M]) {
+    constexpr std::size_t kGroupBytes = std::size_t(M) * K::kGroupVecBytes;
+    with_local_tile(acc, [&](Vec (&a)[N][M]) {
       if (c.im2col) {
         const std::uint8_t* x[N];
         for (int n = 0; n < N; ++n) {
           x[n] = cols + std::size_t(p0 + std::min(n, count - 1) - p_begin) * c.k_padded;
         }
-        for (int g = 0; g < groups_per_tap; ++g) Dot::template group<N, M>(a, x, w_block + g * kGroupBytes, Dot::kGroupK * g);
+        for (int g = 0; g < groups_per_tap; ++g) K::template group<N, M>(a, x, w_block + g * kGroupBytes, K::kGroupK * g);
         return;
       }
       // Every tap of every pixel inside the input, and (row taps) every row's
@@ -178,19 +180,23 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
             const std::size_t offset = row + std::size_t(kw) * s.dilation_w * s.in_c;
             const std::uint8_t* x[N];
             for (int n = 0; n < N; ++n) x[n] = x0[n] + offset;
-            for (int g = 0; g < groups_per_tap; ++g) Dot::template group<N, M>(a, x, w + g * kGroupBytes, Dot::kGroupK * g);
+            for (int g = 0; g < groups_per_tap; ++g) K::template group<N, M>(a, x, w + g * kGroupBytes, K::kGroupK * g);
           }
         }
         return;
       }
-      // A tap that lies in the padding for a pixel adds zp_in * w there,
-      // which is that tap's correction (pack_bias_requant): added instead of
-      // running its groups. On a 2 x 2 map 5 of a 3 x 3 kernel's 9 taps are
-      // padding for every pixel; on 8 x 8, 16% of all. A row tap is in the
-      // padding when its row is; one that crosses the left or right border
-      // is gathered into the pixel's slot in scratch (zp_in outside).
+      // A tap that lies in the padding for a pixel adds (zp_in - offset) * w
+      // there, which is that tap's correction (pack_bias). Where most of the
+      // tile's pixels are inside, the tile runs whole, the others reading
+      // the packed row of zp_in (the same sum); else the inside pixels run
+      // one-pixel tiles (a single pixel's accumulators are too few chains to
+      // hide the dot product's latency, so that pays only for few pixels)
+      // and the others add the correction. A row tap is in the padding when
+      // its row is; one that crosses the left or right border is gathered
+      // into the pixel's slot in scratch (zp_in outside).
       const std::int8_t* w = w_block;
       const std::int32_t* correction = c.tap_corrections.data() + oc0;
+      const std::uint8_t* const zp_row = c.zp_row.data();
       for (int kh = 0; kh < s.kernel_h; ++kh) {
         for (int kw = 0; kw < taps_w; ++kw, w += tap_stride, correction += c.oc_padded) {
           const std::uint8_t* x[N];
@@ -208,8 +214,10 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
             }
             inside_count += inside[n];
           }
-          if (inside_count == N) {
-            for (int g = 0; g < groups_per_tap; ++g) Dot::template group<N, M>(a, x, w + g * kGroupBytes, Dot::kGroupK * g);
+          if (2 * inside_count > N) {
+#pragma GCC unroll 12
+            for (int n = 0; n < N; ++n) x[n] = inside[n] ? x[n] : zp_row;
+            for (int g = 0; g < groups_per_tap; ++g) K::template group<N, M>(a, x, w + g * kGroupBytes, K::kGroupK * g);
             continue;
           }
 #pragma GCC unroll 12
@@ -217,15 +225,15 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
             if (inside[n]) {
               // One pixel alone (the others of the tile are in the padding).
               const std::uint8_t* const x1[1] = {x[n]};
-              __m256i one[1][M];
+              Vec one[1][M];
 #pragma GCC unroll 4
               for (int m = 0; m < M; ++m) one[0][m] = a[n][m];
-              for (int g = 0; g < groups_per_tap; ++g) Dot::template group<1, M>(one, x1, w + g * kGroupBytes, Dot::kGroupK * g);
+              for (int g = 0; g < groups_per_tap; ++g) K::template group<1, M>(one, x1, w + g * kGroupBytes, K::kGroupK * g);
 #pragma GCC unroll 4
               for (int m = 0; m < M; ++m) a[n][m] = one[0][m];
             } else {
 #pragma GCC unroll 4
-              for (int m = 0; m < M; ++m) a[n][m] = _mm256_add_epi32(a[n][m], load(correction + m * kLanes));
+              for (int m = 0; m < M; ++m) a[n][m] = K::add_i32(a[n][m], K::load_i32(correction + m * K::kLanes));
             }
           }
         }
@@ -237,37 +245,33 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
 #pragma GCC unroll 12
     for (int n = 0; n < N; ++n) {
       if (n >= count) break;
-      std::uint8_t* o = out + std::size_t(p0 + n) * s.out_c + oc0;
-      const __m256i bytes = avx2::requantize_bytes<M, kLeftShifts>(acc[n], lanes, qout);
-      if (out_bytes == kFullBytes) std::memcpy(o, &bytes, kFullBytes);
-      else std::memcpy(o, &bytes, std::size_t(out_bytes));
+      epilogue.template store<kLeftShifts>(acc[n], out + std::size_t(p0 + n) * s.out_c + oc0);
     }
   }
 }
 
 // Every block over the pixels [p_begin, p_end).
-template <class Dot, bool kLeftShifts>
-void run_blocks(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, const std::uint8_t* cols, int p_begin, int p_end) {
-  static_assert(Dot::kBlockVecs >= 2 && Dot::kBlockVecs <= 4);
-  constexpr int kBlock = kLanes * Dot::kBlockVecs;
+template <class K, bool kLeftShifts>
+void run_blocks(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, const std::uint8_t* cols, int p_begin,
+                int p_end) {
+  static_assert(K::kBlockVecs >= 1 && K::kBlockVecs <= 4);
+  constexpr int kBlock = K::kLanes * K::kBlockVecs;
   const int out_c = c.shape().out_c;
-  // A full block's weights: k_padded / kGroupK groups x kBlockVecs ymm.
-  const std::size_t block_bytes = std::size_t(c.k_padded / Dot::kGroupK) * Dot::kBlockVecs * Dot::kGroupVecBytes;
+  // A full block's weights: k_padded / kGroupK groups x kBlockVecs vectors.
+  const std::size_t block_bytes = std::size_t(c.k_padded / K::kGroupK) * K::kBlockVecs * K::kGroupVecBytes;
   for (int oc0 = 0; oc0 < out_c; oc0 += kBlock) {
     const std::int8_t* w = c.weights.data() + std::size_t(oc0 / kBlock) * block_bytes;
-    // The last block may have fewer ymm; each count is its own tile shape.
-    switch (block_vecs(out_c, oc0, Dot::kBlockVecs)) {
-      case 1: conv_block<Dot, 1, kLeftShifts>(c, in, out, cols, oc0, w, p_begin, p_end); break;
-      case 2: conv_block<Dot, 2, kLeftShifts>(c, in, out, cols, oc0, w, p_begin, p_end); break;
+    // The last block may have fewer vectors; each count is its own tile shape.
+    switch (block_vecs(out_c, oc0, K::kBlockVecs, K::kLanes)) {
+      case 1: conv_block<K, 1, kLeftShifts>(c, in, out, cols, oc0, w, p_begin, p_end); break;
+      case 2:
+        if constexpr (K::kBlockVecs >= 2) conv_block<K, 2, kLeftShifts>(c, in, out, cols, oc0, w, p_begin, p_end);
+        break;
       case 3:
-        if constexpr (Dot::kBlockVecs >= 3) {
-          conv_block<Dot, 3, kLeftShifts>(c, in, out, cols, oc0, w, p_begin, p_end);
-        }
+        if constexpr (K::kBlockVecs >= 3) conv_block<K, 3, kLeftShifts>(c, in, out, cols, oc0, w, p_begin, p_end);
         break;
       default:
-        if constexpr (Dot::kBlockVecs >= 4) {
-          conv_block<Dot, 4, kLeftShifts>(c, in, out, cols, oc0, w, p_begin, p_end);
-        }
+        if constexpr (K::kBlockVecs >= 4) conv_block<K, 4, kLeftShifts>(c, in, out, cols, oc0, w, p_begin, p_end);
         break;
     }
   }
@@ -276,7 +280,7 @@ void run_blocks(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
 // Direct: blocks outer, pixels inner, so a block's weights stay in cache.
 // im2col: pixels outer (kGatherPixels at a time, gathered once), blocks inner
 // (the stems' weights are small).
-template <class Dot, bool kLeftShifts>
+template <class K, bool kLeftShifts>
 void run(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, std::byte* scratch) {
   const ConvShape& s = c.shape();
   const int pixels = s.out_h() * s.out_w();
@@ -284,32 +288,31 @@ void run(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, std::by
   if (!c.im2col) {
     // Padded taps never read the input (their corrections are added), so
     // scratch holds only the row-tap gather slots.
-    run_blocks<Dot, kLeftShifts>(c, in, out, buffer, 0, pixels);
+    run_blocks<K, kLeftShifts>(c, in, out, buffer, 0, pixels);
     return;
   }
   const std::uint8_t zp = std::uint8_t(c.input_zero_point);
-  for (int p0 = 0; p0 < pixels; p0 += Dot::kGatherPixels) {
-    const int p1 = std::min(pixels, p0 + Dot::kGatherPixels);
+  for (int p0 = 0; p0 < pixels; p0 += K::kGatherPixels) {
+    const int p1 = std::min(pixels, p0 + K::kGatherPixels);
     for (int p = p0; p < p1; ++p) {
-      gather_patch(s, in, p / s.out_w(), p % s.out_w(), zp, c.k_padded,
-                   buffer + std::size_t(p - p0) * c.k_padded);
+      gather_patch(s, in, p / s.out_w(), p % s.out_w(), zp, c.k_padded, buffer + std::size_t(p - p0) * c.k_padded);
     }
-    run_blocks<Dot, kLeftShifts>(c, in, out, buffer, p0, p1);
+    run_blocks<K, kLeftShifts>(c, in, out, buffer, p0, p1);
   }
 }
 
-// The ConvKernel of a ymm path.
-template <class Dot>
+// The ConvKernel of a microkernel K.
+template <class K>
 void conv_u8(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, std::byte* scratch) {
   static_assert([] {
-    for (int m = 1; m <= Dot::kBlockVecs; ++m)
-      if (Dot::kGatherPixels % Dot::tile_pixels(m) != 0) return false;
+    for (int m = 1; m <= K::kBlockVecs; ++m)
+      if (K::kGatherPixels % K::tile_pixels(m) != 0) return false;
     return true;
   }(), "im2col gathers whole tiles of every block width");
-  if (c.left_shifts) run<Dot, true>(c, in, out, scratch);
-  else run<Dot, false>(c, in, out, scratch);
+  if (c.left_shifts) run<K, true>(c, in, out, scratch);
+  else run<K, false>(c, in, out, scratch);
 }
 
-}  // namespace ymm
+}  // namespace conv
 }  // namespace
 }  // namespace sparseface
