@@ -35,7 +35,7 @@ struct NetworkOptions {
   // over the same calibrated range with codes in [0, 127], and clamps the
   // layers writing them there (activation_params() in int8_network.h). With 7-bit
   // weights too, the AVX2-only path then adds two vpmaddubsw in s16
-  // (DotKernel::ubsw_s16), a third fewer multiplies (nn/kernels/README.md).
+  // (DotKernel::ubsw_s16), a quarter fewer multiplies (nn/kernels/README.md).
   int activation_bits = 0;
 };
 

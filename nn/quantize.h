@@ -11,8 +11,8 @@
 // channel, scale = max |w| / 127 (8 bits, levels [-127, 127]) or, with
 // weight_bits = 7, max |w| / 63 (levels [-63, 63]): half the resolution,
 // for the AVX2-only kernels, which run layers whose weights all lie in
-// [-64, 64] on vpmaddubsw exactly and about 1.4x faster
-// (nn/kernels/README.md). The error report shows what that costs.
+// [-64, 64] on vpmaddubsw exactly and faster (nn/kernels/README.md;
+// figures: bench/README.md). The error report shows what that costs.
 #pragma once
 
 #include <cstddef>

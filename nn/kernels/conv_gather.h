@@ -17,8 +17,9 @@ namespace {
 
 // A patch is assembled from short runs of a size known only at run time (a
 // kernel row of 21-42 bytes, a tap of in_c bytes at the edges, the k tail),
-// and memcpy / memset with a variable size are libc calls: perf put a
-// quarter of DRNet's 7 x 7 stem in them and the gather. These move 16 bytes
+// and memcpy / memset with a variable size are libc calls, a large share of
+// a 7 x 7 stem's time under perf (a call in the tile loop also keeps the
+// accumulators in memory). These move 16 bytes
 // at a time with the last move overlapping the one before it, and shorter
 // runs as two overlapping moves of 8, 4, 2 or 1 byte (a plain byte loop
 // would be turned back into a call by GCC's loop-to-memcpy pass).

@@ -2,8 +2,9 @@
 // interleave_u8_scalar: the six planes and two zero planes go through the
 // three unpack stages of an 8 x 16 byte transpose, leaving each pixel's six
 // bytes and two zeros in 8, and a shuffle packs two pixels into 12 bytes.
-// The scalar loop took 10 us for DRNet's 64 x 64 input (Zen 3), a fifth of
-// the network's work outside its layers. (SSSE3 shuffles; built in avx2/.)
+// The scalar loop was a large part of the network's work outside its
+// layers (bench/README.md, "After the driver work"). (SSSE3 shuffles; built
+// in avx2/.)
 #include <immintrin.h>
 
 #include <cstring>

@@ -4,8 +4,8 @@
 //
 // The scalar loops were what GCC made of them for baseline x86-64: 16-byte
 // maxima behind aliasing checks, and per channel a strided column sum and a
-// 128-bit division (a libgcc call). In the network ResNet-18's stem pool took
-// 1.5-1.85x oneDNN's time, its global pool 2.2-2.9x (`bench nn --layers`).
+// 128-bit division (a libgcc call), well behind oneDNN's pools in the
+// network (`sparseface bench nn --layers` times both).
 #include <immintrin.h>
 
 #include <algorithm>

@@ -8,8 +8,8 @@
 // lanes' multiplier, the rounding masks, the left shift's saturation bounds)
 // is computed once into RequantLanes, and the zero point and clamp are done
 // on four vectors at once after packing (pack_bytes): about 14 ops per
-// vector instead of the 30 of the straight transcription, which was 12% of a
-// 64-channel 3x3 layer's time (perf, Zen 3).
+// vector instead of the 30 of the straight transcription (bench/README.md
+// has what that saved).
 //
 // Internal linkage: those files are built with different -m flags, so an
 // out-of-line copy (-O0, or an inliner's choice) must stay in the file that
