@@ -17,6 +17,7 @@
 //     static constexpr int kGroupVecBytes;     // packed weight bytes per group and Vec
 //     static constexpr int kGatherPixels;      // im2col rows gathered at once (a multiple of every tile)
 //     static constexpr int kInputOffset;       // the dot products sum (q - kInputOffset) * w
+//     static constexpr bool kWholeTileAtBorders;  // a tap most of the tile's pixels see runs whole (below)
 //     static constexpr int tile_pixels(int m); // N for M Vecs of channels
 //     static Vec load_i32(const std::int32_t* p);  // kLanes int32, any alignment
 //     static Vec add_i32(Vec a, Vec b);
@@ -186,12 +187,12 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
         return;
       }
       // A tap that lies in the padding for a pixel adds (zp_in - offset) * w
-      // there, which is that tap's correction (pack_bias). Where most of the
-      // tile's pixels are inside, the tile runs whole, the others reading
-      // the packed row of zp_in (the same sum); else the inside pixels run
-      // one-pixel tiles (a single pixel's accumulators are too few chains to
-      // hide the dot product's latency, so that pays only for few pixels)
-      // and the others add the correction. A row tap is in the padding when
+      // there, which is that tap's correction (pack_bias): the inside pixels
+      // run one-pixel tiles and the others add it. Where the microkernel
+      // accumulates in the dot product itself (vpdpbusd, sdot: one pixel's
+      // M chains cannot hide its latency), a tap that most of the tile's
+      // pixels see runs the whole tile instead, the others reading the
+      // packed row of zp_in (the same sum). A row tap is in the padding when
       // its row is; one that crosses the left or right border is gathered
       // into the pixel's slot in scratch (zp_in outside).
       const std::int8_t* w = w_block;
@@ -214,7 +215,7 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
             }
             inside_count += inside[n];
           }
-          if (2 * inside_count > N) {
+          if (inside_count == N || (K::kWholeTileAtBorders && 2 * inside_count > N)) {
 #pragma GCC unroll 12
             for (int n = 0; n < N; ++n) x[n] = inside[n] ? x[n] : zp_row;
             for (int g = 0; g < groups_per_tap; ++g) K::template group<N, M>(a, x, w + g * kGroupBytes, K::kGroupK * g);

@@ -26,6 +26,9 @@ struct Avx2ConvTile {
   static constexpr int kLanes = 8;
   static constexpr int kVecBytes = 32;
   static constexpr int kInputOffset = 0;  // u8 x s8 products
+  // avx2_madd's products are added with vpaddd (one cycle), so one-pixel
+  // tiles at the borders cost no latency; vpdpbusd's do (the VNNI tile).
+  static constexpr bool kWholeTileAtBorders = false;
 
   static Vec load_i32(const std::int32_t* p) { return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)); }
   static Vec add_i32(Vec a, Vec b) { return _mm256_add_epi32(a, b); }

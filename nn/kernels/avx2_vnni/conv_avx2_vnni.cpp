@@ -28,6 +28,7 @@ struct QU8ConvTile6x16c4Avx2Vnni : avx2::Avx2ConvTile {
   static constexpr int kGroupK = 4;
   static constexpr int kGroupVecBytes = kVecBytes;  // 8 channels x 4 bytes
   static constexpr int kGatherPixels = 24;
+  static constexpr bool kWholeTileAtBorders = true;  // vpdpbusd accumulates in place
   // 12 accumulators, leaving registers for M weights and a broadcast.
   static constexpr int tile_pixels(int m) { return m == 2 ? 6 : 12; }
 

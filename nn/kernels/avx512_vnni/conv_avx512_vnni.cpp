@@ -37,6 +37,7 @@ struct QU8ConvTile6x64c4Avx512Vnni {
   static constexpr int kGroupVecBytes = 64;  // 16 channels x 4 bytes
   static constexpr int kGatherPixels = 24;
   static constexpr int kInputOffset = 0;  // u8 x s8 products
+  static constexpr bool kWholeTileAtBorders = true;  // vpdpbusd accumulates in place
   // About 24 accumulators, leaving registers for M weights and a broadcast.
   static constexpr int tile_pixels(int m) { return m == 4 ? 6 : m == 3 ? 8 : 12; }
 

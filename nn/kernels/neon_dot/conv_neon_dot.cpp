@@ -36,6 +36,7 @@ struct QU8ConvTile6x16c4NeonDot {
   static constexpr int kGroupVecBytes = 16;  // 4 channels x 4 bytes
   static constexpr int kGatherPixels = 24;
   static constexpr int kInputOffset = 128;  // s8 x s8 products of q - 128
+  static constexpr bool kWholeTileAtBorders = true;  // sdot accumulates in place
   // About 24 accumulators, leaving registers for M weights and a broadcast
   // (32 in all).
   static constexpr int tile_pixels(int m) { return m == 4 ? 6 : m == 3 ? 8 : 12; }
