@@ -7,9 +7,8 @@
 //
 // madd (QU8ConvTile4x16c4Avx2Madd, any int8 weights). One group of four k:
 // vpdpbusd adds x0*w0 + x1*w1 + x2*w2 + x3*w3 (u8 x s8) to each int32 lane.
-// Here the
-// pixel's four bytes x are broadcast to every 32-bit lane and split into two
-// vectors of s16 pairs,
+// Here the pixel's four bytes x are broadcast to every 32-bit lane and split
+// into two vectors of s16 pairs,
 //   x_even = x & 0x00ff00ff   -> (x0, x2) zero-extended
 //   x_odd  = x >> 8 per s16   -> (x1, x3)
 // and the weights are packed as s16 pairs (w0, w2) and (w1, w3), so
