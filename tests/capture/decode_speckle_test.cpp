@@ -6,12 +6,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <cstdio>
 #include <cstdlib>
-#include <ctime>
 #include <memory>
 #include <optional>
 #include <random>
@@ -92,13 +90,16 @@ struct RenderOptions {
   bool noise = true;
   std::uint32_t hot_pixels = 0;
   double drop_fraction = 0.0;  // dots removed (a DoE defect, a dirty window)
+  // The scene's light instead of the config's (laser power, ambient IR,
+  // albedo): the decoder keeps the module it was calibrated for.
+  std::optional<PhotometryConfig> photometry = std::nullopt;
 };
 
 // Renders `scene` as the module sees it; truth has one entry per pattern dot.
 void render(const SensorConfig& cfg, const DotPattern& pattern, const std::vector<Surface>& scene, std::uint64_t seed,
             IrFrame& out, std::vector<TruthDot>& truth, const RenderOptions& opt = {}) {
   const CameraIntrinsics& cam = cfg.camera;
-  const PhotometryConfig& ph = cfg.photometry;
+  const PhotometryConfig& ph = opt.photometry ? *opt.photometry : cfg.photometry;
   const int w = static_cast<int>(cam.width), h = static_cast<int>(cam.height);
   const double f = cam.focal_px, B = cfg.projector.baseline_mm;
   const Vec3 L(B, 0.0, 0.0);
@@ -182,6 +183,9 @@ struct Evaluation {
   std::size_t far_points = 0;  // points at a dot beyond 575 mm (a far wall): in the outliers, not in the errors
   double far_median_error = 0.0;
   double max_inlier_error = 0.0;
+  std::size_t wrong = 0;       // points at a dot but more than 5 mm off it (outliers that are not strays)
+  // (confidence, |Z - Z_true|) of each point at a dot at most 575 mm away.
+  std::vector<std::pair<int, double>> confidence_error;
   double decoded_fraction() const { return decodable ? static_cast<double>(correct) / decodable : 0.0; }
   double outlier_fraction() const { return decoded ? static_cast<double>(outliers) / decoded : 0.0; }
 };
@@ -231,9 +235,11 @@ Evaluation evaluate(const SensorConfig& cfg, const std::vector<TruthDot>& truth,
       far_errors.push_back(err);
     } else {
       errors.push_back(err);
+      e.confidence_error.emplace_back(int{frame.confidence[i]}, err);
     }
     if (err > 5.0) {
       ++e.outliers;
+      ++e.wrong;
     } else {
       e.max_inlier_error = std::max(e.max_inlier_error, err);
       if (decodable[best_k] && !hit[best_k]) {
@@ -314,6 +320,7 @@ SpeckleDecoder& decoder() {
 struct Decoded {
   Evaluation eval;
   DecodeStats stats;
+  std::size_t saturated_pixels = 0;  // at the top code of the frame's bit depth
 };
 Decoded decode_scene(const std::vector<Surface>& scene, std::uint64_t seed, const RenderOptions& opt = {},
                      const char* name = nullptr) {
@@ -323,6 +330,8 @@ Decoded decode_scene(const std::vector<Surface>& scene, std::uint64_t seed, cons
   render(config(), pattern(), scene, seed, *frame, truth, opt);
   frame->sequence_number = seed;
   Decoded d;
+  const std::uint16_t top = static_cast<std::uint16_t>((1u << frame->bits_per_pixel) - 1);
+  for (std::size_t i = 0; i < std::size_t{frame->width} * frame->height; ++i) d.saturated_pixels += frame->pixels[i] == top;
   const Status s = decoder().decode(*frame, *out, &d.stats);
   EXPECT_TRUE(s.ok()) << (s.ok() ? "" : s.error().message);
   EXPECT_EQ(check(*out), FrameCheck::kOk);
@@ -664,6 +673,145 @@ TEST(DecodeSpeckle, HotPixelsAndMissingDotsMakeNoOutliers) {
   EXPECT_LE(ball.eval.outlier_fraction(), 0.01);
 }
 
+// ---------------------------------------------------------------- hard light
+
+// The scene's photometry: the module's, with `change` applied.
+PhotometryConfig photometry(void (*change)(PhotometryConfig&)) {
+  PhotometryConfig p = config().photometry;
+  change(p);
+  return p;
+}
+
+// Bounds in these scenes: errors about twice what they measure (printed),
+// and the share of dots missed about twice the measured miss, so that a
+// regression fails. Measured (this renderer, these seeds) beside each.
+TEST(DecodeSpeckle, SaturatedSpotsAreAccurateOrDropped) {
+  // 8x the laser power: a dot at 300 mm peaks at ~7,500 electrons, ~1,900 DN
+  // against the 10-bit top of 1,023, so every spot's centre clips flat.
+  RenderOptions opt;
+  opt.photometry = photometry([](PhotometryConfig& p) { p.peak_electrons_300mm *= 8.0; });
+  const Decoded d = decode_scene(frontal(300.0), 40, opt, "plane 300 mm, 8x laser power (clipped)");
+  std::printf("[ decode   ] saturated pixels: %zu\n", d.saturated_pixels);
+  EXPECT_GT(d.saturated_pixels, 3000u);  // the clipping happens (measured 6,276: two or three pixels a spot)
+  // What is decoded is as accurate as unclipped (measured median 0.129 mm,
+  // p90 0.340, none > 5 mm); but clipped spots are lost: 81.9% of the
+  // decodable dots decoded against 99.9% at the normal power (the detector
+  // finds 2,915 of ~3,500).
+  EXPECT_LT(d.eval.median_error, 0.26);
+  EXPECT_LT(d.eval.p90_error, 0.7);
+  EXPECT_EQ(d.eval.outliers, 0u);
+  EXPECT_GE(d.eval.decoded_fraction(), 0.64);
+  // Near and bright: a sphere whose front is at 220 mm (2.25x brighter
+  // again). Measured: median 0.084 mm, p90 0.267, no outlier, and only 41.2%
+  // of its dots decoded.
+  const Decoded near = decode_scene({sphere(Vec3(0, 0, 300.0), 80.0)}, 41, opt, "sphere R 80 at 220-300 mm, 8x laser");
+  EXPECT_GT(near.saturated_pixels, 1000u);
+  EXPECT_LT(near.eval.median_error, 0.17);
+  EXPECT_LT(near.eval.p90_error, 0.55);
+  EXPECT_EQ(near.eval.outliers, 0u);
+  EXPECT_GE(near.eval.decoded_fraction(), 0.2);
+}
+
+TEST(DecodeSpeckle, DarkAlbedoDecodesFewerPointsNotWrongOnes) {
+  // Albedo 0.15 (a dark surface at 850 nm): a dot at 300 mm is ~900
+  // electrons, its peak pixel ~180 over ~13 electrons of noise. Measured:
+  // median 0.377 mm, p90 0.959, 99.94% decoded, no outlier.
+  const Decoded d = decode_scene(frontal(300.0, 0.15), 42, {}, "plane 300 mm, albedo 0.15");
+  EXPECT_LT(d.eval.median_error, 0.75);
+  EXPECT_LT(d.eval.p90_error, 1.9);
+  EXPECT_GE(d.eval.decoded_fraction(), 0.98);
+  EXPECT_EQ(d.eval.outliers, 0u);
+  // Albedo 0.05 at 400 mm: ~170 electrons a dot, at the detection threshold.
+  // Measured: 324 detections, none decoded (too few agree): nothing rather
+  // than wrong points.
+  const Decoded dark = decode_scene(frontal(400.0, 0.05), 43, {}, "plane 400 mm, albedo 0.05");
+  EXPECT_EQ(dark.eval.outliers, 0u);
+  EXPECT_LE(dark.eval.decoded, 20u);
+}
+
+TEST(DecodeSpeckle, StrongAmbientIr) {
+  // 10x the default ambient (sunlight through the band-pass filter): 1,500
+  // electrons a pixel, its shot noise ~39 electrons against a dot's ~940
+  // peak. Measured: median 0.220 mm (0.135 at the default ambient), p90
+  // 0.551, 99.94% decoded, no outlier.
+  RenderOptions opt;
+  opt.photometry = photometry([](PhotometryConfig& p) { p.ambient_electrons *= 10.0; });
+  const Decoded d = decode_scene(frontal(300.0), 44, opt, "plane 300 mm, 10x ambient");
+  EXPECT_LT(d.eval.median_error, 0.45);
+  EXPECT_LT(d.eval.p90_error, 1.1);
+  EXPECT_GE(d.eval.decoded_fraction(), 0.98);
+  EXPECT_EQ(d.eval.outliers, 0u);
+  // The sphere before the wall: measured median 0.305 mm, p90 0.915, 91.5% of
+  // the sphere's dots decoded (98.1% at the default ambient), no outlier;
+  // the wall's dots at 650 mm drown (none decoded).
+  const Decoded ball = decode_scene({sphere(Vec3(0, 0, 380.0), 80.0), frontal(650.0)[0]}, 45, opt,
+                                    "sphere + wall, 10x ambient");
+  EXPECT_LT(ball.eval.median_error, 0.6);
+  EXPECT_LT(ball.eval.p90_error, 1.8);
+  EXPECT_GE(ball.eval.decoded_fraction(), 0.83);
+  EXPECT_LE(ball.eval.outlier_fraction(), 0.005);
+}
+
+TEST(DecodeSpeckle, OutOfRangeScenesGiveFewPoints) {
+  // The decoder searches 200-700 mm (config/sensor.toml): a plane at 150 mm
+  // or 1,000 mm has every dot shifted beyond the disparities it considers.
+  // Its dots are seen (over 3,000 detected) and must not become a surface at
+  // a wrong depth. Measured: at 150 mm 6 points, at 1,000 mm 50 points, all
+  // of them wrong (matched to a wrong reference dot in range; at 1,000 mm
+  // they land near 270 mm, where faces are): bounded here at twice that so
+  // that it cannot grow unseen; a weakness of the decoder to fix, not a
+  // figure to keep.
+  const struct {
+    double z;
+    std::size_t max_points;
+  } cases[] = {{150.0, 12}, {1000.0, 100}};
+  for (const auto& c : cases) {
+    char name[64];
+    std::snprintf(name, sizeof name, "plane %.0f mm (out of range)", c.z);
+    const Decoded d = decode_scene(frontal(c.z), 46 + static_cast<std::uint64_t>(c.z), {}, name);
+    EXPECT_GT(d.stats.detected, 3000u) << c.z;
+    EXPECT_LE(d.eval.decoded, c.max_points) << c.z;
+    EXPECT_EQ(d.stats.decoded, d.eval.decoded) << c.z;
+    EXPECT_GT(d.stats.out_of_range, d.stats.detected / 4) << c.z;  // measured 2,124 of 3,413 and 1,159 of 3,224
+  }
+  // A face-sized sphere beyond the range, before nothing: measured 100
+  // detections (dim at 820 mm), no point.
+  const Decoded far = decode_scene({sphere(Vec3(0, 0, 900.0), 80.0)}, 48, {}, "sphere R 80 at 820 mm");
+  EXPECT_LE(far.eval.decoded, 5u);
+}
+
+// Confidence against error: a scene with easy and hard dots (a sphere's
+// grazing rim, a wall at 520 mm, albedo 0.4): the more confident half of the
+// points has the smaller errors, and the least confident quarter carries
+// the largest. Measured: median |dZ| 0.291 mm in the upper half against
+// 0.875 in the lower (ratio 0.33), 0.203 in the top quarter against 0.965 in
+// the bottom (0.21); bounds at about twice those ratios.
+TEST(DecodeSpeckle, ConfidenceRanksTheErrors) {
+  const Decoded d = decode_scene({sphere(Vec3(0, 0, 380.0), 80.0, 0.4), frontal(520.0, 0.4)[0]}, 49, {},
+                                 "sphere R 80 at 380 mm, wall 520 mm, albedo 0.4");
+  std::vector<std::pair<int, double>> ce = d.eval.confidence_error;
+  ASSERT_GT(ce.size(), 500u);
+  std::sort(ce.begin(), ce.end());  // by confidence, then error
+  const auto median_of = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  const auto band = [&](std::size_t from, std::size_t to) {
+    std::vector<double> v;
+    for (std::size_t i = from; i < to; ++i) v.push_back(ce[i].second);
+    return v;
+  };
+  const std::size_t n = ce.size();
+  const double low = median_of(band(0, n / 2)), high = median_of(band(n - n / 2, n));
+  const double low_quarter = median_of(band(0, n / 4)), high_quarter = median_of(band(n - n / 4, n));
+  std::printf("[ decode   ] confidence %d..%d (median %d): median |dZ| lower half %.3f mm, upper half %.3f mm; "
+              "lowest quarter %.3f, highest quarter %.3f\n",
+              ce.front().first, ce.back().first, ce[n / 2].first, low, high, low_quarter, high_quarter);
+  EXPECT_LT(ce.front().first + 100, ce.back().first);  // the confidence spreads (measured 2..228)
+  EXPECT_LT(high, 0.65 * low);
+  EXPECT_LT(high_quarter, 0.45 * low_quarter);
+}
+
 TEST(DecodeSpeckle, BadFramesAreErrorValues) {
   SpeckleDecoder dec(reference());
   auto frame = std::make_unique<IrFrame>();
@@ -726,53 +874,6 @@ TEST(DecodeSpeckle, DecodeDoesNotAllocate) {
   const std::size_t after = testing::heap_allocations();
   EXPECT_EQ(after, before);
   EXPECT_GT(out->count, 300u);
-}
-
-TEST(DecodeTiming, PlaneFrameMedianOf50) {
-  SpeckleDecoder dec(reference());
-  auto out = std::make_unique<SparseFrame>();
-  std::vector<TruthDot> truth;
-  struct Case {
-    const char* name;
-    std::vector<Surface> scene;
-  };
-  const std::vector<Case> cases = {{"no surface", {}}, {"plane 300 mm", frontal(300.0)},
-                                   {"sphere + wall", {sphere(Vec3(0, 0, 380.0), 80.0), frontal(650.0)[0]}}};
-  for (const Case& c : cases) {
-    auto frame = std::make_unique<IrFrame>();
-    render(config(), pattern(), c.scene, 29, *frame, truth);
-    std::vector<double> us;
-    DotDetector det(config());
-    std::vector<DetectedDot> dots(SpeckleDecoder::kMaxDots);
-    std::vector<double> det_us;
-    // Thread CPU time (the build machine is shared; wall time would count the neighbours' work).
-    const auto cpu_us = [] {
-      timespec ts{};
-      clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-      return static_cast<double>(ts.tv_sec) * 1e6 + static_cast<double>(ts.tv_nsec) * 1e-3;
-    };
-    // DEC_TIMING_RUNS=N for a longer run (the report's p99).
-    const int runs = std::getenv("DEC_TIMING_RUNS") ? std::max(1, std::atoi(std::getenv("DEC_TIMING_RUNS"))) : 50;
-    for (int i = 0; i < runs; ++i) {
-      const double t0 = cpu_us();
-      const bool ok = dec.decode(*frame, *out).ok();
-      const double t1 = cpu_us();
-      EXPECT_TRUE(ok);
-      us.push_back(t1 - t0);
-    }
-    for (int i = 0; i < runs; ++i) {  // the detector alone, in its own loop (its own caches)
-      const double t0 = cpu_us();
-      (void)det.detect(*frame, dots);
-      det_us.push_back(cpu_us() - t0);
-    }
-    std::sort(us.begin(), us.end());
-    std::sort(det_us.begin(), det_us.end());
-    std::printf("[ decode   ] timing, %s: min %.1f us, detection min %.1f us; %zu dots, %zu candidates\n", c.name,
-                us.front(), det_us.front(), dec.last_dots().size(), dec.last_candidate_count());
-    std::printf("[ decode   ] timing, %s: decode median %.1f us, p99 %.1f us (CPU time, %zu runs); detection alone median %.1f us; "
-                "%u points\n",
-                c.name, us[us.size() / 2], us[us.size() * 99 / 100], us.size(), det_us[det_us.size() / 2], out->count);
-  }
 }
 
 }  // namespace

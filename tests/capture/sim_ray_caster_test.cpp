@@ -5,7 +5,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -194,32 +193,22 @@ RenderMesh split_at_centroids(const RenderMesh& mesh) {
   return out;
 }
 
-// Timings are printed for the record only; bench/ measures speed.
+// Large meshes (a face and the face with every triangle split in three):
+// the grid still finds what brute force finds, and a fan of rays over the
+// face hits it. (The simulator's speed: bench/capture_bench.cpp, BM_SimulateFrame.)
 TEST(RayCaster, BuildsAndCastsOnLargeMeshes) {
   const RenderMesh face = face_mesh(1'000'002);
   const RenderMesh fine = split_at_centroids(face);
   expect_matches_brute_force(fine, Eigen::Vector3d(25.0, 0.0, 0.0), 8, 500);
-  using Clock = std::chrono::steady_clock;
   for (const RenderMesh* mesh : {&face, &fine}) {
-    double build_ms = 1e9, cast_ms = 1e9;
+    const RayCaster caster(*mesh, Eigen::Vector3d(25.0, 0.0, 0.0));
+    ProtocolRng rng(7);
     int hits = 0;
-    for (int repeat = 0; repeat < 5; ++repeat) {
-      const auto t0 = Clock::now();
-      const RayCaster caster(*mesh, Eigen::Vector3d(25.0, 0.0, 0.0));
-      const auto t1 = Clock::now();
-      ProtocolRng rng(7);
-      hits = 0;
-      const auto t2 = Clock::now();
-      for (int i = 0; i < 5000; ++i) {
-        const auto hit = caster.cast(Eigen::Vector3d(rng.uniform(-0.45, 0.35), rng.uniform(-0.4, 0.4), 1.0));
-        hits += hit ? 1 : 0;
-      }
-      const auto t3 = Clock::now();
-      build_ms = std::min(build_ms, std::chrono::duration<double, std::milli>(t1 - t0).count());
-      cast_ms = std::min(cast_ms, std::chrono::duration<double, std::milli>(t3 - t2).count());
+    for (int i = 0; i < 5000; ++i) {
+      const auto hit = caster.cast(Eigen::Vector3d(rng.uniform(-0.45, 0.35), rng.uniform(-0.4, 0.4), 1.0));
+      hits += hit ? 1 : 0;
     }
-    std::printf("[ RayCaster ] %zu triangles: build %.2f ms, 5000 casts %.2f ms (%d hits)\n", mesh->triangles.size(),
-                build_ms, cast_ms, hits);
+    std::printf("[ RayCaster ] %zu triangles: %d of 5000 rays hit\n", mesh->triangles.size(), hits);
     EXPECT_GT(hits, 1000);
   }
 }

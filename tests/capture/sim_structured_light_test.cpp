@@ -7,7 +7,6 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -270,7 +269,7 @@ TEST(SimPlane, IsolatedSpotCentroidsMatchTruthPixels) {
 // Visible dots on a frontal face at 300 mm, against the face's own image
 // area (a dense z-buffer render at the module's focal length): the pattern is
 // uniform, so the face collects the same share of dots as of pixels.
-void expect_face_dot_count(const SensorConfig& config, std::vector<double>& visible_out, std::vector<double>& ms_out) {
+void expect_face_dot_count(const SensorConfig& config, std::vector<double>& visible_out) {
   const StructuredLightSimulator sim(config, make_dot_pattern(config));
   auto frame = new_frame();
   ProtocolRng plane_rng(0);
@@ -282,13 +281,7 @@ void expect_face_dot_count(const SensorConfig& config, std::vector<double>& visi
     const RenderMesh mesh = face_mesh(1'000'000 + s);
     ProtocolRng rng(s);
     SimTruth truth;
-    double best = 1e9;
-    for (int repeat = 0; repeat < 3; ++repeat) {
-      const auto t0 = std::chrono::steady_clock::now();
-      ASSERT_TRUE(sim.render(mesh, rng, *frame, &truth).ok());
-      best = std::min(best, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-    }
-    ms_out.push_back(best);
+    ASSERT_TRUE(sim.render(mesh, rng, *frame, &truth).ok());
     const Counts c = count(truth);
     visible_out.push_back(c.visible);
     EXPECT_EQ(check(*frame, true), IrFrameCheck::kOk);
@@ -301,26 +294,26 @@ void expect_face_dot_count(const SensorConfig& config, std::vector<double>& visi
     const double face_pixels = static_cast<double>(render_dense_scan(mesh, PinholeCamera{config.camera.focal_px}).size());
     const double expected = image_dots * face_pixels / image_pixels;
     std::printf("[ SimFace ] dot_count %u, identity %llu: %zu triangles, %d lit, %d visible dots (%.0f expected from "
-                "the face's %.0f pixels), render %.2f ms\n",
+                "the face's %.0f pixels)\n",
                 config.projector.dot_count, static_cast<unsigned long long>(1'000'000 + s), mesh.triangles.size(), c.lit,
-                c.visible, expected, face_pixels, best);
+                c.visible, expected, face_pixels);
     EXPECT_NEAR(c.visible, expected, 0.1 * expected);
   }
 }
 
 TEST(SimFace, FrontalFaceAt300mmCollectsAbout1000Dots) {
   // The default module (about 7,500 dots over the image): a face covers about
-  // 13.5% of the VGA image at 300 mm, so it shows about 1,000 dots. Render
-  // times are printed for the record only; bench/ measures speed.
+  // 13.5% of the VGA image at 300 mm, so it shows about 1,000 dots. (The
+  // render's speed: bench/capture_bench.cpp, BM_SimulateFrame.)
   SensorConfig config;  // noise on, as a frame would be
-  std::vector<double> visible, ms;
-  expect_face_dot_count(config, visible, ms);
+  std::vector<double> visible;
+  expect_face_dot_count(config, visible);
   EXPECT_GE(median(visible), 800.0);
   EXPECT_LE(median(visible), 1400.0);
   // Half the dots, half the count: the dots on a face are its share of the image's.
   config.projector.dot_count /= 2;
   visible.clear();
-  expect_face_dot_count(config, visible, ms);
+  expect_face_dot_count(config, visible);
   EXPECT_GE(median(visible), 400.0);
   EXPECT_LE(median(visible), 700.0);
 }

@@ -6,7 +6,11 @@
 // `sparseface eval registration`.)
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
+#include <string>
 
 #include "common/test_model.h"
 #include "pipeline/burst_registration.h"
@@ -48,39 +52,79 @@ FrameRegistration make_registration(NetworkPrecision precision, int passes, bool
 constexpr std::uint64_t kFirstIdentity = 190000;
 constexpr int kPairs = 12;
 
+// Bounds: about twice what these pairs measure (printed below; the model
+// card's figures on the 4,000 test pairs of each set are beside them), so a
+// regression fails. Measured on identities 190,000..190,011 (Zen 5, fp32 and
+// int8 alike to 0.001 deg):
+//   standard:  one pass mean 0.747 deg; 2 passes + ICP mean 0.104 deg, worst pair 0.195 deg / 0.230 mm
+//   difficult: one pass mean 1.462 deg; 2 passes + ICP mean 0.156 deg, worst pair 0.332 deg / 0.568 mm
+// (model card, all test pairs: drnet 0.800 / 1.731 deg, drnet2+icp 0.101 / 0.122 deg).
+struct SetBounds {
+  double one_pass_mean_deg, refined_mean_deg, refined_pair_deg, refined_pair_mm;
+};
+constexpr SetBounds kStandardBounds{1.5, 0.2, 0.4, 0.5};
+constexpr SetBounds kDifficultBounds{3.0, 0.3, 0.7, 1.2};
+
 TEST(DrnetModel, TwoPassesAndIcpRegisterStandardAndDifficultPairs) {
   const FaceSynthesizer synth(face_model());
   FrameRegistration one = make_registration(NetworkPrecision::kFp32, 1, false);
-  FrameRegistration shipped = make_registration(NetworkPrecision::kFp32, 2, true);
+  FrameRegistration fp32 = make_registration(NetworkPrecision::kFp32, 2, true);
+  FrameRegistration shipped = make_registration(NetworkPrecision::kInt8, 2, true);
   for (auto set : {RegistrationSet::kStandard, RegistrationSet::kDifficult}) {
-    double one_pass = 0.0, refined = 0.0;
+    const SetBounds& bound = set == RegistrationSet::kStandard ? kStandardBounds : kDifficultBounds;
+    double one_pass = 0.0, refined = 0.0, refined_int8 = 0.0, worst_deg = 0.0, worst_mm = 0.0;
     for (int k = 0; k < kPairs; ++k) {
       const auto pair = make_registration_pair(synth, set, kFirstIdentity + k);
       ASSERT_TRUE(pair.ok());
       ASSERT_TRUE(one.set_reference(pair->target).ok());
+      ASSERT_TRUE(fp32.set_reference(pair->target).ok());
       ASSERT_TRUE(shipped.set_reference(pair->target).ok());
       const auto a = one.register_frame(pair->source);
-      const auto b = shipped.register_frame(pair->source);
-      ASSERT_TRUE(a.ok() && b.ok());
-      const PairErrors ea = errors(*pair, a->transform), eb = errors(*pair, b->transform);
+      const auto b = fp32.register_frame(pair->source);
+      const auto c = shipped.register_frame(pair->source);
+      ASSERT_TRUE(a.ok() && b.ok() && c.ok());
+      const PairErrors ea = errors(*pair, a->transform), eb = errors(*pair, b->transform),
+                       ec = errors(*pair, c->transform);
       one_pass += ea.rotation_deg;
       refined += eb.rotation_deg;
-      EXPECT_LT(eb.rotation_deg, 5.0) << to_string(set) << " identity " << pair->identity_seed;
-      EXPECT_LT(eb.translation_mm, 5.0) << to_string(set) << " identity " << pair->identity_seed;
+      refined_int8 += ec.rotation_deg;
+      for (const PairErrors& e : {eb, ec}) {
+        worst_deg = std::max(worst_deg, e.rotation_deg);
+        worst_mm = std::max(worst_mm, e.translation_mm);
+        EXPECT_LT(e.rotation_deg, bound.refined_pair_deg) << to_string(set) << " identity " << pair->identity_seed;
+        EXPECT_LT(e.translation_mm, bound.refined_pair_mm) << to_string(set) << " identity " << pair->identity_seed;
+      }
       EXPECT_TRUE(b->quality.trusted) << to_string(set) << " identity " << pair->identity_seed;
+      EXPECT_TRUE(c->quality.trusted) << to_string(set) << " identity " << pair->identity_seed;
     }
-    // DRNet alone gets near (a few degrees); the refinement gets close.
-    EXPECT_LT(one_pass / kPairs, 10.0) << to_string(set);
-    EXPECT_LT(refined / kPairs, 1.0) << to_string(set);
-    EXPECT_LT(refined, one_pass) << to_string(set);
+    std::printf("[ drnet    ] %s, %d pairs: one pass mean %.3f deg; 2 passes + ICP mean %.3f deg (fp32), %.3f deg "
+                "(int8, shipped); worst pair %.3f deg, %.3f mm\n",
+                std::string(to_string(set)).c_str(), kPairs, one_pass / kPairs, refined / kPairs, refined_int8 / kPairs,
+                worst_deg, worst_mm);
+    // DRNet alone gets near (a degree or two); the refinement gets close.
+    EXPECT_LT(one_pass / kPairs, bound.one_pass_mean_deg) << to_string(set);
+    EXPECT_LT(refined / kPairs, bound.refined_mean_deg) << to_string(set);
+    EXPECT_LT(refined_int8 / kPairs, bound.refined_mean_deg) << to_string(set);
+    EXPECT_LT(refined, 0.3 * one_pass) << to_string(set);  // measured 0.14 and 0.11 of it
   }
 }
+
+// int8 against fp32, two passes without the refinement (where the int8
+// error shows; the refinement hides it: model card, +0.000 deg refined).
+// Two figures: the angle between the two estimates of each pair, and the
+// gap between their mean errors (the model card's "+0.013 deg" on the
+// standard test set). Measured on these 12 pairs: the angle between them
+// 0.164 deg mean, 0.312 deg at most; mean error fp32 0.438 deg, int8 0.423
+// deg (gap -0.015 deg).
+constexpr double kInt8AngleMeanDeg = 0.33;  // mean angle between the int8 and fp32 estimates
+constexpr double kInt8AnglePairDeg = 0.6;   // the largest of one pair
+constexpr double kInt8GapDeg = 0.03;        // |mean error int8 - mean error fp32|
 
 TEST(DrnetModel, Int8AgreesWithFp32) {
   const FaceSynthesizer synth(face_model());
   FrameRegistration fp32 = make_registration(NetworkPrecision::kFp32, 2, false);
   FrameRegistration int8 = make_registration(NetworkPrecision::kInt8, 2, false);
-  double diff = 0.0;
+  double diff = 0.0, worst = 0.0, error_fp32 = 0.0, error_int8 = 0.0;
   for (int k = 0; k < kPairs; ++k) {
     const auto pair = make_registration_pair(synth, RegistrationSet::kStandard, kFirstIdentity + k);
     ASSERT_TRUE(pair.ok());
@@ -89,10 +133,23 @@ TEST(DrnetModel, Int8AgreesWithFp32) {
     const auto a = fp32.register_frame(pair->source);
     const auto b = int8.register_frame(pair->source);
     ASSERT_TRUE(a.ok() && b.ok());
-    diff += angle_between(a->transform.rotation, b->transform.rotation) * 180.0 / 3.14159265358979323846;
+    const double angle = angle_between(a->transform.rotation, b->transform.rotation) * 180.0 / 3.14159265358979323846;
+    diff += angle;
+    worst = std::max(worst, angle);
+    error_fp32 += errors(*pair, a->transform).rotation_deg;
+    error_int8 += errors(*pair, b->transform).rotation_deg;
+    EXPECT_LT(angle, kInt8AnglePairDeg) << "identity " << pair->identity_seed;
   }
-  EXPECT_LT(diff / kPairs, 1.0);
+  const double gap = (error_int8 - error_fp32) / kPairs;
+  std::printf("[ drnet    ] int8 vs fp32, 2 passes, %d standard pairs: angle between them mean %.4f deg, worst %.4f deg; "
+              "mean error fp32 %.4f deg, int8 %.4f deg (gap %+.4f deg)\n",
+              kPairs, diff / kPairs, worst, error_fp32 / kPairs, error_int8 / kPairs, gap);
+  EXPECT_LT(diff / kPairs, kInt8AngleMeanDeg);
+  EXPECT_LT(std::abs(gap), kInt8GapDeg);
 }
+
+// Measured: worst frame 0.156 deg over both bursts (fp32, 2 passes + ICP).
+constexpr double kBurstFrameDeg = 0.3;
 
 TEST(DrnetModel, BurstOfASequenceIsRegisteredAndFused) {
   const FaceSynthesizer synth(face_model());
@@ -107,13 +164,20 @@ TEST(DrnetModel, BurstOfASequenceIsRegisteredAndFused) {
     const auto r = burst->run(seq->frames, cloud);
     ASSERT_TRUE(r.ok()) << r.error().message;
     EXPECT_EQ(r->verdict, BurstVerdict::kFused);
+    EXPECT_EQ(r->trusted, 5u);
     const RigidTransform reference = seq->poses[0].transform();
+    double worst = 0.0;
     for (std::size_t k = 1; k < seq->frames.size(); ++k) {
       const RigidTransform truth = reference * seq->poses[k].transform().inverse();
       const double deg = angle_between(truth.rotation, r->registration[k].transform.rotation) * 180.0 / 3.14159265358979323846;
-      EXPECT_LT(deg, 3.0) << "identity " << identity << " frame " << k;
+      worst = std::max(worst, deg);
+      EXPECT_LT(deg, kBurstFrameDeg) << "identity " << identity << " frame " << k;
     }
-    EXPECT_GT(cloud.points.size(), 4000u);
+    std::printf("[ drnet    ] burst of identity %llu: worst frame %.3f deg, %zu points fused\n",
+                static_cast<unsigned long long>(identity), worst, cloud.points.size());
+    std::size_t total = 0;
+    for (const SparseFrame& f : seq->frames) total += f.count;
+    EXPECT_EQ(cloud.points.size(), total);  // every frame trusted, every point fused
   }
 }
 

@@ -74,10 +74,20 @@ TEST(DrnetRegistration, FeedsTheProtocolMapsAndReadsTheTransformAboutTheCentroid
   const CoordinateMap dst = make_coordinate_map(frame_points(pair->target), g);
   ASSERT_EQ(seen->inputs.size(), 1u);
   const std::vector<float>& in = seen->inputs[0];
-  EXPECT_EQ(std::memcmp(in.data(), src.x.data(), kPlane * 4), 0);
-  EXPECT_EQ(std::memcmp(in.data() + 2 * kPlane, src.z.data(), kPlane * 4), 0);
-  EXPECT_EQ(std::memcmp(in.data() + 3 * kPlane, dst.x.data(), kPlane * 4), 0);
-  EXPECT_EQ(std::memcmp(in.data() + 5 * kPlane, dst.z.data(), kPlane * 4), 0);
+  // All six planes, in order (x, y, z of the source, then of the target), each
+  // byte for byte, and each holding part of the face (a plane left empty or
+  // two planes swapped would not pass).
+  ASSERT_EQ(in.size(), 6 * kPlane);
+  const std::vector<float>* planes[6] = {&src.x, &src.y, &src.z, &dst.x, &dst.y, &dst.z};
+  for (std::size_t k = 0; k < 6; ++k) {
+    ASSERT_EQ(planes[k]->size(), kPlane) << "plane " << k;
+    EXPECT_EQ(std::memcmp(in.data() + k * kPlane, planes[k]->data(), kPlane * 4), 0) << "plane " << k;
+    std::size_t filled = 0;
+    for (float v : *planes[k]) filled += v != 0.0f;
+    EXPECT_GT(filled, kPlane / 8) << "plane " << k;
+  }
+  EXPECT_NE(std::memcmp(src.x.data(), src.y.data(), kPlane * 4), 0);
+  EXPECT_NE(std::memcmp(src.z.data(), dst.z.data(), kPlane * 4), 0);
 
   // The answer, as a camera-frame transform, maps source points onto where
   // the truth puts them.
