@@ -1,5 +1,6 @@
 #include "apps/cmd_eval.h"
 
+#include <algorithm>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -80,7 +81,15 @@ int run_registration(RegistrationArgs& a) {
   auto methods = eval::make_registration_methods(a.methods, context);
   if (!methods) {
     std::cerr << "sparseface eval registration: " << methods.error().message << "\n";
-    return kExitUsage;
+    // A name this build does not have is a bad command line; a known method
+    // that cannot be made (its --drnet-model missing or damaged) is a failed job.
+    const auto known = [](const std::string& name) {
+      for (const eval::RegistrationMethodEntry& e : eval::registration_methods()) {
+        if (e.name == name) return true;
+      }
+      return false;
+    };
+    return std::all_of(a.methods.begin(), a.methods.end(), known) ? kExitFailure : kExitUsage;
   }
   a.eval.set = *parse_registration_set(a.set);
   a.eval.synth = a.protocol.synth;

@@ -157,6 +157,69 @@ TEST(EvalRegistrationCli, TableAndPng) {
   EXPECT_EQ(bytes.substr(1, 3), "PNG");
 }
 
+// The shipped method (two DRNet passes on the int8 runtime, then ICP) on five
+// validation pairs of each set: every pair registered, its errors near the
+// model card's (test pairs, standard / difficult: 0.101 / 0.122 deg, 0.112 /
+// 0.157 mm). Bounds about twice what these pairs measure (identities
+// 100,000..100,004):
+//   standard  rotation mean 0.092 deg, p95 0.162 deg; translation mean 0.126 mm
+//   difficult rotation mean 0.161 deg, p95 0.552 deg; translation mean 0.331 mm
+TEST(EvalRegistrationCli, ShippedDrnetMethodRegistersValidationPairs) {
+  struct Bound {
+    const char* set;
+    double rotation_mean, rotation_p95, translation_mean;
+  };
+  for (const Bound& b : {Bound{"standard", 0.2, 0.35, 0.25}, Bound{"difficult", 0.32, 1.1, 0.66}}) {
+    const CommandRun r = run_stdout(std::string("eval registration --set ") + b.set +
+                                    " --methods drnet2+icp-int8,drnet-int8 --first-identity 100000 --pairs 5 --json -q");
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const auto j = nlohmann::json::parse(r.output);
+    EXPECT_EQ(j["pairs"], 5);
+    ASSERT_EQ(j["methods"].size(), 2u);
+    const auto& shipped = j["methods"][0];
+    EXPECT_EQ(shipped["method"], "drnet2+icp-int8");
+    EXPECT_EQ(shipped["failures"], 0) << b.set;
+    const double rot = shipped["rotation_deg"]["mean"].get<double>(), rot95 = shipped["rotation_deg"]["p95"].get<double>();
+    const double mm = shipped["translation_mm"]["mean"].get<double>();
+    const double one_pass = j["methods"][1]["rotation_deg"]["mean"].get<double>();
+    std::printf("[ eval     ] %s, 5 validation pairs: drnet2+icp-int8 rotation mean %.4f deg, p95 %.4f deg, translation "
+                "mean %.4f mm; drnet-int8 rotation mean %.4f deg\n",
+                b.set, rot, rot95, mm, one_pass);
+    EXPECT_GT(rot, 0.0) << b.set;  // a real estimate, not the truth echoed
+    EXPECT_LT(rot, b.rotation_mean) << b.set;
+    EXPECT_LT(rot95, b.rotation_p95) << b.set;
+    EXPECT_LT(mm, b.translation_mean) << b.set;
+    EXPECT_LT(rot, 0.5 * one_pass) << b.set;  // the second pass and ICP do their part
+  }
+}
+
+// A DRNet method whose --drnet-model is missing or damaged: the job fails
+// (exit code 1, not a usage error, not a crash) with a message naming the file.
+TEST(EvalRegistrationCli, MissingOrDamagedDrnetModelFailsNamingTheFile) {
+  const fs::path dir = fs::path(SPARSEFACE_TEST_TMP) / "eval_registration_drnet_model";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path missing = dir / "no_such_drnet.sfnn";
+  const CommandRun a = testing::run_sparseface("eval registration --pairs 1 --methods drnet2+icp-int8 -q --drnet-model " +
+                                               missing.string());
+  EXPECT_EQ(a.exit_code, 1) << a.output;
+  EXPECT_NE(a.output.find(missing.string()), std::string::npos) << a.output;
+
+  // The shipped file cut to half its length.
+  const fs::path shipped = fs::path(SPARSEFACE_SOURCE_DIR) / "models/drnet/drnet.sfnn";
+  std::ifstream in(shipped, std::ios::binary);
+  const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  ASSERT_GT(bytes.size(), 1000u);
+  const fs::path truncated = dir / "truncated_drnet.sfnn";
+  std::ofstream(truncated, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 2));
+  for (const char* method : {"drnet2+icp-int8", "drnet"}) {  // the int8 and the fp32 readers
+    const CommandRun b = testing::run_sparseface(std::string("eval registration --pairs 1 -q --methods ") + method +
+                                                 " --drnet-model " + truncated.string());
+    EXPECT_EQ(b.exit_code, 1) << method << ": " << b.output;
+    EXPECT_NE(b.output.find(truncated.string()), std::string::npos) << method << ": " << b.output;
+  }
+}
+
 TEST(EvalRegistrationCli, BadOptionsAreRefused) {
   EXPECT_EQ(run_stdout("eval registration --set sideways --pairs 1").exit_code, 2);
   EXPECT_EQ(run_stdout("eval registration --pairs 0").exit_code, 2);

@@ -40,8 +40,20 @@ TEST(EvalSensorCli, SharesFollowFromTheCountsAndOursAreRightMoreOftenThanSgbm) {
 }
 
 TEST(EvalSensorCli, RefusesABadDistance) {
-  const CommandRun r = testing::run_sparseface("eval sensor --frames 1 --distances -5 -q", testing::Streams::kStdoutOnly);
-  EXPECT_NE(r.exit_code, 0);
+  // A distance outside [10, 10000] mm is a bad command line: exit code 2
+  // exactly (README), which a crash (-1 from run_sparseface) never equals.
+  for (const char* distances : {"5", "20000", "300,-5"}) {
+    const CommandRun r =
+        testing::run_sparseface(std::string("eval sensor --frames 1 -q --distances ") + distances);
+    EXPECT_EQ(r.exit_code, 2) << distances << ": " << r.output;
+    EXPECT_NE(r.output.find("--distances"), std::string::npos) << distances << ": " << r.output;
+  }
+  const CommandRun r = testing::run_sparseface("eval sensor --frames 1 --sensor-config-typo x -q");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  // A sensor file that is not there: the job fails (1).
+  const CommandRun missing = testing::run_sparseface("eval sensor --frames 1 -q --config /nonexistent/sensor.toml");
+  EXPECT_EQ(missing.exit_code, 1) << missing.output;
+  EXPECT_NE(missing.output.find("/nonexistent/sensor.toml"), std::string::npos) << missing.output;
 }
 
 }  // namespace
