@@ -76,10 +76,50 @@ endif()
 if(TARGET nn_tests)
   target_link_libraries(nn_tests PRIVATE ZLIB::ZLIB)
 endif()
-# ...and run train/export_nn.py with Debian's Python (torch) for fixtures.
+# ...and read networks exported from PyTorch by train/export_nn.py (Debian's
+# Python, which has torch): made once per build into
+# <build>/tests/torch_fixtures, remade when the exporter or the network
+# definitions change (tests/nn/torch_fixtures.h reads them). Without torch
+# the fixtures are not made and the tests that need them say so.
 if(TARGET nn_tests)
+  set(SPARSEFACE_TORCH_PYTHON /usr/bin/python3)
+  set(torch_fixture_dir ${CMAKE_CURRENT_BINARY_DIR}/torch_fixtures)
+  if(NOT DEFINED SPARSEFACE_HAVE_TORCH)
+    execute_process(COMMAND ${SPARSEFACE_TORCH_PYTHON} -c "import torch"
+                    RESULT_VARIABLE torch_missing OUTPUT_QUIET ERROR_QUIET)
+    if(torch_missing)
+      set(SPARSEFACE_HAVE_TORCH OFF CACHE BOOL "Debian's /usr/bin/python3 has torch (the nn tests' fixtures)")
+    else()
+      set(SPARSEFACE_HAVE_TORCH ON CACHE BOOL "Debian's /usr/bin/python3 has torch (the nn tests' fixtures)")
+    endif()
+  endif()
+  if(SPARSEFACE_HAVE_TORCH)
+    set(torch_fixture_files)
+    foreach(fixture drnet frnet)
+      if(fixture STREQUAL "drnet")
+        set(args --in-channels 6 --width 32 --size 64 --input-scale 0.01 --input-range 100 --seed 11)
+      else()
+        set(args --in-channels 1 --width 32 --size 64 --embedding --seed 12)
+      endif()
+      set(outputs ${torch_fixture_dir}/${fixture}.sfnn ${torch_fixture_dir}/${fixture}.in ${torch_fixture_dir}/${fixture}.out)
+      add_custom_command(
+        OUTPUT ${outputs}
+        COMMAND ${CMAKE_COMMAND} -E make_directory ${torch_fixture_dir}
+        COMMAND ${SPARSEFACE_TORCH_PYTHON} ${PROJECT_SOURCE_DIR}/train/export_nn.py ${args}
+                -o ${torch_fixture_dir}/${fixture}.sfnn --write-input ${torch_fixture_dir}/${fixture}.in
+                --write-output ${torch_fixture_dir}/${fixture}.out
+        DEPENDS ${PROJECT_SOURCE_DIR}/train/export_nn.py ${PROJECT_SOURCE_DIR}/train/nets.py
+        COMMENT "PyTorch fixture for the nn tests: ${fixture}"
+        VERBATIM)
+      list(APPEND torch_fixture_files ${outputs})
+    endforeach()
+    add_custom_target(torch_fixtures DEPENDS ${torch_fixture_files})
+    add_dependencies(nn_tests torch_fixtures)
+  else()
+    message(WARNING "/usr/bin/python3 has no torch: the nn tests' PyTorch fixtures are not made and those tests fail")
+  endif()
   target_compile_definitions(nn_tests PRIVATE
-    SPARSEFACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SPARSEFACE_TORCH_PYTHON="/usr/bin/python3")
+    SPARSEFACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SPARSEFACE_TORCH_FIXTURES="${torch_fixture_dir}")
 endif()
 # The exporter's refusals, in Python (train/export_nn.py needs Debian's torch).
 if(TARGET nn_tests)

@@ -53,9 +53,15 @@ Quantized quantized_fixture(const std::string& name, RangeMethod method = RangeM
   return {*m, range};
 }
 
-// Tolerance of the int8 path: output cosine >= 0.99 against fp32 on inputs
-// it was not calibrated on (random-weight networks, random inputs), with
-// 8-bit and with 7-bit weights alike.
+// Tolerance of the int8 path: output cosine against fp32 on inputs it was
+// not calibrated on (random-weight networks, random inputs), with 8-bit and
+// with 7-bit weights (and activations) alike. Measured, worst of 8 inputs:
+// drnet 0.99992 (min/max and 7-bit weights), 0.99993 (percentile); frnet
+// 0.99994, 0.99991 (7-bit weights); 7-bit weights and activations 0.99990.
+// The bound is twice the worst distance from 1 (1 - 2 x 1e-4), so that a
+// regression fails (it was 0.99, a hundred times the measured distance).
+constexpr double kMinCosine = 0.9998;
+
 void expect_close_to_fp32(const std::string& name, RangeMethod method, int weight_bits = 8) {
   const Quantized q = quantized_fixture(name, method, weight_bits);
   Result<Network> fp32 = Network::create(q.model);
@@ -71,9 +77,9 @@ void expect_close_to_fp32(const std::string& name, RangeMethod method, int weigh
     ASSERT_TRUE(got);
     worst = std::min(worst, cosine(*got, want));
   }
-  EXPECT_GE(worst, 0.99) << name;
+  EXPECT_GE(worst, kMinCosine) << name;
   ::testing::Test::RecordProperty("worst_cosine", std::to_string(worst));
-  std::printf("%s (%s, %d-bit weights): worst output cosine int8 vs fp32 over 8 inputs: %.5f\n", name.c_str(),
+  std::printf("%s (%s, %d-bit weights): worst output cosine int8 vs fp32 over 8 inputs: %.6f\n", name.c_str(),
               method == RangeMethod::kMinMax ? "minmax" : "percentile", weight_bits, worst);
 }
 
@@ -136,8 +142,8 @@ TEST(NetworkInt8, WeightBitsAtLoadEqualTheCalibratedWidths) {
     // Both widths against the fp32 network (the ground truth the two load
     // paths share nothing with): the tolerance of expect_close_to_fp32.
     const std::vector<float> want((*fp32->run(x)).begin(), (*fp32->run(x)).end());
-    EXPECT_GE(cosine(a, want), 0.99);
-    EXPECT_GE(cosine(b, want), 0.99);
+    EXPECT_GE(cosine(a, want), kMinCosine);
+    EXPECT_GE(cosine(b, want), kMinCosine);
   }
   if (isa_available(Isa::avx2_madd)) {
     Result<Int8Network> net = Int8Network::create(q8.model, Isa::avx2_madd, NetworkOptions{.weight_bits = 7});
@@ -295,8 +301,8 @@ TEST(NetworkInt8, SevenBitActivationsStayWithin127OnEveryPath) {
     ASSERT_TRUE(reference->run(x));
     const std::vector<float> a(reference->output(0).begin(), reference->output(0).end());
     const std::vector<float> want((*fp32->run(x)).begin(), (*fp32->run(x)).end());
-    EXPECT_GE(cosine(a, want), 0.99) << "seed " << seed;
-    std::printf("7-bit weights and activations: output cosine %.5f against fp32\n", cosine(a, want));
+    EXPECT_GE(cosine(a, want), kMinCosine) << "seed " << seed;
+    std::printf("7-bit weights and activations: output cosine %.6f against fp32\n", cosine(a, want));
   }
 }
 

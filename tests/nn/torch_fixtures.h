@@ -1,16 +1,18 @@
 // Networks exported from PyTorch by train/export_nn.py (random weights,
 // randomised batch-norm statistics), each with a seeded input and PyTorch's
-// output for it. Made once per test binary, in its scratch area.
+// output for it. Made once per build, not once per test process: the
+// custom command `torch_fixtures` of tests/CMakeLists.txt runs the exporter
+// (Debian's /usr/bin/python3, which has torch) into SPARSEFACE_TORCH_FIXTURES
+// whenever train/export_nn.py or train/nets.py changes, and nn_tests depends
+// on it. The tests only read these files, so every test process (CTest runs
+// each case as its own) shares them.
 #pragma once
 
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <map>
 #include <string>
-#include <unistd.h>
 #include <vector>
 
 namespace sparseface::nn::test {
@@ -29,23 +31,18 @@ inline std::vector<float> read_floats(const std::filesystem::path& path) {
 }
 
 // name: "drnet" (ResNet-18 half width, 6 x 64 x 64, input in +-100 mm with
-// input scale 0.01, fc 512 -> 7) or "frnet" (1 x 64 x 64, half width,
-// 512-d L2-normalised embedding).
-inline const TorchFixture& torch_fixture(const std::string& name) {
-  static std::map<std::string, TorchFixture> made;
-  if (auto it = made.find(name); it != made.end()) return it->second;
-  // One directory per process: CTest may run several of these binaries at once.
-  const std::filesystem::path dir =
-      std::filesystem::path(SPARSEFACE_TEST_TMP) / "nn" / ("torch." + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
+// input scale 0.01, fc 512 -> 7, seed 11) or "frnet" (1 x 64 x 64, half
+// width, 512-d L2-normalised embedding, seed 12); the exporter's arguments
+// are in tests/CMakeLists.txt.
+inline TorchFixture torch_fixture(const std::string& name) {
+  const std::filesystem::path dir(SPARSEFACE_TORCH_FIXTURES);
   TorchFixture f{dir / (name + ".sfnn"), dir / (name + ".in"), dir / (name + ".out")};
-  const std::string args = name == "drnet" ? "--in-channels 6 --width 32 --size 64 --input-scale 0.01 --input-range 100 --seed 11"
-                                           : "--in-channels 1 --width 32 --size 64 --embedding --seed 12";
-  const std::string cmd = std::string(SPARSEFACE_TORCH_PYTHON) + " " + SPARSEFACE_SOURCE_DIR + "/train/export_nn.py " +
-                          args + " -o " + f.model.string() + " --write-input " + f.input.string() +
-                          " --write-output " + f.expected.string() + " > /dev/null";
-  EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
-  return made.emplace(name, f).first->second;
+  for (const std::filesystem::path& p : {f.model, f.input, f.expected}) {
+    EXPECT_TRUE(std::filesystem::exists(p))
+        << p << " is missing: the build's torch_fixtures target makes it (train/export_nn.py, needs /usr/bin/python3 "
+                "with torch)";
+  }
+  return f;
 }
 
 }  // namespace sparseface::nn::test
