@@ -12,7 +12,8 @@
 // detection on frames without dots (the pixel passes alone). BM_LocalSurfaceFit
 // is the refinement's quadratic alone (add the neighbours, predict), at the
 // neighbour counts of the 3 x 3 and the 5 x 5 tiles (most of the 400 and
-// 500 mm frames' decode time beyond detection).
+// 500 mm frames' decode time beyond detection). BM_SimulateFrame is the
+// simulator's render of one such frame (lab cost, not the device's).
 #include <benchmark/benchmark.h>
 #include <time.h>
 
@@ -183,6 +184,26 @@ void BM_DetectBackground(benchmark::State& state) {
   state.counters["dots"] = static_cast<double>(n);
 }
 BENCHMARK(BM_DetectBackground)->Unit(benchmark::kMicrosecond);
+
+// The simulator itself (capture/sim): one VGA frame of the sensor
+// protocol's face at 300 mm rendered with its ground truth (both ray
+// casters built, every dot cast, noise), the scene of identity 4,000,000.
+// The lab's cost of a decoded frame (`--frame-source decoded`), not a
+// device figure; it replaces the render times the simulator's tests printed.
+void BM_SimulateFrame(benchmark::State& state) {
+  Fixture& f = fixture(300.0);
+  const FaceSynthesizer synth(bench_face_model());
+  const RenderMesh scene = sensor_scene(synth, kFirstIdentity, 300.0);
+  auto frame = std::make_unique<IrFrame>();
+  SimTruth truth;
+  ProtocolRng noise(1);
+  for (auto _ : state) {
+    if (!f.sim->render(scene, noise, *frame, &truth)) state.SkipWithError("render failed");
+    benchmark::DoNotOptimize(frame->pixels[0]);
+  }
+  state.counters["triangles"] = static_cast<double>(scene.triangles.size());
+}
+BENCHMARK(BM_SimulateFrame)->Unit(benchmark::kMillisecond);
 
 struct FitNeighbour {
   float du, dv, dd, inv_var, taper;  // inv_var: 1 / variance, px^-2

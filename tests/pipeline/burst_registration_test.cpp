@@ -192,7 +192,7 @@ TEST(BurstRegistration, FusedCloudWithAnUntrustedFrameLiesOnTheReferenceSurface)
   ASSERT_TRUE(r.ok()) << r.error().message;
   ASSERT_EQ(r->verdict, BurstVerdict::kFused);
   std::size_t expected = 0;
-  for (std::size_t k = 0; k < frames.size(); ++k) expected += r->used[k] ? frames[k].count : 0;
+  for (std::size_t k = 0; k < frames.size(); ++k) expected += k == 3 ? 0 : frames[k].count;
   EXPECT_EQ(cloud.points.size(), expected);
   const FaceSynthesizer synth(face_model());
   const DenseScan dense = synth.dense_scan(synth.prepare(registration_scan_spec(synth, kIdentity, 0)), seq.poses[0]);
