@@ -54,7 +54,7 @@ constexpr int kPairs = 12;
 
 // Bounds: about twice what these pairs measure (printed below; the model
 // card's figures on the 4,000 test pairs of each set are beside them), so a
-// regression fails. Measured on identities 190,000..190,011 (Zen 5, fp32 and
+// regression fails. Measured on identities 190,000..190,011 (fp32 and
 // int8 alike to 0.001 deg):
 //   standard:  one pass mean 0.747 deg; 2 passes + ICP mean 0.104 deg, worst pair 0.195 deg / 0.230 mm
 //   difficult: one pass mean 1.462 deg; 2 passes + ICP mean 0.156 deg, worst pair 0.332 deg / 0.568 mm
