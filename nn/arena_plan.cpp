@@ -10,7 +10,8 @@ std::size_t aligned(std::size_t n) { return (n + kArenaAlignment - 1) / kArenaAl
 
 }  // namespace
 
-ArenaPlan plan_arena(const Model& model, std::span<const std::size_t> tensor_bytes, bool share) {
+ArenaPlan plan_arena(const Model& model, std::span<const std::size_t> tensor_bytes, bool share,
+                     std::span<const std::size_t> written_at) {
   const std::size_t n = model.tensors.size();
   // Lifetimes in layer steps: the input is written before layer 0 ("step 0"
   // as well, since layer 0 reads it while writing its own output).
@@ -22,6 +23,7 @@ ArenaPlan plan_arena(const Model& model, std::span<const std::size_t> tensor_byt
     for (std::uint32_t t : layer.inputs) last[t] = std::max(last[t], i);
   }
   for (std::uint32_t t : model.outputs) last[t] = model.layers.size();
+  for (std::size_t t = 0; t < written_at.size() && t < n; ++t) first[t] = std::min(first[t], written_at[t]);
 
   ArenaPlan plan;
   plan.offsets.assign(n, 0);

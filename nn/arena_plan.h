@@ -22,6 +22,12 @@ inline constexpr std::size_t kArenaAlignment = 64;
 // `tensor_bytes` has one size per model tensor. With `share` false every
 // tensor gets bytes of its own (so all of them can be read after a run, as
 // quantisation's calibration does).
-ArenaPlan plan_arena(const Model& model, std::span<const std::size_t> tensor_bytes, bool share = true);
+// `written_at`, empty or one entry per tensor, moves a tensor's first step
+// earlier where it is smaller than the layer that writes it (kNotEarlier
+// elsewhere): the int8 executor's fused residual add writes the add's output
+// during the convolution's step.
+inline constexpr std::size_t kNotEarlier = static_cast<std::size_t>(-1);
+ArenaPlan plan_arena(const Model& model, std::span<const std::size_t> tensor_bytes, bool share = true,
+                     std::span<const std::size_t> written_at = {});
 
 }  // namespace sparseface::nn

@@ -54,6 +54,38 @@ ConvShape conv_shape(const Layer& layer, const TensorShape& in, const TensorShap
   return s;
 }
 
+// Per layer, the residual add fused into it (fuse_residual_add): for a
+// convolution whose output is read by exactly one layer, an add, and by no
+// network output, whose other input is a different tensor already computed
+// when the convolution runs (the network input, or a tensor an earlier
+// layer writes), the add's index; -1 elsewhere.
+std::vector<std::ptrdiff_t> residual_adds(const Model& model) {
+  const std::size_t n = model.layers.size();
+  std::vector<std::ptrdiff_t> fused(n, -1);
+  std::vector<std::size_t> writer(model.tensors.size(), 0);  // the input (tensor 0): before layer 0
+  std::vector<int> readers(model.tensors.size(), 0);
+  std::vector<std::ptrdiff_t> reader(model.tensors.size(), -1);
+  for (std::size_t i = 0; i < n; ++i) {
+    writer[model.layers[i].output] = i;
+    for (std::uint32_t t : model.layers[i].inputs) {
+      ++readers[t];
+      reader[t] = std::ptrdiff_t(i);
+    }
+  }
+  for (std::uint32_t t : model.outputs) readers[t] += 2;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Layer& conv = model.layers[i];
+    if (conv.kind != LayerKind::kConv2d || runs_in_float(model, conv) || readers[conv.output] != 1) continue;
+    const std::size_t j = std::size_t(reader[conv.output]);
+    const Layer& add = model.layers[j];
+    if (add.kind != LayerKind::kAdd || add.inputs.size() != 2 || add.inputs[0] == add.inputs[1]) continue;
+    const std::uint32_t skip = add.inputs[0] == conv.output ? add.inputs[1] : add.inputs[0];
+    const bool ready = skip == 0 || writer[skip] < i;
+    if (ready && model.tensors[skip].elements() == model.tensors[conv.output].elements()) fused[i] = std::ptrdiff_t(j);
+  }
+  return fused;
+}
+
 }  // namespace
 
 std::vector<std::int8_t> quantize_weights(std::span<const float> weights, std::span<const float> scales) {
@@ -160,11 +192,34 @@ Result<Int8Network> Int8Network::create(const Model& model, Isa isa, NetworkOpti
   net.outputs_ = model.outputs;
   std::vector<std::size_t> bytes;
   for (const TensorShape& t : model.tensors) bytes.push_back(t.elements());
-  const ArenaPlan plan = plan_arena(model, bytes, !options.keep_every_tensor);
+  // The residual adds fused into their convolutions, decided once here: the
+  // add's output is written during the convolution's step, so it lives from
+  // there (apart from the convolution's input and the skip tensor).
+  std::vector<std::ptrdiff_t> fused_add(model.layers.size(), -1);
+  if (options.fuse_residual_add) fused_add = residual_adds(model);
+  std::vector<std::size_t> written_at(model.tensors.size(), kNotEarlier);
+  net.written_.assign(model.tensors.size(), true);
+  for (std::size_t i = 0; i < model.layers.size(); ++i) {
+    if (fused_add[i] < 0) continue;
+    written_at[model.layers[std::size_t(fused_add[i])].output] = i;
+    net.written_[model.layers[i].output] = false;
+    ++net.fused_adds_;
+  }
+  const ArenaPlan plan = plan_arena(model, bytes, !options.keep_every_tensor, written_at);
   net.offsets_ = plan.offsets;
   net.arena_.assign(plan.bytes, 0);
   net.float_results_.resize(model.tensors.size());
 
+  // An add layer's parameters, its output clamped to the tensor's codes.
+  auto add_params = [&](const Layer& layer) -> Result<AddParams> {
+    const TensorQuant& qa = qp.tensors[layer.inputs[0]];
+    const TensorQuant& qb = qp.tensors[layer.inputs[1]];
+    const TensorQuant& qout = qp.tensors[layer.output];
+    Result<AddParams> p = make_add_params(qa.scale, qa.zero_point, qb.scale, qb.zero_point, qout.scale,
+                                          qout.zero_point, layer.relu);
+    if (p) p->output_max = std::min(p->output_max, qout.max_code);
+    return p;
+  };
   std::size_t scratch = 0;
   for (std::size_t i = 0; i < model.layers.size(); ++i) {
     const Layer& layer = model.layers[i];
@@ -206,16 +261,26 @@ Result<Int8Network> Int8Network::create(const Model& model, Isa isa, NetworkOpti
                                               qin.max_code);
         if (!packed) return invalid(where + packed.error().message);
         scratch = std::max(scratch, packed->scratch_bytes());
+        if (fused_add[i] >= 0) {
+          const Layer& add = model.layers[std::size_t(fused_add[i])];
+          Result<AddParams> p = add_params(add);
+          if (!p) return invalid("layer " + std::to_string(fused_add[i]) + " (add): " + p.error().message);
+          // The convolution's output is input a of conv_add_u8.
+          const bool conv_is_a = add.inputs[0] == layer.output;
+          step.fused_add = true;
+          step.in1 = net.offsets_[conv_is_a ? add.inputs[1] : add.inputs[0]];
+          step.out = net.offsets_[add.output];
+          step.add_index = net.adds_.size();
+          net.adds_.push_back(conv_is_a ? *p : swap_add_inputs(*p));
+        }
         step.index = net.convs_.size();
         net.convs_.push_back(std::move(packed).value());
         break;
       }
       case LayerKind::kAdd: {
-        const TensorQuant& qb = qp.tensors[layer.inputs[1]];
-        Result<AddParams> p = make_add_params(qin.scale, qin.zero_point, qb.scale, qb.zero_point, qout.scale,
-                                              qout.zero_point, layer.relu);
+        Result<AddParams> p = add_params(layer);
         if (!p) return invalid(where + p.error().message);
-        p->output_max = std::min(p->output_max, qout.max_code);
+        step.fused_away = std::find(fused_add.begin(), fused_add.end(), std::ptrdiff_t(i)) != fused_add.end();
         step.index = net.adds_.size();
         net.adds_.push_back(*p);
         break;
@@ -300,9 +365,13 @@ void Int8Network::run_layer(std::size_t i) {
   }
   switch (step.kind) {
     case LayerKind::kConv2d:
-    case LayerKind::kFullyConnected: conv_u8(convs_[step.index], x, y, scratch_.data()); break;
+    case LayerKind::kFullyConnected:
+      if (step.fused_add) conv_add_u8(convs_[step.index], adds_[step.add_index], x, arena + step.in1, y, scratch_.data());
+      else conv_u8(convs_[step.index], x, y, scratch_.data());
+      break;
     case LayerKind::kAdd:
-      add_u8(isa_, adds_[step.index], x, arena + step.in1, y, tensors_[layer.output].elements());
+      // A fused add's output is its convolution's (that step wrote it).
+      if (!step.fused_away) add_u8(isa_, adds_[step.index], x, arena + step.in1, y, tensors_[layer.output].elements());
       break;
     case LayerKind::kMaxPool: maxpool_u8(isa_, pools_[step.index], x, y); break;
     case LayerKind::kGlobalAvgPool: global_avgpool_u8(isa_, avgpools_[step.index], x, y); break;

@@ -85,6 +85,13 @@ class Int8Network {
   // Tensor t's uint8 values after a run (H x W x C); with keep_every_tensor
   // every tensor stays readable.
   std::span<const std::uint8_t> tensor(std::size_t t) const;
+  // Whether run() writes tensor t: false only for the output of a
+  // convolution whose residual add is fused into it
+  // (NetworkOptions::fuse_residual_add), which that convolution's step
+  // writes instead.
+  bool tensor_written(std::size_t t) const { return written_[t]; }
+  // How many residual adds run fused into their convolutions.
+  std::size_t fused_adds() const { return fused_adds_; }
   // Layer at a time, for per-layer error reports (keep_every_tensor only):
   // quantise a float H x W x C tensor into t, run layer i on what its input
   // tensors hold, read t back as float H x W x C.
@@ -103,6 +110,12 @@ class Int8Network {
     std::size_t in0 = 0, in1 = 0, out = 0;  // byte offsets into the arena
     std::size_t index = 0;                  // into convs_, adds_, pools_, avgpools_, or layers_ (L2)
     bool float_head = false;                // a fully connected network output, computed in float
+    // A convolution with its residual add fused (conv_add_u8): in1 is the
+    // add's other input (the skip tensor), out the add's output, add_index
+    // into adds_ (the add's parameters with the convolution as input a).
+    bool fused_add = false;
+    std::size_t add_index = 0;
+    bool fused_away = false;                // a residual add its convolution computes
   };
   // A fully connected layer whose output is a network output: its few
   // multiply-accumulates run in float on the dequantised input, because a
@@ -127,6 +140,8 @@ class Int8Network {
   std::vector<AvgPoolParams> avgpools_;
   std::vector<Step> steps_;
   std::vector<std::uint8_t> arena_;
+  std::vector<bool> written_;  // per tensor: tensor_written
+  std::size_t fused_adds_ = 0;
   std::vector<std::byte> scratch_;
   std::vector<std::uint8_t> input_planar_;  // the quantised input before its transpose
   // Per tensor: float values of L2 normalisations' outputs (empty otherwise).

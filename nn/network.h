@@ -37,6 +37,13 @@ struct NetworkOptions {
   // weights too, the AVX2-only path then adds two vpmaddubsw in s16
   // (DotKernel::ubsw_s16), a quarter fewer multiplies (nn/kernels/README.md).
   int activation_bits = 0;
+  // Int8Network only: a convolution whose output only a residual add reads
+  // (a ResNet block's second) computes the add in its output stage and
+  // writes the add's output (conv_add_u8 in nn/kernels/conv.h): the same
+  // bytes as the two layers run apart, one pass over the tensor fewer. The
+  // convolution's own output tensor is then never written
+  // (Int8Network::tensor_written). false runs every layer on its own.
+  bool fuse_residual_add = true;
 };
 
 class Network {

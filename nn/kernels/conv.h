@@ -22,6 +22,7 @@
 
 #include "common/result.h"
 #include "common/aligned_buffer.h"
+#include "nn/kernels/elementwise.h"
 #include "nn/kernels/isa.h"
 #include "nn/kernels/requant.h"
 
@@ -89,6 +90,8 @@ constexpr bool fits_ubsw_s16(int input_max, int max_abs_weight) {
 class PackedConv;
 using ConvKernel = void (*)(const PackedConv&, const std::uint8_t* in, std::uint8_t* out,
                             std::byte* scratch);
+using ConvAddKernel = void (*)(const PackedConv&, const AddParams& add, const std::uint8_t* in,
+                               const std::uint8_t* skip, std::uint8_t* out, std::byte* scratch);
 
 // One layer's weights in the layout of one Isa's kernel. The fields are the
 // kernels' business; the runtime uses isa(), shape() and scratch_bytes(),
@@ -107,6 +110,7 @@ class PackedConv {
   std::size_t scratch_bytes_ = 0;
   DotKernel dot_kernel_ = DotKernel::native;
   ConvKernel kernel = nullptr;
+  ConvAddKernel kernel_add = nullptr;     // the same with the residual add fused (conv_add_u8)
   std::int32_t input_zero_point = 0;
   std::int32_t input_max = 255;           // the largest input code the caller promised (pack_conv)
   Requant requant;
@@ -142,6 +146,17 @@ Result<PackedConv> pack_conv(Isa isa, const ConvShape& shape, std::span<const st
 inline void conv_u8(const PackedConv& conv, const std::uint8_t* in, std::uint8_t* out,
                     std::byte* scratch) {
   conv.kernel(conv, in, out, scratch);
+}
+
+// The layer with a residual add fused into its output stage: out holds
+// add_u8(add, conv_out, skip), byte for byte, where conv_out is what conv_u8
+// writes (input a of the add) and skip (input b) is out_h x out_w x out_c;
+// the convolution's own output is never written. skip may be out itself
+// (the same bytes) but must not overlap it otherwise, nor may either overlap
+// in or scratch. For an add whose convolution input is b, swap_add_inputs().
+inline void conv_add_u8(const PackedConv& conv, const AddParams& add, const std::uint8_t* in,
+                        const std::uint8_t* skip, std::uint8_t* out, std::byte* scratch) {
+  conv.kernel_add(conv, add, in, skip, out, scratch);
 }
 
 }  // namespace sparseface

@@ -29,6 +29,14 @@
 //       template <bool kLeftShifts>            // one pixel's M Vecs to its out_c - oc0 bytes
 //       void store(const Vec (&acc)[M], std::uint8_t* out) const;  // (at most M * kLanes)
 //     };
+//     using AddLanes;                          // the residual add's constants (conv_add_u8)
+//     static AddLanes make_add_lanes(const AddParams& p);
+//     template <int M> struct AddEpilogue : Epilogue<M> {  // Epilogue's requantisation, then
+//       AddEpilogue(const PackedConv& c, int oc0);         // the add of those codes (input a)
+//       template <bool kLeftShifts>            // and skip's (input b) for the same
+//       void store_add(const Vec (&acc)[M], const AddLanes& add,  // channels: the add's
+//                      const std::uint8_t* skip, std::uint8_t* out) const;  // bytes to out
+//     };
 //   };
 //
 // Microkernels are named by operation, full-block tile and ISA:
@@ -43,6 +51,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <type_traits>
 
 #include "nn/kernels/conv.h"
 #include "nn/kernels/conv_gather.h"
@@ -80,8 +89,10 @@ inline void with_local_tile(Vec (&acc)[N][M], Body&& body) {
 // One block of M vectors of output channels starting at oc0, over the pixels
 // [p_begin, p_end). In im2col mode `cols` holds those pixels' patches; in
 // row-tap mode it is room for one gathered row per tile pixel.
-template <class K, int M, bool kLeftShifts>
-void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, const std::uint8_t* cols, int oc0,
+// With kAdd, the residual add (add, skip) is fused into the epilogue.
+template <class K, int M, bool kLeftShifts, bool kAdd>
+void conv_block(const PackedConv& c, const typename K::AddLanes* add, const std::uint8_t* in,
+                const std::uint8_t* skip, std::uint8_t* out, const std::uint8_t* cols, int oc0,
                 const std::int8_t* w_block, int p_begin, int p_end) {
   using Vec = typename K::Vec;
   constexpr int N = K::tile_pixels(M);
@@ -119,7 +130,8 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
 
   Vec bias[M];
   for (int m = 0; m < M; ++m) bias[m] = K::load_i32(c.bias.data() + oc0 + m * K::kLanes);
-  const typename K::template Epilogue<M> epilogue(c, oc0);
+  using Epilogue = std::conditional_t<kAdd, typename K::template AddEpilogue<M>, typename K::template Epilogue<M>>;
+  const Epilogue epilogue(c, oc0);
 
   // The tile's first output pixel as (row, column), stepped from tile to
   // tile (no integer divisions per tile).
@@ -246,15 +258,17 @@ void conv_block(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
 #pragma GCC unroll 12
     for (int n = 0; n < N; ++n) {
       if (n >= count) break;
-      epilogue.template store<kLeftShifts>(acc[n], out + std::size_t(p0 + n) * s.out_c + oc0);
+      const std::size_t at = std::size_t(p0 + n) * s.out_c + oc0;
+      if constexpr (kAdd) epilogue.template store_add<kLeftShifts>(acc[n], *add, skip + at, out + at);
+      else epilogue.template store<kLeftShifts>(acc[n], out + at);
     }
   }
 }
 
 // Every block over the pixels [p_begin, p_end).
-template <class K, bool kLeftShifts>
-void run_blocks(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, const std::uint8_t* cols, int p_begin,
-                int p_end) {
+template <class K, bool kLeftShifts, bool kAdd>
+void run_blocks(const PackedConv& c, const typename K::AddLanes* add, const std::uint8_t* in,
+                const std::uint8_t* skip, std::uint8_t* out, const std::uint8_t* cols, int p_begin, int p_end) {
   static_assert(K::kBlockVecs >= 1 && K::kBlockVecs <= 4);
   constexpr int kBlock = K::kLanes * K::kBlockVecs;
   const int out_c = c.shape().out_c;
@@ -264,15 +278,15 @@ void run_blocks(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
     const std::int8_t* w = c.weights.data() + std::size_t(oc0 / kBlock) * block_bytes;
     // The last block may have fewer vectors; each count is its own tile shape.
     switch (block_vecs(out_c, oc0, K::kBlockVecs, K::kLanes)) {
-      case 1: conv_block<K, 1, kLeftShifts>(c, in, out, cols, oc0, w, p_begin, p_end); break;
+      case 1: conv_block<K, 1, kLeftShifts, kAdd>(c, add, in, skip, out, cols, oc0, w, p_begin, p_end); break;
       case 2:
-        if constexpr (K::kBlockVecs >= 2) conv_block<K, 2, kLeftShifts>(c, in, out, cols, oc0, w, p_begin, p_end);
+        if constexpr (K::kBlockVecs >= 2) conv_block<K, 2, kLeftShifts, kAdd>(c, add, in, skip, out, cols, oc0, w, p_begin, p_end);
         break;
       case 3:
-        if constexpr (K::kBlockVecs >= 3) conv_block<K, 3, kLeftShifts>(c, in, out, cols, oc0, w, p_begin, p_end);
+        if constexpr (K::kBlockVecs >= 3) conv_block<K, 3, kLeftShifts, kAdd>(c, add, in, skip, out, cols, oc0, w, p_begin, p_end);
         break;
       default:
-        if constexpr (K::kBlockVecs >= 4) conv_block<K, 4, kLeftShifts>(c, in, out, cols, oc0, w, p_begin, p_end);
+        if constexpr (K::kBlockVecs >= 4) conv_block<K, 4, kLeftShifts, kAdd>(c, add, in, skip, out, cols, oc0, w, p_begin, p_end);
         break;
     }
   }
@@ -281,15 +295,16 @@ void run_blocks(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, 
 // Direct: blocks outer, pixels inner, so a block's weights stay in cache.
 // im2col: pixels outer (kGatherPixels at a time, gathered once), blocks inner
 // (the stems' weights are small).
-template <class K, bool kLeftShifts>
-void run(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, std::byte* scratch) {
+template <class K, bool kLeftShifts, bool kAdd>
+void run(const PackedConv& c, const typename K::AddLanes* add, const std::uint8_t* in, const std::uint8_t* skip,
+         std::uint8_t* out, std::byte* scratch) {
   const ConvShape& s = c.shape();
   const int pixels = s.out_h() * s.out_w();
   auto* const buffer = reinterpret_cast<std::uint8_t*>(scratch);
   if (!c.im2col) {
     // Padded taps never read the input (their corrections are added), so
     // scratch holds only the row-tap gather slots.
-    run_blocks<K, kLeftShifts>(c, in, out, buffer, 0, pixels);
+    run_blocks<K, kLeftShifts, kAdd>(c, add, in, skip, out, buffer, 0, pixels);
     return;
   }
   const std::uint8_t zp = std::uint8_t(c.input_zero_point);
@@ -298,20 +313,34 @@ void run(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, std::by
     for (int p = p0; p < p1; ++p) {
       gather_patch(s, in, p / s.out_w(), p % s.out_w(), zp, c.k_padded, buffer + std::size_t(p - p0) * c.k_padded);
     }
-    run_blocks<K, kLeftShifts>(c, in, out, buffer, p0, p1);
+    run_blocks<K, kLeftShifts, kAdd>(c, add, in, skip, out, buffer, p0, p1);
   }
+}
+
+template <class K>
+constexpr bool gathers_whole_tiles() {
+  for (int m = 1; m <= K::kBlockVecs; ++m)
+    if (K::kGatherPixels % K::tile_pixels(m) != 0) return false;
+  return true;
 }
 
 // The ConvKernel of a microkernel K.
 template <class K>
 void conv_u8(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, std::byte* scratch) {
-  static_assert([] {
-    for (int m = 1; m <= K::kBlockVecs; ++m)
-      if (K::kGatherPixels % K::tile_pixels(m) != 0) return false;
-    return true;
-  }(), "im2col gathers whole tiles of every block width");
-  if (c.left_shifts) run<K, true>(c, in, out, scratch);
-  else run<K, false>(c, in, out, scratch);
+  static_assert(gathers_whole_tiles<K>(), "im2col gathers whole tiles of every block width");
+  if (c.left_shifts) run<K, true, false>(c, nullptr, in, nullptr, out, scratch);
+  else run<K, false, false>(c, nullptr, in, nullptr, out, scratch);
+}
+
+// The ConvAddKernel of a microkernel K: the add's constants made once per
+// call, its arithmetic in K::AddEpilogue.
+template <class K>
+void conv_add_u8(const PackedConv& c, const AddParams& add, const std::uint8_t* in, const std::uint8_t* skip,
+                 std::uint8_t* out, std::byte* scratch) {
+  static_assert(gathers_whole_tiles<K>(), "im2col gathers whole tiles of every block width");
+  const typename K::AddLanes lanes = K::make_add_lanes(add);
+  if (c.left_shifts) run<K, true, true>(c, &lanes, in, skip, out, scratch);
+  else run<K, false, true>(c, &lanes, in, skip, out, scratch);
 }
 
 }  // namespace conv

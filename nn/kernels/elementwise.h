@@ -31,6 +31,18 @@ Result<AddParams> make_add_params(double a_scale, std::int32_t a_zero_point, dou
                                   std::int32_t b_zero_point, double out_scale,
                                   std::int32_t out_zero_point, bool relu);
 
+// The same add with its inputs exchanged: add_u8(swap_add_inputs(p), b, a)
+// gives add_u8(p, a, b)'s bytes (the two scaled inputs are summed in int32,
+// which commutes).
+inline AddParams swap_add_inputs(const AddParams& p) {
+  AddParams s = p;
+  s.a_zero_point = p.b_zero_point;
+  s.b_zero_point = p.a_zero_point;
+  s.a_multiplier = p.b_multiplier;
+  s.b_multiplier = p.a_multiplier;
+  return s;
+}
+
 // out[i] = a[i] (+) b[i] for i < count; out may alias a or b.
 void add_u8(Isa isa, const AddParams& params, const std::uint8_t* a, const std::uint8_t* b,
             std::uint8_t* out, std::size_t count);

@@ -9,6 +9,9 @@
 
 namespace sparseface {
 
+// One byte of the reference add: the definition add_u8_scalar and the
+// scalar convolution's fused add (conv_scalar.cpp) share.
+std::uint8_t add_u8_value(const AddParams& p, std::uint8_t a, std::uint8_t b);
 void add_u8_scalar(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b, std::uint8_t* out,
                    std::size_t count);
 void add_u8_avx512_vnni(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b,

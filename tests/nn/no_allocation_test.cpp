@@ -8,6 +8,7 @@
 #include "nn/model_file.h"
 #include "nn/network.h"
 #include "nn/quantize.h"
+#include "nn/random_resnet.h"
 #include "tests/common/allocation_counter.h"
 #include "torch_fixtures.h"
 
@@ -33,6 +34,34 @@ TEST(NoAllocation, Fp32RunAllocatesNothing) {
     if (!out) ADD_FAILURE();
   }
   EXPECT_EQ(sparseface::testing::heap_allocations(), before);
+}
+
+struct Width {
+  const char* name;
+  int weight_bits, activation_bits;
+};
+constexpr Width kWidths[] = {{"8-bit", 8, 8}, {"7-bit weights", 7, 8}, {"7-bit weights+activations", 7, 7}};
+
+// The residual adds fused into their convolutions (fuse_residual_add, the
+// default) on the benchmark's ResNet-18 (drnet_half_6x64), every width.
+TEST(NoAllocation, Int8FusedResidualAddRunAllocatesNothing) {
+  const ResNetSpec spec = benchmark_networks()[0];
+  const std::vector<float> input = random_input(resnet18(spec).tensors[0], 21);
+  Result<Model> m = quantized_resnet18(spec, input);
+  ASSERT_TRUE(m);
+  for (Isa isa : available_isas()) {
+    for (const auto& [name, weight_bits, activation_bits] : kWidths) {
+      Result<Int8Network> net = Int8Network::create(
+          *m, isa, NetworkOptions{.weight_bits = weight_bits, .activation_bits = activation_bits});
+      ASSERT_TRUE(net) << net.error().message;
+      EXPECT_EQ(net->fused_adds(), 8u);
+      ASSERT_TRUE(net->run(input));
+      const std::size_t before = sparseface::testing::heap_allocations();
+      for (int i = 0; i < 3; ++i)
+        if (!net->run(input)) ADD_FAILURE();
+      EXPECT_EQ(sparseface::testing::heap_allocations(), before) << to_string(isa) << " " << name;
+    }
+  }
 }
 
 }  // namespace

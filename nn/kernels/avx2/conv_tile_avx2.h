@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <cstring>
 
+#include "nn/kernels/avx2/add_avx2.h"
 #include "nn/kernels/avx2/requant_avx2.h"
 #include "nn/kernels/conv.h"
 
@@ -57,6 +58,66 @@ struct Avx2ConvTile {
       const __m256i bytes = requantize_bytes<M, kLeftShifts>(acc, lanes, qout);
       if (out_bytes == kFullBytes) std::memcpy(out, &bytes, kFullBytes);
       else std::memcpy(out, &bytes, std::size_t(out_bytes));
+    }
+  };
+
+  // The same requantisation to the convolution's codes (clamped in int32
+  // instead of after packing: the same values), then the residual add
+  // (add_avx2.h) of those codes (input a) and the skip tensor's (input b)
+  // for the same channels, packed and stored as Epilogue's bytes are.
+  using AddLanes = avx2::AddLanes;
+  static AddLanes make_add_lanes(const AddParams& p) { return avx2::make_add_lanes(p); }
+  template <int M>
+  struct AddEpilogue : Epilogue<M> {
+    __m256i zero_point, min, max;  // the convolution's output, int32 lanes
+
+    AddEpilogue(const PackedConv& c, int oc0)
+        : Epilogue<M>(c, oc0),
+          zero_point(_mm256_set1_epi32(c.requant.output_zero_point)),
+          min(_mm256_set1_epi32(c.requant.output_min)),
+          max(_mm256_set1_epi32(c.requant.output_max)) {}
+
+    template <bool kLeftShifts>
+    void store_add(const Vec (&acc)[M], const AddLanes& add, const std::uint8_t* skip, std::uint8_t* out) const {
+      if (add.in_left_shift) {
+        if (add.out_left_shift) store_add<kLeftShifts, true, true>(acc, add, skip, out);
+        else store_add<kLeftShifts, true, false>(acc, add, skip, out);
+      } else if (add.out_left_shift) {
+        store_add<kLeftShifts, false, true>(acc, add, skip, out);
+      } else {
+        store_add<kLeftShifts, false, false>(acc, add, skip, out);
+      }
+    }
+
+    template <bool kLeftShifts, bool kInLeftShift, bool kOutLeftShift>
+    void store_add(const Vec (&acc)[M], const AddLanes& add, const std::uint8_t* skip, std::uint8_t* out) const {
+      constexpr int kBytes = Epilogue<M>::kFullBytes;
+      alignas(32) std::uint8_t partial[kBytes];
+      const std::uint8_t* b = skip;
+      if (this->out_bytes != kBytes) {
+        std::memset(partial, 0, kBytes);
+        std::memcpy(partial, skip, std::size_t(this->out_bytes));
+        b = partial;
+      }
+      __m256i sum[4];
+#pragma GCC unroll 4
+      for (int m = 0; m < M; ++m) {
+        __m256i v = multiply_by_quantized_multiplier<kLeftShifts>(acc[m], this->lanes[m]);
+        // Capping v at +-512 changes no code (zp, min, max lie in [0, 255]).
+        v = _mm256_min_epi32(_mm256_max_epi32(v, _mm256_set1_epi32(-512)), _mm256_set1_epi32(512));
+        v = _mm256_min_epi32(_mm256_max_epi32(_mm256_add_epi32(v, zero_point), min), max);
+        const __m256i qb = _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(b + 8 * m)));
+        sum[m] = avx2::add_scaled<kInLeftShift, kOutLeftShift>(v, qb, add);
+      }
+      __m256i bytes;
+      if constexpr (M <= 2) {
+        const __m256i second = M == 2 ? sum[1] : sum[0];
+        bytes = pack_bytes(sum[0], second, sum[0], second, add.o);
+      } else {
+        bytes = pack_bytes(sum[0], sum[1], sum[2], M == 4 ? sum[3] : sum[2], add.o);
+      }
+      if (this->out_bytes == kBytes) std::memcpy(out, &bytes, kBytes);
+      else std::memcpy(out, &bytes, std::size_t(this->out_bytes));
     }
   };
 

@@ -195,6 +195,7 @@ void pack_with(PackedConv& c, std::span<const std::int8_t> weights_ohwi, std::sp
   conv::pack_bias<K>(c, weights_ohwi, bias);
   K::pack_requant_lanes(c);
   c.kernel = &conv::conv_u8<K>;
+  c.kernel_add = &conv::conv_add_u8<K>;
 }
 
 }  // namespace

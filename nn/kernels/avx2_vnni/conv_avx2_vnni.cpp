@@ -58,6 +58,7 @@ void pack_conv_avx2_vnni(PackedConv& c, std::span<const std::int8_t> weights_ohw
   conv::pack_bias<K>(c, weights_ohwi, bias);
   K::pack_requant_lanes(c);
   c.kernel = &conv::conv_u8<K>;
+  c.kernel_add = &conv::conv_add_u8<K>;
 }
 
 }  // namespace sparseface

@@ -20,6 +20,7 @@
 #include <algorithm>
 #include <vector>
 
+#include "nn/kernels/avx512_vnni/add_avx512.h"
 #include "nn/kernels/avx512_vnni/requant_avx512.h"
 #include "nn/kernels/conv_driver.h"
 #include "nn/kernels/conv_pack.h"
@@ -87,6 +88,25 @@ struct QU8ConvTile6x64c4Avx512Vnni {
     }
   };
 
+  // The same requantisation, then the residual add (add_avx512.h) of those
+  // codes (input a) and the skip tensor's (input b) for the same channels.
+  using AddLanes = avx512::AddLanes;
+  static AddLanes make_add_lanes(const AddParams& p) { return avx512::make_add_lanes(p); }
+  template <int M>
+  struct AddEpilogue : Epilogue<M> {
+    AddEpilogue(const PackedConv& c, int oc0) : Epilogue<M>(c, oc0) {}
+
+    template <bool kLeftShifts>
+    void store_add(const Vec (&acc)[M], const AddLanes& add, const std::uint8_t* skip, std::uint8_t* out) const {
+#pragma GCC unroll 4
+      for (int m = 0; m < M; ++m) {
+        const __m512i v = avx512::requantize_fused<kLeftShifts>(acc[m], this->lanes[m], this->qout);
+        const __m512i b = _mm512_cvtepu8_epi32(_mm_maskz_loadu_epi8(this->store_mask[m], skip + m * kLanes));
+        _mm_mask_storeu_epi8(out + m * kLanes, this->store_mask[m], _mm512_cvtepi32_epi8(avx512::add_codes(v, b, add)));
+      }
+    }
+  };
+
   // The table Epilogue reads: avx512::kFusedVectors zmm per 16 channels.
   static void pack_requant_lanes(PackedConv& c) {
     const int out_c = c.shape().out_c;
@@ -115,6 +135,7 @@ void pack_conv_avx512_vnni(PackedConv& c, std::span<const std::int8_t> weights_o
   conv::pack_bias<K>(c, weights_ohwi, bias);
   K::pack_requant_lanes(c);
   c.kernel = &conv::conv_u8<K>;
+  c.kernel_add = &conv::conv_add_u8<K>;
 }
 
 }  // namespace sparseface

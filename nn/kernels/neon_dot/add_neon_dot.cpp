@@ -1,28 +1,19 @@
 // Residual add (TFLite quantized add) eight bytes at a time, equal to
-// add_u8_scalar; the tail goes through a small stack buffer.
+// add_u8_scalar (the arithmetic: add_neon.h); the tail goes through a small
+// stack buffer.
 #include <arm_neon.h>
 
 #include <cstring>
 
 #include "nn/kernels/elementwise_kernels.h"
-#include "nn/kernels/neon_dot/requant_neon.h"
+#include "nn/kernels/neon_dot/add_neon.h"
 
 namespace sparseface {
 namespace {
 
-struct AddLanes {
-  int32x4_t a_zp, b_zp;
-  neon::RequantLanes a, b, out;
-  neon::RequantOutput o;
-};
+using neon::AddLanes;
 
-inline int32x4_t add4(int32x4_t qa, int32x4_t qb, const AddLanes& l) {
-  const int32x4_t a = vshlq_n_s32(vsubq_s32(qa, l.a_zp), AddParams::kLeftShift);
-  const int32x4_t b = vshlq_n_s32(vsubq_s32(qb, l.b_zp), AddParams::kLeftShift);
-  const int32x4_t sum = vaddq_s32(neon::multiply_by_quantized_multiplier(a, l.a),
-                                  neon::multiply_by_quantized_multiplier(b, l.b));
-  return neon::requantize<true>(sum, l.out, l.o);
-}
+inline int32x4_t add4(int32x4_t qa, int32x4_t qb, const AddLanes& l) { return neon::add_codes(qa, qb, l); }
 
 inline void add8(const std::uint8_t* pa, const std::uint8_t* pb, std::uint8_t* po, const AddLanes& l) {
   const uint16x8_t a = vmovl_u8(vld1_u8(pa)), b = vmovl_u8(vld1_u8(pb));
@@ -37,12 +28,7 @@ inline void add8(const std::uint8_t* pa, const std::uint8_t* pb, std::uint8_t* p
 
 void add_u8_neon_dot(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b, std::uint8_t* out,
                      std::size_t count) {
-  const AddLanes l{vdupq_n_s32(p.a_zero_point),
-                   vdupq_n_s32(p.b_zero_point),
-                   neon::broadcast_lanes(p.a_multiplier.multiplier, p.a_multiplier.shift),
-                   neon::broadcast_lanes(p.b_multiplier.multiplier, p.b_multiplier.shift),
-                   neon::broadcast_lanes(p.out_multiplier.multiplier, p.out_multiplier.shift),
-                   {vdupq_n_s32(p.output_zero_point), vdupq_n_s32(p.output_min), vdupq_n_s32(p.output_max)}};
+  const AddLanes l = neon::make_add_lanes(p);
   std::size_t i = 0;
   for (; i + 8 <= count; i += 8) add8(a + i, b + i, out + i, l);
   if (i < count) {

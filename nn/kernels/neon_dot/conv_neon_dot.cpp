@@ -22,6 +22,7 @@
 #include "nn/kernels/conv_driver.h"
 #include "nn/kernels/conv_pack.h"
 #include "nn/kernels/conv_packers.h"
+#include "nn/kernels/neon_dot/add_neon.h"
 #include "nn/kernels/neon_dot/requant_neon.h"
 
 namespace sparseface {
@@ -88,6 +89,29 @@ struct QU8ConvTile6x16c4NeonDot {
     }
   };
 
+  // The same requantisation, then the residual add (add_neon.h) of those
+  // codes (input a) and the skip tensor's (input b) for the same channels.
+  using AddLanes = neon::AddLanes;
+  static AddLanes make_add_lanes(const AddParams& p) { return neon::make_add_lanes(p); }
+  template <int M>
+  struct AddEpilogue : Epilogue<M> {
+    AddEpilogue(const PackedConv& c, int oc0) : Epilogue<M>(c, oc0) {}
+
+    template <bool kLeftShifts>
+    void store_add(const Vec (&acc)[M], const AddLanes& add, const std::uint8_t* skip, std::uint8_t* out) const {
+#pragma GCC unroll 4
+      for (int m = 0; m < M; ++m) {
+        const int32x4_t v = neon::requantize<kLeftShifts>(acc[m], this->lanes[m], this->qout);
+        std::uint32_t skip_bytes = 0;
+        std::memcpy(&skip_bytes, skip + m * kLanes, std::size_t(this->store_bytes[m]));
+        const uint16x8_t b16 = vmovl_u8(vreinterpret_u8_u32(vdup_n_u32(skip_bytes)));
+        const int32x4_t b = vreinterpretq_s32_u32(vmovl_u16(vget_low_u16(b16)));
+        const std::uint32_t bytes = neon::to_bytes(neon::add_codes(v, b, add));
+        std::memcpy(out + m * kLanes, &bytes, std::size_t(this->store_bytes[m]));
+      }
+    }
+  };
+
   // The lanes Epilogue reads: [multiplier | -right shift | left shift] x
   // oc_padded.
   static void pack_requant_lanes(PackedConv& c) {
@@ -112,6 +136,7 @@ void pack_conv_neon_dot(PackedConv& c, std::span<const std::int8_t> weights_ohwi
   conv::pack_bias<K>(c, weights_ohwi, bias);
   K::pack_requant_lanes(c);
   c.kernel = &conv::conv_u8<K>;
+  c.kernel_add = &conv::conv_add_u8<K>;
 }
 
 }  // namespace sparseface

@@ -3,11 +3,15 @@
 #include <cstring>
 
 #include "nn/kernels/conv_packers.h"
+#include "nn/kernels/elementwise_kernels.h"
 
 namespace sparseface {
 namespace {
 
-void conv_u8_scalar(const PackedConv& conv, const std::uint8_t* in, std::uint8_t* out, std::byte*) {
+// With add, each output byte goes through the reference add with skip's
+// byte of the same index (input b).
+void conv_scalar(const PackedConv& conv, const AddParams* add, const std::uint8_t* in, const std::uint8_t* skip,
+                 std::uint8_t* out) {
   const ConvShape& s = conv.shape();
   const int out_h = s.out_h(), out_w = s.out_w();
   const std::int32_t zp = conv.input_zero_point;
@@ -30,11 +34,21 @@ void conv_u8_scalar(const PackedConv& conv, const std::uint8_t* in, std::uint8_t
             for (int ic = 0; ic < s.in_c; ++ic) acc += (std::int32_t(x[ic]) - zp) * w[ic];
           }
         }
-        o[oc] = requantize_u8(acc, rq.channels[std::size_t(oc)], rq.output_zero_point, rq.output_min,
-                              rq.output_max);
+        const std::uint8_t q = requantize_u8(acc, rq.channels[std::size_t(oc)], rq.output_zero_point,
+                                             rq.output_min, rq.output_max);
+        o[oc] = add == nullptr ? q : add_u8_value(*add, q, skip[std::size_t(o - out) + std::size_t(oc)]);
       }
     }
   }
+}
+
+void conv_u8_scalar(const PackedConv& conv, const std::uint8_t* in, std::uint8_t* out, std::byte*) {
+  conv_scalar(conv, nullptr, in, nullptr, out);
+}
+
+void conv_add_u8_scalar(const PackedConv& conv, const AddParams& add, const std::uint8_t* in, const std::uint8_t* skip,
+                        std::uint8_t* out, std::byte*) {
+  conv_scalar(conv, &add, in, skip, out);
 }
 
 }  // namespace
@@ -48,6 +62,7 @@ void pack_conv_scalar(PackedConv& conv, std::span<const std::int8_t> weights_ohw
   conv.k_padded = conv.shape().kernel_h * conv.shape().kernel_w * conv.shape().in_c;
   conv.scratch_bytes_ = 0;
   conv.kernel = &conv_u8_scalar;
+  conv.kernel_add = &conv_add_u8_scalar;
 }
 
 }  // namespace sparseface

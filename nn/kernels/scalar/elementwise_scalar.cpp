@@ -8,15 +8,17 @@ namespace sparseface {
 
 __extension__ typedef __int128 Int128;
 
+std::uint8_t add_u8_value(const AddParams& p, std::uint8_t a, std::uint8_t b) {
+  const std::int32_t sa = multiply_by_quantized_multiplier(
+      (std::int32_t(a) - p.a_zero_point) * (1 << AddParams::kLeftShift), p.a_multiplier);
+  const std::int32_t sb = multiply_by_quantized_multiplier(
+      (std::int32_t(b) - p.b_zero_point) * (1 << AddParams::kLeftShift), p.b_multiplier);
+  return requantize_u8(sa + sb, p.out_multiplier, p.output_zero_point, p.output_min, p.output_max);
+}
+
 void add_u8_scalar(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b, std::uint8_t* out,
                    std::size_t count) {
-  for (std::size_t i = 0; i < count; ++i) {
-    const std::int32_t sa = multiply_by_quantized_multiplier(
-        (std::int32_t(a[i]) - p.a_zero_point) * (1 << AddParams::kLeftShift), p.a_multiplier);
-    const std::int32_t sb = multiply_by_quantized_multiplier(
-        (std::int32_t(b[i]) - p.b_zero_point) * (1 << AddParams::kLeftShift), p.b_multiplier);
-    out[i] = requantize_u8(sa + sb, p.out_multiplier, p.output_zero_point, p.output_min, p.output_max);
-  }
+  for (std::size_t i = 0; i < count; ++i) out[i] = add_u8_value(p, a[i], b[i]);
 }
 
 void quantize_u8_scalar(float inverse_scale, float zero_point, const float* in, std::uint8_t* out,
