@@ -192,8 +192,8 @@ Result<QuantizationReport> measure_quantization_error(const Model& quantized, st
   Result<Network> fp32 = Network::create(quantized, NetworkOptions{.keep_every_tensor = true});
   if (!fp32) return fp32.error();
   // Two int8 networks: one run whole ("through"), one fed fp32 tensors layer by layer ("added").
-  // Every layer on its own (fuse_residual_add false): the report reads each
-  // layer's output and runs layers alone.
+  // Every layer on its own (fuse_residual_add false, whatever the default):
+  // the report reads each layer's output and runs layers alone.
   const NetworkOptions options{.keep_every_tensor = true, .fuse_residual_add = false};
   Result<Int8Network> whole = Int8Network::create(quantized, isa, options);
   if (!whole) return whole.error();

@@ -30,8 +30,10 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   file(GLOB SPARSEFACE_NN_AVX512_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/avx512_vnni/*.cpp)
   if(SPARSEFACE_NN_AVX512_FILES)
     # GCC 12's own avx512fintrin.h trips -Wmaybe-uninitialized (its
-    # _mm512_undefined_* placeholders), a false positive in every file using it.
-    sparseface_nn_isa(AVX512_VNNI "-mavx512f;-mavx512bw;-mavx512vl;-mavx512vnni;-Wno-maybe-uninitialized"
+    # _mm512_undefined_* placeholders), a false positive in every file using it
+    # (-Wuninitialized too, where a function taking zmm arguments stays out of
+    # line: the fused add's epilogue).
+    sparseface_nn_isa(AVX512_VNNI "-mavx512f;-mavx512bw;-mavx512vl;-mavx512vnni;-Wno-maybe-uninitialized;-Wno-uninitialized"
                       ${SPARSEFACE_NN_AVX512_FILES})
   endif()
   # avx2/: what both ymm paths share (the residual add, requantisation, the

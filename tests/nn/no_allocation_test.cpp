@@ -42,8 +42,8 @@ struct Width {
 };
 constexpr Width kWidths[] = {{"8-bit", 8, 8}, {"7-bit weights", 7, 8}, {"7-bit weights+activations", 7, 7}};
 
-// The residual adds fused into their convolutions (fuse_residual_add, the
-// default) on the benchmark's ResNet-18 (drnet_half_6x64), every width.
+// The residual adds fused into their convolutions (fuse_residual_add) on
+// the benchmark's ResNet-18 (drnet_half_6x64), every width.
 TEST(NoAllocation, Int8FusedResidualAddRunAllocatesNothing) {
   const ResNetSpec spec = benchmark_networks()[0];
   const std::vector<float> input = random_input(resnet18(spec).tensors[0], 21);
@@ -52,7 +52,7 @@ TEST(NoAllocation, Int8FusedResidualAddRunAllocatesNothing) {
   for (Isa isa : available_isas()) {
     for (const auto& [name, weight_bits, activation_bits] : kWidths) {
       Result<Int8Network> net = Int8Network::create(
-          *m, isa, NetworkOptions{.weight_bits = weight_bits, .activation_bits = activation_bits});
+          *m, isa, NetworkOptions{.weight_bits = weight_bits, .activation_bits = activation_bits, .fuse_residual_add = true});
       ASSERT_TRUE(net) << net.error().message;
       EXPECT_EQ(net->fused_adds(), 8u);
       ASSERT_TRUE(net->run(input));

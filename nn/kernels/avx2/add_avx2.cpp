@@ -1,7 +1,7 @@
 // Residual add (TFLite quantized add) 32 bytes at a time, equal to
-// add_u8_scalar (the arithmetic: add_avx2.h); the tail goes through a small stack buffer. Plain AVX2 (no
-// dot products), so one copy built with -mavx2 -mfma serves both ymm paths,
-// avx2_madd and avx2_vnni.
+// add_u8_scalar (the arithmetic: add_avx2.h); the tail goes through a small
+// stack buffer. Plain AVX2 (no dot products), so one copy built with -mavx2
+// -mfma serves both ymm paths, avx2_madd and avx2_vnni.
 #include <immintrin.h>
 
 #include <cstring>

@@ -77,20 +77,18 @@ struct Avx2ConvTile {
           min(_mm256_set1_epi32(c.requant.output_min)),
           max(_mm256_set1_epi32(c.requant.output_max)) {}
 
+    // One variant, to keep the tile's code small: no input multiplier >= 1
+    // (add_supported, conv_add_u8's precondition), the output's left shift
+    // applied always (a shift of 0 leaves every value as it is).
     template <bool kLeftShifts>
     void store_add(const Vec (&acc)[M], const AddLanes& add, const std::uint8_t* skip, std::uint8_t* out) const {
-      if (add.in_left_shift) {
-        if (add.out_left_shift) store_add<kLeftShifts, true, true>(acc, add, skip, out);
-        else store_add<kLeftShifts, true, false>(acc, add, skip, out);
-      } else if (add.out_left_shift) {
-        store_add<kLeftShifts, false, true>(acc, add, skip, out);
-      } else {
-        store_add<kLeftShifts, false, false>(acc, add, skip, out);
-      }
+      store_add<kLeftShifts, false, true>(acc, add, skip, out);
     }
 
+    // Out of line, as avx512_vnni's: inlined, its constants crowd the tile's
+    // registers.
     template <bool kLeftShifts, bool kInLeftShift, bool kOutLeftShift>
-    void store_add(const Vec (&acc)[M], const AddLanes& add, const std::uint8_t* skip, std::uint8_t* out) const {
+    [[gnu::noinline]] void store_add(const Vec (&acc)[M], const AddLanes& add, const std::uint8_t* skip, std::uint8_t* out) const {
       constexpr int kBytes = Epilogue<M>::kFullBytes;
       alignas(32) std::uint8_t partial[kBytes];
       const std::uint8_t* b = skip;

@@ -96,13 +96,17 @@ struct QU8ConvTile6x64c4Avx512Vnni {
   struct AddEpilogue : Epilogue<M> {
     AddEpilogue(const PackedConv& c, int oc0) : Epilogue<M>(c, oc0) {}
 
+    // add_supported(add): no input multiplier >= 1 (conv_add_u8's precondition).
+    // Out of line: inlined, its constants' registers made GCC 12 allocate the
+    // tile's reduction worse (the 3 x 3 layers on 8 x 8 maps 20% slower).
     template <bool kLeftShifts>
-    void store_add(const Vec (&acc)[M], const AddLanes& add, const std::uint8_t* skip, std::uint8_t* out) const {
+    [[gnu::noinline]] void store_add(const Vec (&acc)[M], const AddLanes& add, const std::uint8_t* skip, std::uint8_t* out) const {
 #pragma GCC unroll 4
       for (int m = 0; m < M; ++m) {
         const __m512i v = avx512::requantize_fused<kLeftShifts>(acc[m], this->lanes[m], this->qout);
         const __m512i b = _mm512_cvtepu8_epi32(_mm_maskz_loadu_epi8(this->store_mask[m], skip + m * kLanes));
-        _mm_mask_storeu_epi8(out + m * kLanes, this->store_mask[m], _mm512_cvtepi32_epi8(avx512::add_codes(v, b, add)));
+        const __m512i sum = avx512::add_codes<false>(v, b, add);
+        _mm_mask_storeu_epi8(out + m * kLanes, this->store_mask[m], _mm512_cvtepi32_epi8(sum));
       }
     }
   };
