@@ -42,8 +42,12 @@ struct NetworkOptions {
   // writes the add's output (conv_add_u8 in nn/kernels/conv.h): the same
   // bytes as the two layers run apart, one pass over the tensor fewer. The
   // convolution's own output tensor is then never written
-  // (Int8Network::tensor_written). false runs every layer on its own.
-  bool fuse_residual_add = true;
+  // (Int8Network::tensor_written). Off by default: on an AMD EPYC Zen 5 the
+  // fused layers took as long as the convolution and the add apart (the
+  // add's cost is its integer arithmetic, not the pass over the tensor, which
+  // stays in L2), and the ymm paths were 2-4% slower fused (nn/README.md,
+  // "Residual add fused into the convolution").
+  bool fuse_residual_add = false;
 };
 
 class Network {
