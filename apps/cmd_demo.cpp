@@ -32,7 +32,7 @@ struct DemoArgs {
 
 // One colour per frame of a sequence.
 Rgb8 frame_color(std::size_t k) {
-  static constexpr Rgb8 kColors[] = {{230, 230, 230}, {230, 80, 60}, {90, 200, 90},
+  static constexpr Rgb8 kColors[] = {{230, 230, 230}, {230, 80, 60},  {90, 200, 90},
                                      {70, 130, 230},  {230, 200, 60}, {200, 90, 220}};
   return kColors[k % std::size(kColors)];
 }
@@ -111,8 +111,8 @@ int run_demo(const DemoArgs& a) {
       }
     }
     w.file(id + "_sequence.ply",
-           std::to_string(sequence->frames.size()) + "-frame sequence as captured, " +
-               std::to_string(captured.size()) + " points, one colour per frame",
+           std::to_string(sequence->frames.size()) + "-frame sequence as captured, " + std::to_string(captured.size()) +
+               " points, one colour per frame",
            [&](const auto& p) { return write_ply(p, captured, colors); });
     w.file(id + "_sequence_registered.ply", "the same frames moved to the reference pose by their ground truth",
            [&](const auto& p) { return write_ply(p, registered, colors); });
@@ -140,8 +140,8 @@ int run_demo(const DemoArgs& a) {
       std::vector<Rgb8> fused_colors;
       for (std::uint8_t k : fused.frame) fused_colors.push_back(frame_color(k));
       w.file(id + "_sequence_drnet_fused.ply",
-             "the burst registered by DRNet, fused and denoised (" + std::to_string(fused.points.size()) +
-                 " points, " + std::to_string(fused.denoised) + " depths replaced)",
+             "the burst registered by DRNet, fused and denoised (" + std::to_string(fused.points.size()) + " points, " +
+                 std::to_string(fused.denoised) + " depths replaced)",
              [&](const auto& p) { return write_ply(p, fused.points, fused_colors); });
     }
 
@@ -160,11 +160,10 @@ int run_demo(const DemoArgs& a) {
              return eval::write_depth_map_png(p, make_depth_map(frame_points(reference), geometry),
                                               "Depth map of the reference frame (" + id + ")", geometry.pixel_mm);
            });
-    w.file(id + "_dense_depth.png", "depth map of the dense scan",
-           [&](const auto& p) {
-             return eval::write_depth_map_png(p, make_depth_map(dense.points, geometry),
-                                              "Depth map of the dense scan (" + id + ")", geometry.pixel_mm);
-           });
+    w.file(id + "_dense_depth.png", "depth map of the dense scan", [&](const auto& p) {
+      return eval::write_depth_map_png(p, make_depth_map(dense.points, geometry),
+                                       "Depth map of the dense scan (" + id + ")", geometry.pixel_mm);
+    });
     w.file(id + "_sequence.sfd", "the sequence with its ground-truth poses (sparseface dataset file)",
            [&](const auto& p) { return write_sequences(p, std::span(&*sequence, 1)); });
   }
@@ -178,7 +177,8 @@ int run_demo(const DemoArgs& a) {
   entry.occluder = OccluderKind::kGlasses;
   const DenseScan occluded = make_recognition_dense_scan(synth, entry);
   std::vector<Rgb8> colors;
-  for (Surface s : occluded.surface) colors.push_back(s == Surface::kOccluder ? Rgb8{70, 130, 230} : Rgb8{220, 220, 220});
+  for (Surface s : occluded.surface)
+    colors.push_back(s == Surface::kOccluder ? Rgb8{70, 130, 230} : Rgb8{220, 220, 220});
   w.file("identity_" + std::to_string(a.first_identity) + "_surprise_glasses_dense.ply",
          "dense scan with the 'surprise' expression and glasses (blue)",
          [&](const auto& p) { return write_ply(p, occluded.points, colors); });
@@ -202,8 +202,9 @@ void add_demo_command(CLI::App& app, int& exit_code) {
   demo->add_option("-o,--out", args->out, "Output directory")->capture_default_str();
   demo->add_option("--first-identity", args->first_identity, "First identity seed")->capture_default_str();
   demo->add_option("--drnet-model", args->drnet_model, "DRNet model for the registered burst")->capture_default_str();
-  demo->add_option("--identities", args->identities, "How many identities")->capture_default_str()->check(
-      CLI::Range(1u, 100u));
+  demo->add_option("--identities", args->identities, "How many identities")
+      ->capture_default_str()
+      ->check(CLI::Range(1u, 100u));
   demo->callback([args, &exit_code] { exit_code = run_demo(*args); });
 }
 

@@ -70,7 +70,8 @@ struct RegistrationArgs {
 
 int run_registration(RegistrationArgs& a) {
   if (a.list_methods) {
-    for (const eval::RegistrationMethodEntry& e : eval::registration_methods()) std::cout << e.name << "  " << e.description << "\n";
+    for (const eval::RegistrationMethodEntry& e : eval::registration_methods())
+      std::cout << e.name << "  " << e.description << "\n";
     return kExitOk;
   }
   if (a.first_identity) a.eval.first_identity = a.first_identity;
@@ -116,11 +117,13 @@ void add_eval_command(CLI::App& app, int& exit_code) {
   eval->require_subcommand(1);
 
   auto sensor = std::make_shared<SensorArgs>();
-  CLI::App* s = eval->add_subcommand("sensor", "Speckle decoding: our decoder vs OpenCV SGBM/BM on simulated IR frames");
+  CLI::App* s =
+      eval->add_subcommand("sensor", "Speckle decoding: our decoder vs OpenCV SGBM/BM on simulated IR frames");
   sensor->model.add(*s);
   s->add_option("--config", sensor->config_path, "Sensor TOML (default: built-in defaults, see config/sensor.toml)");
-  s->add_option("--frames", sensor->eval.frames, "Frames per distance")->capture_default_str()->check(
-      CLI::Range(1u, 1'000'000u));
+  s->add_option("--frames", sensor->eval.frames, "Frames per distance")
+      ->capture_default_str()
+      ->check(CLI::Range(1u, 1'000'000u));
   // In front of the camera; the decoder's range is far narrower (config/sensor.toml),
   // and a distance outside it is measured, not refused: its misses say why.
   s->add_option("--distances", sensor->eval.distances_mm, "Distances of the nose tip, mm, each in [10, 10000]")
@@ -141,10 +144,12 @@ void add_eval_command(CLI::App& app, int& exit_code) {
       "registration", "Registration (Tables 2 and 3): every method on the standard or difficult set, side by side");
   reg->model.add(*r);
   reg->protocol.add(*r);
-  r->add_option("--set", reg->set, "standard | difficult")->capture_default_str()->check(
-      CLI::IsMember({"standard", "difficult"}));
-  r->add_option("--pairs", reg->eval.pairs, "Pairs, one identity each")->capture_default_str()->check(
-      CLI::Range(1u, 1'000'000u));
+  r->add_option("--set", reg->set, "standard | difficult")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"standard", "difficult"}));
+  r->add_option("--pairs", reg->eval.pairs, "Pairs, one identity each")
+      ->capture_default_str()
+      ->check(CLI::Range(1u, 1'000'000u));
   r->add_option("--first-pair", reg->eval.first_pair, "Skip this many pairs of the set")->capture_default_str();
   r->add_option("--methods", reg->methods, "Comma-separated methods (default: all; see --list-methods)")
       ->delimiter(',');
@@ -152,7 +157,8 @@ void add_eval_command(CLI::App& app, int& exit_code) {
   r->add_option("--drnet-model", reg->drnet_model, "DRNet model file (nn/ format with an int8 section)")
       ->capture_default_str();
   r->add_option("--refine-iterations", reg->refine_iterations, "DRNet methods' ICP refinement: most iterations");
-  r->add_option("--refine-distance", reg->refine_distance_mm, "DRNet methods' ICP refinement: correspondence reach, mm");
+  r->add_option("--refine-distance", reg->refine_distance_mm,
+                "DRNet methods' ICP refinement: correspondence reach, mm");
   r->add_option("--refine-search", reg->refine_search, "DRNet methods' ICP refinement: kdtree | grid")
       ->check(CLI::IsMember({"kdtree", "grid"}));
   r->add_option("--first-identity", reg->first_identity,
@@ -162,7 +168,8 @@ void add_eval_command(CLI::App& app, int& exit_code) {
                 "the structured-light simulator, decoded by the speckle decoder")
       ->capture_default_str()
       ->check(CLI::IsMember({"sampled", "decoded"}));
-  r->add_option("--sensor-config", reg->sensor_config, "Sensor TOML for --frame-source decoded (default: built-in, see config/sensor.toml)");
+  r->add_option("--sensor-config", reg->sensor_config,
+                "Sensor TOML for --frame-source decoded (default: built-in, see config/sensor.toml)");
   r->add_option("--png", reg->eval.png_dir, "Write the error distributions (CDF curves) as a PNG here");
   r->add_flag("--json", reg->json, "Print the figures as JSON");
   r->add_flag("-q,--quiet", reg->eval.quiet, "No progress on stderr");

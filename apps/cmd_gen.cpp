@@ -77,7 +77,8 @@ int run_registration(const RegistrationArgs& a) {
       [&](const PairRecord& pair) -> Status {
         if (previews_left > 0) {
           --previews_left;
-          if (Status s = eval::write_pair_previews(a.previews, pair, a.maps.geometry(Eigen::Vector3f::Zero())); !s) return s;
+          if (Status s = eval::write_pair_previews(a.previews, pair, a.maps.geometry(Eigen::Vector3f::Zero())); !s)
+            return s;
         }
         return writer->append(pair);
       },
@@ -188,8 +189,8 @@ int run_recognition(const RecognitionArgs& a) {
     f << manifest.dump(1) << "\n";
     if (!f) return report(Error{ErrorCode::kIo, "write failed"}, manifest_path.string());
   }
-  std::cout << "wrote " << manifest_path.string() << ": " << set->gallery.size() << " gallery, "
-            << set->probes.size() << " probes, " << set->identities << " identities\n";
+  std::cout << "wrote " << manifest_path.string() << ": " << set->gallery.size() << " gallery, " << set->probes.size()
+            << " probes, " << set->identities << " identities\n";
   if (!a.sequences) return kExitOk;
 
   auto model = a.common.model.load();
@@ -197,8 +198,8 @@ int run_recognition(const RecognitionArgs& a) {
   const FaceSynthesizer synth(*model, a.common.protocol.synth);
   for (const auto& [entries, role] : {std::pair{&set->gallery, "gallery"}, std::pair{&set->probes, "probes"}}) {
     const std::filesystem::path path = std::filesystem::path(a.out) / (set->name + "." + role + ".sfd");
-    const Status s = write_entries(synth, a.common.protocol.registration, *entries, path, a.common,
-                                   "gen " + set->name + " " + role);
+    const Status s =
+        write_entries(synth, a.common.protocol.registration, *entries, path, a.common, "gen " + set->name + " " + role);
     if (!s) return report(s, path.string());
     std::cout << "wrote " << path.string() << ": " << entries->size() << " sequences\n";
   }
@@ -236,8 +237,9 @@ void add_gen_command(CLI::App& app, int& exit_code) {
   CLI::App* r = gen->add_subcommand("registration", "Registration pairs (Tables 2 and 3): standard or difficult");
   reg->common.add(*r);
   reg->maps.add(*r);
-  r->add_option("--set", reg->set, "standard | difficult")->capture_default_str()->check(
-      CLI::IsMember({"standard", "difficult"}));
+  r->add_option("--set", reg->set, "standard | difficult")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"standard", "difficult"}));
   r->add_option("--split", reg->split, "test (the protocol's set) | train | validation: picks the identity seeds")
       ->capture_default_str()
       ->check(CLI::IsMember({"test", "train", "validation"}));
@@ -260,12 +262,12 @@ void add_gen_command(CLI::App& app, int& exit_code) {
   auto rec = std::make_shared<RecognitionArgs>();
   CLI::App* c = gen->add_subcommand("recognition", "Recognition sets B, C, U (gallery and probe lists) or training");
   rec->common.add(*c);
-  c->add_option("--set", rec->set, "B | C | U | train | validation")->capture_default_str()->check(
-      CLI::IsMember({"B", "C", "U", "train", "validation"}));
+  c->add_option("--set", rec->set, "B | C | U | train | validation")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"B", "C", "U", "train", "validation"}));
   c->add_option("-o,--out", rec->out, "Output directory")->capture_default_str();
   c->add_flag("--sequences", rec->sequences, "Also write every entry's 6-frame sequence (.sfd)");
-  c->add_option("--first-identity", rec->first_identity,
-                "train/validation: first identity seed (default 0 / 100000)");
+  c->add_option("--first-identity", rec->first_identity, "train/validation: first identity seed (default 0 / 100000)");
   c->add_option("--identities", rec->identities, "train/validation: identities")->capture_default_str();
   c->add_option("--scans", rec->scans, "train/validation: scans per identity")->capture_default_str();
   c->callback([rec, &exit_code] { exit_code = run_recognition(*rec); });

@@ -110,9 +110,9 @@ int run_quantize(const QuantizeArgs& a) {
   if (a.json) {
     std::cout << format_json(*report, *model, a, *isa) << "\n";
   } else {
-    std::cout << format_table(*report, *model, a.weight_bits, a.activation_bits) << "wrote " << a.out << " (" << a.method << " ranges from "
-              << inputs->size() / model->tensors[0].elements() << " calibration inputs, errors on the "
-              << to_string(*isa) << " kernels)\n";
+    std::cout << format_table(*report, *model, a.weight_bits, a.activation_bits) << "wrote " << a.out << " ("
+              << a.method << " ranges from " << inputs->size() / model->tensors[0].elements()
+              << " calibration inputs, errors on the " << to_string(*isa) << " kernels)\n";
   }
   return kExitOk;
 }
@@ -150,8 +150,9 @@ void add_nn_command(CLI::App& app, int& exit_code) {
                 "vpmaddubsw added in 16 bits, about 1.2x faster; the file is then format version 2)")
       ->capture_default_str()
       ->check(CLI::IsMember({7, 8}));
-  q->add_option("--isa", args->isa, "Kernel path for the error report: scalar, avx2-madd, avx2, avx512, neon "
-                                    "(default: SPARSEFACE_NN_ISA, else the CPU's best)");
+  q->add_option("--isa", args->isa,
+                "Kernel path for the error report: scalar, avx2-madd, avx2, avx512, neon "
+                "(default: SPARSEFACE_NN_ISA, else the CPU's best)");
   q->add_flag("--json", args->json, "Print the report as JSON");
   q->callback([args, &exit_code] { exit_code = run_quantize(*args); });
   add_nn_info_command(*nn_app, exit_code);

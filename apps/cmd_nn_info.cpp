@@ -107,11 +107,12 @@ int run_info(const InfoArgs& a) {
     std::cout << "int8 section: none (fp32 only; sparseface nn quantize adds one)\n";
     return kExitOk;
   }
-  std::cout << "int8 section: weights " << int8->weight_bits
-            << "-bit (largest level " << int8->weight_max << "), activations "
-            << (int8->seven_bit > 0 ? "7-bit on " + std::to_string(int8->seven_bit) + " of " +
-                                          std::to_string(m.tensors.size()) + " tensors (codes [0, 127]), 8-bit on the rest"
-                                    : std::string("8-bit"))
+  std::cout << "int8 section: weights " << int8->weight_bits << "-bit (largest level " << int8->weight_max
+            << "), activations "
+            << (int8->seven_bit > 0
+                    ? "7-bit on " + std::to_string(int8->seven_bit) + " of " + std::to_string(m.tensors.size()) +
+                          " tensors (codes [0, 127]), 8-bit on the rest"
+                    : std::string("8-bit"))
             << "\n";
   return kExitOk;
 }
@@ -121,8 +122,9 @@ int run_info(const InfoArgs& a) {
 void add_nn_info_command(CLI::App& nn_app, int& exit_code) {
   auto args = std::make_shared<InfoArgs>();
   CLI::App* info = nn_app.add_subcommand(
-      "info", "What a model file holds: format version, shapes, layers, parameters, multiply-accumulates and the "
-              "int8 section's widths (the file is read and validated as the runtime reads it)");
+      "info",
+      "What a model file holds: format version, shapes, layers, parameters, multiply-accumulates and the "
+      "int8 section's widths (the file is read and validated as the runtime reads it)");
   info->add_option("model", args->model, "Model file (.sfnn)")->required();
   info->add_flag("--json", args->json, "Print it as JSON");
   info->callback([args, &exit_code] { exit_code = run_info(*args); });

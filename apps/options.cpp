@@ -52,8 +52,9 @@ void ProtocolOptions::add(CLI::App& app) {
 }
 
 void MapOptions::add(CLI::App& app) {
-  app.add_option("--map-size", size, "Coordinate/depth map side, pixels")->capture_default_str()->check(
-      CLI::Range(8, 4096));
+  app.add_option("--map-size", size, "Coordinate/depth map side, pixels")
+      ->capture_default_str()
+      ->check(CLI::Range(8, 4096));
   app.add_option("--map-extent", extent_mm, "Width the map covers, mm")->capture_default_str();
 }
 

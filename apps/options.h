@@ -18,9 +18,9 @@ namespace sparseface::apps {
 // Exit codes scripts can rely on.
 enum ExitCode : int {
   kExitOk = 0,
-  kExitFailure = 1,    // the job ran and failed (bad input, I/O)
-  kExitUsage = 2,      // bad command line (CLI11 also uses 2..)
-  kExitNoModel = 3,    // the face model is missing or fails its checks
+  kExitFailure = 1,  // the job ran and failed (bad input, I/O)
+  kExitUsage = 2,    // bad command line (CLI11 also uses 2..)
+  kExitNoModel = 3,  // the face model is missing or fails its checks
 };
 
 struct ModelOption {
@@ -43,6 +43,5 @@ struct MapOptions {
   void add(CLI::App& app);
   MapGeometry geometry(const Eigen::Vector3f& center) const;
 };
-
 
 }  // namespace sparseface::apps

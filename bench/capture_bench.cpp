@@ -94,7 +94,8 @@ void BM_DecodeFrames(benchmark::State& state) {
   us.reserve(1 << 16);
   cpu_us.reserve(1 << 16);
   std::vector<std::vector<double>> per_frame_us(f.frames.size());
-  for (std::vector<double>& t : per_frame_us) t.reserve((1 << 16) / f.frames.size() + 1);  // no allocation while timing, as above
+  for (std::vector<double>& t : per_frame_us)
+    t.reserve((1 << 16) / f.frames.size() + 1);  // no allocation while timing, as above
   std::size_t next = 0;
   double points = 0.0;
   for (auto _ : state) {
@@ -172,7 +173,8 @@ void BM_DetectBackground(benchmark::State& state) {
   std::mt19937 rng(1);
   for (int k = 0; k < 100; ++k) {
     auto fr = std::make_unique<IrFrame>(*f.frames[0]);
-    for (std::uint32_t i = 0; i < fr->width * fr->height; ++i) fr->pixels[i] = static_cast<std::uint16_t>(60 + rng() % 8);
+    for (std::uint32_t i = 0; i < fr->width * fr->height; ++i)
+      fr->pixels[i] = static_cast<std::uint16_t>(60 + rng() % 8);
     frames.push_back(std::move(fr));
   }
   std::size_t n = 0, next = 0;
@@ -222,7 +224,9 @@ void BM_LocalSurfaceFit(benchmark::State& state) {
   // fitted in turn (so that the branch predictor cannot learn one), as the
   // decoder calls it: offsets in px, 1 / variance, taper at 6 px.
   const auto neighbours = static_cast<std::size_t>(state.range(0));
-  struct Neighbour { float du, dv, dd, inv_var, taper; };  // inv_var: 1 / variance, px^-2
+  struct Neighbour {
+    float du, dv, dd, inv_var, taper;
+  };  // inv_var: 1 / variance, px^-2
   std::vector<std::vector<FitNeighbour>> sets(64);
   std::uint32_t seed = 12345;
   const auto uniform = [&seed] {  // a small LCG: the figures must not depend on a library's generator

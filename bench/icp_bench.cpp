@@ -37,8 +37,8 @@ const std::vector<PairRecord>& pairs() {
 // start a network's estimate gives the refinement.
 RigidTransform near_truth(const PairRecord& pair) {
   const RigidTransform truth = RigidTransform::about_pivot(pair.truth.rotation, pair.centroid, pair.truth.translation);
-  RigidTransform nudge = RigidTransform::about_pivot(Quaternion::from_euler({0.6, -0.5, 0.6}), pair.centroid,
-                                                     {0.6, -0.5, 0.6});
+  RigidTransform nudge =
+      RigidTransform::about_pivot(Quaternion::from_euler({0.6, -0.5, 0.6}), pair.centroid, {0.6, -0.5, 0.6});
   return nudge * truth;
 }
 
@@ -80,9 +80,7 @@ void BM_IcpPlaneIterations(benchmark::State& state) {
   state.counters["source_points"] = static_cast<double>(points) / static_cast<double>(i);
   state.SetLabel(grid ? "cell grid" : "kd-tree");
 }
-BENCHMARK(BM_IcpPlaneIterations)
-    ->ArgsProduct({{0, 1, 3, 10}, {0, 1}})
-    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_IcpPlaneIterations)->ArgsProduct({{0, 1, 3, 10}, {0, 1}})->Unit(benchmark::kMicrosecond);
 
 // The protocol's baseline from the centroid guess, target preparation included
 // (what `eval registration` times as icp-plane / icp-point).
@@ -97,7 +95,8 @@ void BM_IcpProtocolBaseline(benchmark::State& state) {
   for (auto _ : state) {
     const PairRecord& pair = pairs()[i++ % pairs().size()];
     if (!target.prepare(pair.target, plane_metric)) std::exit(1);
-    auto r = aligner.align(pair.source, target, plane_metric ? static_cast<const TransformationEstimator&>(plane) : point);
+    auto r =
+        aligner.align(pair.source, target, plane_metric ? static_cast<const TransformationEstimator&>(plane) : point);
     iterations += r.ok() ? r->iterations : 0;
   }
   state.counters["iterations"] = iterations / static_cast<double>(i);

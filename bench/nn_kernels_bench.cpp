@@ -59,10 +59,10 @@ std::vector<Layer> resnet18_layers(int size, int width) {
   for (int stage = 1; stage <= 4; ++stage) {
     const std::string s = r + "l" + std::to_string(stage) + "_";
     if (stage > 1) {
-      layers.push_back({s + "3x3s2_" + std::to_string(c) + "to" + std::to_string(2 * c),
-                        conv_shape(hw, hw, c, 2 * c, 3, 2, 1)});
-      layers.push_back({s + "1x1s2_" + std::to_string(c) + "to" + std::to_string(2 * c),
-                        conv_shape(hw, hw, c, 2 * c, 1, 2, 0)});
+      layers.push_back(
+          {s + "3x3s2_" + std::to_string(c) + "to" + std::to_string(2 * c), conv_shape(hw, hw, c, 2 * c, 3, 2, 1)});
+      layers.push_back(
+          {s + "1x1s2_" + std::to_string(c) + "to" + std::to_string(2 * c), conv_shape(hw, hw, c, 2 * c, 1, 2, 0)});
       hw /= 2;
       c *= 2;
     }
@@ -109,8 +109,8 @@ void bm_conv(benchmark::State& state, Isa isa, ConvShape shape, int weight_limit
   // The ubsw kernels against their own instruction mixes' peaks.
   const double peak = packed->dot_kernel() == DotKernel::ubsw       ? g_peak_ubsw_gmacs
                       : packed->dot_kernel() == DotKernel::ubsw_s16 ? g_peak_ubsw_s16_gmacs
-                      : g_peak_gmacs.count(isa)                      ? g_peak_gmacs[isa]
-                                                                     : 0.0;
+                      : g_peak_gmacs.count(isa)                     ? g_peak_gmacs[isa]
+                                                                    : 0.0;
   if (peak > 0.0) {
     state.counters["of_peak"] = benchmark::Counter(gmac / peak, benchmark::Counter::kIsIterationInvariantRate);
   }
@@ -134,8 +134,8 @@ void bm_onednn(benchmark::State& state, ConvShape shape, int weight_limit) {
     const dnnl::convolution_forward::desc desc(
         dnnl::prop_kind::forward_inference, dnnl::algorithm::convolution_direct,
         memory::desc(src_dims, dt::u8, tag::any), memory::desc(wei_dims, dt::s8, tag::any),
-        memory::desc(bias_dims, dt::s32, tag::x), memory::desc(dst_dims, dt::u8, tag::any), strides, dilation,
-        pad_l, pad_r);
+        memory::desc(bias_dims, dt::s32, tag::x), memory::desc(dst_dims, dt::u8, tag::any), strides, dilation, pad_l,
+        pad_r);
     dnnl::primitive_attr attr;
     std::vector<float> scales;
     for (const QuantizedMultiplier& q : c.requant.channels) {
@@ -289,7 +289,8 @@ int main(int argc, char** argv) {
       g_peak_gmacs[isa] = p->gmacs;
       benchmark::AddCustomContext(std::string("peak_gmacs_") + to_string(isa), std::to_string(p->gmacs));
       benchmark::RegisterBenchmark((std::string("peak/") + to_string(isa)).c_str(), bm_peak, isa, PeakLoop::isa)
-          ->Iterations(5)->Unit(benchmark::kMillisecond);
+          ->Iterations(5)
+          ->Unit(benchmark::kMillisecond);
     }
   }
   if (isa_available(Isa::avx2_madd)) {
@@ -298,20 +299,23 @@ int main(int argc, char** argv) {
       benchmark::AddCustomContext("peak_gmacs_avx2-madd-ubsw", std::to_string(p->gmacs));
     }
     benchmark::RegisterBenchmark("peak/avx2-madd-ubsw", bm_peak, Isa::avx2_madd, PeakLoop::avx2_ubsw)
-        ->Iterations(5)->Unit(benchmark::kMillisecond);
+        ->Iterations(5)
+        ->Unit(benchmark::kMillisecond);
     if (auto p = measure_peak_avx2_ubsw_s16()) {
       g_peak_ubsw_s16_gmacs = p->gmacs;
       benchmark::AddCustomContext("peak_gmacs_avx2-madd-ubsw-s16", std::to_string(p->gmacs));
     }
     benchmark::RegisterBenchmark("peak/avx2-madd-ubsw-s16", bm_peak, Isa::avx2_madd, PeakLoop::avx2_ubsw_s16)
-        ->Iterations(5)->Unit(benchmark::kMillisecond);
+        ->Iterations(5)
+        ->Unit(benchmark::kMillisecond);
   }
   if (isa_available(Isa::avx512_vnni)) {
     if (auto p = measure_peak_avx512_ymm()) {
       benchmark::AddCustomContext("peak_gmacs_avx512_ymm", std::to_string(p->gmacs));
     }
     benchmark::RegisterBenchmark("peak/avx512_ymm", bm_peak, Isa::avx512_vnni, PeakLoop::avx512_ymm)
-        ->Iterations(5)->Unit(benchmark::kMillisecond);
+        ->Iterations(5)
+        ->Unit(benchmark::kMillisecond);
   }
   std::vector<Layer> layers = resnet18_layers(256, 64);
   for (const Layer& l : resnet18_layers(96, 64)) layers.push_back(l);
@@ -328,14 +332,12 @@ int main(int argc, char** argv) {
   // the same weights below), on every layer.
   if (isa_available(Isa::avx2_madd)) {
     for (const Layer& l : layers) {
-      benchmark::RegisterBenchmark(("conv/avx2-madd-w7/" + l.name).c_str(), bm_conv, Isa::avx2_madd, l.shape, 63,
-                                   255)
+      benchmark::RegisterBenchmark(("conv/avx2-madd-w7/" + l.name).c_str(), bm_conv, Isa::avx2_madd, l.shape, 63, 255)
           ->Unit(benchmark::kMicrosecond);
     }
     // And 7-bit activations: the ubsw_s16 kernel.
     for (const Layer& l : layers) {
-      benchmark::RegisterBenchmark(("conv/avx2-madd-w7a7/" + l.name).c_str(), bm_conv, Isa::avx2_madd, l.shape,
-                                   63, 127)
+      benchmark::RegisterBenchmark(("conv/avx2-madd-w7a7/" + l.name).c_str(), bm_conv, Isa::avx2_madd, l.shape, 63, 127)
           ->Unit(benchmark::kMicrosecond);
     }
   }
@@ -351,8 +353,8 @@ int main(int argc, char** argv) {
   // (16 x 16 x 32); its 6 x 64 x 64 and FRNet's 1 x 256 x 256 inputs.
   for (Isa isa : available_isas()) {
     for (std::size_t n : {std::size_t{64 * 64 * 64}, std::size_t{16 * 16 * 32}}) {
-      benchmark::RegisterBenchmark(("add/" + std::string(to_string(isa)) + "/" + std::to_string(n)).c_str(),
-                                   bm_add, isa, n)
+      benchmark::RegisterBenchmark(("add/" + std::string(to_string(isa)) + "/" + std::to_string(n)).c_str(), bm_add,
+                                   isa, n)
           ->Unit(benchmark::kMicrosecond);
     }
     // The pools of ResNet-18 at 256 x 256 (128 x 128 x 64, 8 x 8 x 512) and
@@ -365,10 +367,10 @@ int main(int argc, char** argv) {
           ->Unit(benchmark::kMicrosecond);
     }
     for (auto [pixels, channels] : {std::pair{64, 512}, std::pair{4, 256}}) {
-      benchmark::RegisterBenchmark(("avgpool/" + std::string(to_string(isa)) + "/" + std::to_string(pixels) + "x" +
-                                    std::to_string(channels))
-                                       .c_str(),
-                                   bm_avgpool, isa, pixels, channels)
+      benchmark::RegisterBenchmark(
+          ("avgpool/" + std::string(to_string(isa)) + "/" + std::to_string(pixels) + "x" + std::to_string(channels))
+              .c_str(),
+          bm_avgpool, isa, pixels, channels)
           ->Unit(benchmark::kMicrosecond);
     }
     for (std::size_t n : {std::size_t{6 * 64 * 64}, std::size_t{256 * 256}}) {

@@ -30,9 +30,9 @@ const std::vector<PairRecord>& pairs() {
     const FaceSynthesizer synth(face_model());
     std::vector<PairRecord> out;
     for (std::uint64_t k = 0; k < 16; ++k)
-      out.push_back(make_registration_pair(synth, k % 2 ? RegistrationSet::kDifficult : RegistrationSet::kStandard,
-                                           100000 + k)
-                        .value());
+      out.push_back(
+          make_registration_pair(synth, k % 2 ? RegistrationSet::kDifficult : RegistrationSet::kStandard, 100000 + k)
+              .value());
     return out;
   }();
   return p;

@@ -67,9 +67,9 @@ class ReplaySource : public FrameSource {
   std::optional<DatasetReader> reader_;  // reopened for each pass
   std::uint64_t delivered_ = 0;
   std::uint64_t passes_ = 0;
-  std::uint64_t in_pass_ = 0;            // frames delivered in the current pass
+  std::uint64_t in_pass_ = 0;  // frames delivered in the current pass
   bool ended_ = false;
-  std::optional<Error> failure_;         // sticky, like the reader's own errors
+  std::optional<Error> failure_;  // sticky, like the reader's own errors
 };
 
 }  // namespace sparseface

@@ -71,12 +71,13 @@ class Loader {
         {"max_depth_mm", &config.max_depth_mm},
     };
     const Field camera[] = {
-        {"width", &cam.width}, {"height", &cam.height}, {"focal_px", &cam.focal_px},
-        {"cx", &cam.cx},       {"cy", &cam.cy},
+        {"width", &cam.width}, {"height", &cam.height}, {"focal_px", &cam.focal_px}, {"cx", &cam.cx}, {"cy", &cam.cy},
     };
     const Field projector[] = {
-        {"baseline_mm", &proj.baseline_mm},   {"focal_px", &proj.focal_px},
-        {"dot_count", &proj.dot_count},       {"pattern_seed", &proj.pattern_seed},
+        {"baseline_mm", &proj.baseline_mm},
+        {"focal_px", &proj.focal_px},
+        {"dot_count", &proj.dot_count},
+        {"pattern_seed", &proj.pattern_seed},
         {"min_dot_spacing_px", &proj.min_dot_spacing_px},
     };
     const Field photometry[] = {
@@ -114,8 +115,7 @@ class Loader {
   }
 
  private:
-  Status read(std::span<const Field> fields, const std::string& prefix, const toml::key& key,
-              const toml::node& node) {
+  Status read(std::span<const Field> fields, const std::string& prefix, const toml::key& key, const toml::node& node) {
     const std::string name = prefix + std::string(key.str());
     const Field* field = nullptr;
     for (const Field& f : fields) field = key.str() == f.name ? &f : field;
@@ -225,8 +225,7 @@ class Loader {
       return range("photometry.ambient_gradient", number_text(photo.ambient_gradient), "must be 0 to 1");
     }
     if (photo.read_noise_electrons < 0) {
-      return range("photometry.read_noise_electrons", number_text(photo.read_noise_electrons),
-                   "must not be negative");
+      return range("photometry.read_noise_electrons", number_text(photo.read_noise_electrons), "must not be negative");
     }
     if (!(photo.electrons_per_dn > 0)) {
       return range("photometry.electrons_per_dn", number_text(photo.electrons_per_dn), "must be positive");
@@ -242,8 +241,7 @@ class Loader {
     if (c.min_depth_mm >= c.max_depth_mm) {
       // Blame the key the file set; with both set (or neither), the first.
       const bool max_set = seen_.count("max_depth_mm") && !seen_.count("min_depth_mm");
-      return range(max_set ? "max_depth_mm" : "min_depth_mm",
-                   number_text(max_set ? c.max_depth_mm : c.min_depth_mm),
+      return range(max_set ? "max_depth_mm" : "min_depth_mm", number_text(max_set ? c.max_depth_mm : c.min_depth_mm),
                    "min_depth_mm (" + number_text(c.min_depth_mm) + ") must be less than max_depth_mm (" +
                        number_text(c.max_depth_mm) + ")");
     }
@@ -287,9 +285,8 @@ Result<SensorConfig> load_sensor_config(const std::filesystem::path& path) {
     root = toml::parse(text.str(), file);
   } catch (const toml::parse_error& e) {
     const toml::source_position at = e.source().begin;
-    return Error{ErrorCode::kInvalidArgument, file + ":" + std::to_string(at.line) + ":" +
-                                                  std::to_string(at.column) + ": not valid TOML: " +
-                                                  std::string(e.description())};
+    return Error{ErrorCode::kInvalidArgument, file + ":" + std::to_string(at.line) + ":" + std::to_string(at.column) +
+                                                  ": not valid TOML: " + std::string(e.description())};
   }
   SensorConfig config;
   if (Status s = Loader(file).load(root, config); !s) return s.error();

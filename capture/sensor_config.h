@@ -11,31 +11,31 @@
 namespace sparseface {
 
 struct CameraIntrinsics {
-  std::uint32_t width = 640;    // VGA
+  std::uint32_t width = 640;  // VGA
   std::uint32_t height = 480;
-  double focal_px = 554.26;     // 60 degrees horizontal field of view: 320 / tan(30 deg)
-  double cx = 319.5;            // principal point; pixel (0, 0) is the centre of the top-left pixel
+  double focal_px = 554.26;  // 60 degrees horizontal field of view: 320 / tan(30 deg)
+  double cx = 319.5;         // principal point; pixel (0, 0) is the centre of the top-left pixel
   double cy = 239.5;
 };
 
 struct ProjectorConfig {
-  double baseline_mm = 25.0;    // projector centre at (+baseline, 0, 0) in the camera frame, axes parallel
-  double focal_px = 554.26;     // the pattern's angular scale, in camera pixels at equal focal length
-  std::uint32_t dot_count = 7500;    // dots over the camera's view (on a face: bench/README.md, "Accuracy")
+  double baseline_mm = 25.0;            // projector centre at (+baseline, 0, 0) in the camera frame, axes parallel
+  double focal_px = 554.26;             // the pattern's angular scale, in camera pixels at equal focal length
+  std::uint32_t dot_count = 7500;       // dots over the camera's view (on a face: bench/README.md, "Accuracy")
   std::uint64_t pattern_seed = 0x5eed;  // the DoE's pseudo-random layout
-  double min_dot_spacing_px = 5.0;   // the DoE never puts two dots closer (at equal focal length)
+  double min_dot_spacing_px = 5.0;      // the DoE never puts two dots closer (at equal focal length)
 };
 
 struct PhotometryConfig {
   std::uint32_t bits_per_pixel = 10;
-  double spot_sigma_px = 0.9;        // optics blur + dot size, Gaussian
+  double spot_sigma_px = 0.9;            // optics blur + dot size, Gaussian
   double peak_electrons_300mm = 6000.0;  // a dot's total signal on a frontal surface at 300 mm
-  double ambient_electrons = 150.0;  // per pixel, per exposure (indoor IR through the band-pass filter)
-  double ambient_gradient = 0.3;     // relative left-to-right falloff of the ambient light
+  double ambient_electrons = 150.0;      // per pixel, per exposure (indoor IR through the band-pass filter)
+  double ambient_gradient = 0.3;         // relative left-to-right falloff of the ambient light
   double read_noise_electrons = 6.0;
-  double electrons_per_dn = 4.0;     // conversion gain at 10 bits (x4 per DN at 8 bits)
-  double albedo = 0.8;               // skin at 850-940 nm
-  bool noise = true;                 // shot and read noise
+  double electrons_per_dn = 4.0;  // conversion gain at 10 bits (x4 per DN at 8 bits)
+  double albedo = 0.8;            // skin at 850-940 nm
+  bool noise = true;              // shot and read noise
 };
 
 struct SensorConfig {

@@ -9,10 +9,10 @@
 namespace sparseface {
 
 enum class ErrorCode {
-  kIo,           // open/read/write failed
-  kTruncated,    // fewer bytes than the format says
-  kCorrupt,      // checksum or hash mismatch, impossible field
-  kVersion,      // format version this build does not read
+  kIo,         // open/read/write failed
+  kTruncated,  // fewer bytes than the format says
+  kCorrupt,    // checksum or hash mismatch, impossible field
+  kVersion,    // format version this build does not read
   kInvalidArgument,
   kOutOfRange,
 };
@@ -27,8 +27,8 @@ struct Error {
 template <typename T>
 class [[nodiscard]] Result {
  public:
-  Result(T value) : state_(std::move(value)) {}          // NOLINT: implicit by design
-  Result(Error error) : state_(std::move(error)) {}      // NOLINT: implicit by design
+  Result(T value) : state_(std::move(value)) {}      // NOLINT: implicit by design
+  Result(Error error) : state_(std::move(error)) {}  // NOLINT: implicit by design
 
   bool ok() const { return std::holds_alternative<T>(state_); }
   explicit operator bool() const { return ok(); }

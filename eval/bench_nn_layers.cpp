@@ -89,8 +89,8 @@ std::string format_layer_times(const std::string& network, const std::vector<Lay
   char line[512];
   std::snprintf(line, sizeof line, "\n%s, per layer (median wall us; the other: oneDNN)\n", network.c_str());
   out += line;
-  std::snprintf(line, sizeof line, "%-38s %8s %9s %7s %9s %7s %6s  %s\n", "layer", "MMAC", "ours us", "GMAC/s", "other us", "GMAC/s",
-              "ratio", "other's primitives");
+  std::snprintf(line, sizeof line, "%-38s %8s %9s %7s %9s %7s %6s  %s\n", "layer", "MMAC", "ours us", "GMAC/s",
+                "other us", "GMAC/s", "ratio", "other's primitives");
   out += line;
   double ours = 0, other = 0, mmac = 0;
   for (const LayerTime& r : rows) {
@@ -99,16 +99,16 @@ std::string format_layer_times(const std::string& network, const std::vector<Lay
     // run-to-run noise (slow paths) it comes out negative, shown as "-".
     char ours_us[32] = "-";
     if (r.ours_us >= 0) std::snprintf(ours_us, sizeof ours_us, "%.1f", r.ours_us);
-    std::snprintf(line, sizeof line, "%-38s %8.2f %9s %7.1f %9.1f %7.1f %6.2f  %s\n", r.what.c_str(), r.mmac, ours_us, rate(r.ours_us),
-                r.other_us, rate(r.other_us), r.other_us > 0 && r.ours_us >= 0 ? r.ours_us / r.other_us : 0.0,
-                r.other.c_str());
-  out += line;
+    std::snprintf(line, sizeof line, "%-38s %8.2f %9s %7.1f %9.1f %7.1f %6.2f  %s\n", r.what.c_str(), r.mmac, ours_us,
+                  rate(r.ours_us), r.other_us, rate(r.other_us),
+                  r.other_us > 0 && r.ours_us >= 0 ? r.ours_us / r.other_us : 0.0, r.other.c_str());
+    out += line;
     ours += r.ours_us;
     other += r.other_us;
     mmac += r.mmac;
   }
-  std::snprintf(line, sizeof line, "%-38s %8.2f %9.1f %7.1f %9.1f %7.1f %6.2f\n", "total", mmac, ours, mmac / ours * 1e3, other,
-              mmac / other * 1e3, ours / other);
+  std::snprintf(line, sizeof line, "%-38s %8.2f %9.1f %7.1f %9.1f %7.1f %6.2f\n", "total", mmac, ours,
+                mmac / ours * 1e3, other, mmac / other * 1e3, ours / other);
   out += line;
   return out;
 }
@@ -127,12 +127,9 @@ nlohmann::json layer_times_json(const std::string& network, const std::string& o
     other += r.other_us;
     mmac += r.mmac;
   }
-  return {{"network", network},
-          {"ours_isa", ours_isa},
-          {"other", "onednn"},
-          {"statistic", "median wall us per layer, timed alone in the order of a whole run"},
-          {"layers", layers},
-          {"total", {{"mmac", mmac}, {"ours_us", ours}, {"other_us", other}}}};
+  return {{"network", network}, {"ours_isa", ours_isa},
+          {"other", "onednn"},  {"statistic", "median wall us per layer, timed alone in the order of a whole run"},
+          {"layers", layers},   {"total", {{"mmac", mmac}, {"ours_us", ours}, {"other_us", other}}}};
 }
 
 }  // namespace sparseface::eval

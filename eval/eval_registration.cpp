@@ -22,7 +22,6 @@ using Clock = std::chrono::steady_clock;
 
 double degrees(double radians) { return radians * 180.0 / M_PI; }
 
-
 std::uint64_t first_identity(RegistrationSet set) {
   return set == RegistrationSet::kStandard ? kStandardSetFirstIdentity : kDifficultSetFirstIdentity;
 }
@@ -117,13 +116,13 @@ std::string format_table(const RegistrationEvalReport& r) {
                 r.decoded_frames ? "decoded" : "sampled", r.points_per_frame);
   out << line;
   out << "method                 rotation error (deg)         translation error (mm)       failures        time/pair\n"
-         "                       mean    median  p95          mean    median  p95          (>5 deg|>5 mm)  mean / median ms\n";
+         "                       mean    median  p95          mean    median  p95          (>5 deg|>5 mm)  mean / "
+         "median ms\n";
   for (const RegistrationFigures& f : r.methods) {
-    std::snprintf(line, sizeof line,
-                  "%-20s  %7.3f  %7.3f  %7.3f      %7.3f  %7.3f  %7.3f      %6.2f%% (%u)  %7.3f / %.3f\n",
-                  f.method.c_str(), f.rotation_mean, f.rotation_median, f.rotation_p95, f.translation_mean,
-                  f.translation_median, f.translation_p95, 100.0 * f.failure_rate, f.failures, f.time_mean_ms,
-                  f.time_median_ms);
+    std::snprintf(
+        line, sizeof line, "%-20s  %7.3f  %7.3f  %7.3f      %7.3f  %7.3f  %7.3f      %6.2f%% (%u)  %7.3f / %.3f\n",
+        f.method.c_str(), f.rotation_mean, f.rotation_median, f.rotation_p95, f.translation_mean, f.translation_median,
+        f.translation_p95, 100.0 * f.failure_rate, f.failures, f.time_mean_ms, f.time_median_ms);
     out << line;
     if (f.errors > 0) out << "  (" << f.errors << " pairs returned an error, counted as failures)\n";
   }
@@ -143,17 +142,18 @@ std::string format_json(const RegistrationEvalReport& r) {
   j["failure_thresholds"] = {{"rotation_deg", kFailureRotationDeg}, {"translation_mm", kFailureTranslationMm}};
   j["methods"] = nlohmann::json::array();
   for (const RegistrationFigures& f : r.methods) {
-    j["methods"].push_back({{"method", f.method},
-                            {"rotation_deg", {{"mean", number(f.rotation_mean)},
-                                              {"median", number(f.rotation_median)},
-                                              {"p95", number(f.rotation_p95)}}},
-                            {"translation_mm", {{"mean", number(f.translation_mean)},
-                                                {"median", number(f.translation_median)},
-                                                {"p95", number(f.translation_p95)}}},
-                            {"failures", f.failures},
-                            {"errors", f.errors},
-                            {"failure_rate", f.failure_rate},
-                            {"time_per_pair_ms", {{"mean", number(f.time_mean_ms)}, {"median", number(f.time_median_ms)}}}});
+    j["methods"].push_back(
+        {{"method", f.method},
+         {"rotation_deg",
+          {{"mean", number(f.rotation_mean)}, {"median", number(f.rotation_median)}, {"p95", number(f.rotation_p95)}}},
+         {"translation_mm",
+          {{"mean", number(f.translation_mean)},
+           {"median", number(f.translation_median)},
+           {"p95", number(f.translation_p95)}}},
+         {"failures", f.failures},
+         {"errors", f.errors},
+         {"failure_rate", f.failure_rate},
+         {"time_per_pair_ms", {{"mean", number(f.time_mean_ms)}, {"median", number(f.time_median_ms)}}}});
   }
   return j.dump(2);
 }
@@ -164,10 +164,14 @@ LineFigure registration_figure(const RegistrationEvalReport& r) {
   LineFigure f;
   f.title = "Registration errors, " + std::string(to_string(r.set)) + " set, " + std::to_string(r.pairs) + " pairs" +
             (r.decoded_frames ? ", decoded IR frames" : "") + " (CDF; right edge = failure threshold)";
-  LinePanel rotation{"Rotation error", {"rotation error (degrees)", 0.0, kFailureRotationDeg, 1.0},
-                     {"share of pairs", 0.0, 1.0, 0.1}, {}};
-  LinePanel translation{"Translation error", {"translation error (mm)", 0.0, kFailureTranslationMm, 1.0},
-                        {"share of pairs", 0.0, 1.0, 0.1}, {}};
+  LinePanel rotation{"Rotation error",
+                     {"rotation error (degrees)", 0.0, kFailureRotationDeg, 1.0},
+                     {"share of pairs", 0.0, 1.0, 0.1},
+                     {}};
+  LinePanel translation{"Translation error",
+                        {"translation error (mm)", 0.0, kFailureTranslationMm, 1.0},
+                        {"share of pairs", 0.0, 1.0, 0.1},
+                        {}};
   for (std::size_t m = 0; m < r.methods.size(); ++m) {
     const RegistrationFigures& fm = r.methods[m];
     rotation.series.push_back(

@@ -30,7 +30,7 @@ struct RegistrationEvalOptions {
   // (capture/sim/decoded_pairs.h) with this sensor.
   bool decoded_frames = false;
   SensorConfig sensor;
-  std::string png_dir;           // empty: no plot
+  std::string png_dir;  // empty: no plot
   bool quiet = false;
 };
 
@@ -44,8 +44,8 @@ struct RegistrationFigures {
   std::vector<double> translation_errors_mm;
   double rotation_mean = 0, rotation_median = 0, rotation_p95 = 0;
   double translation_mean = 0, translation_median = 0, translation_p95 = 0;
-  std::uint32_t failures = 0;    // > 5 degrees or > 5 mm, or an error
-  std::uint32_t errors = 0;      // the method returned an error
+  std::uint32_t failures = 0;  // > 5 degrees or > 5 mm, or an error
+  std::uint32_t errors = 0;    // the method returned an error
   double failure_rate = 0;
   double time_mean_ms = 0, time_median_ms = 0;
 };
@@ -56,8 +56,8 @@ struct RegistrationEvalReport {
   std::uint64_t first_identity = 0;
   double truth_angle_median_deg = 0;  // median relative rotation of the pairs
   bool decoded_frames = false;
-  double points_per_frame = 0;        // mean over sources and targets
-  std::uint64_t frames_decoded = 0;   // IR frames the speckle decoder produced (2 a pair when decoded_frames)
+  double points_per_frame = 0;       // mean over sources and targets
+  std::uint64_t frames_decoded = 0;  // IR frames the speckle decoder produced (2 a pair when decoded_frames)
   std::vector<RegistrationFigures> methods;
 };
 

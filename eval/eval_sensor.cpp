@@ -88,8 +88,10 @@ Status write_sensor_pngs(const std::filesystem::path& dir, double distance, cons
   }
   for (std::uint32_t k = 0; k < decoded.count; ++k) {
     const double z = decoded.xyz[k][2];
-    const int u = static_cast<int>(std::lround(c.camera.focal_px * static_cast<double>(decoded.xyz[k][0]) / z + c.camera.cx));
-    const int v = static_cast<int>(std::lround(c.camera.focal_px * static_cast<double>(decoded.xyz[k][1]) / z + c.camera.cy));
+    const int u =
+        static_cast<int>(std::lround(c.camera.focal_px * static_cast<double>(decoded.xyz[k][0]) / z + c.camera.cx));
+    const int v =
+        static_cast<int>(std::lround(c.camera.focal_px * static_cast<double>(decoded.xyz[k][1]) / z + c.camera.cy));
     if (u < 0 || v < 0 || u >= w || v >= h) continue;
     const std::size_t i = static_cast<std::size_t>(v) * w + u;
     rgb[3 * i] = 255;
@@ -210,7 +212,7 @@ Result<SensorEvalReport> evaluate_sensor(const FaceModel& model, const SensorEva
     figures.visible = visible;
     figures.missed = missed;
     figures.decoded_crc32 = bytes::crc32_of(std::span(reinterpret_cast<const std::uint8_t*>(frame_checksums.data()),
-                                                           frame_checksums.size() * sizeof(std::uint32_t)));
+                                                      frame_checksums.size() * sizeof(std::uint32_t)));
     figures.methods.push_back(summarise("sparseface", ours, visible));
 #if defined(SPARSEFACE_HAVE_OPENCV_STEREO)
     if (sgbm) figures.methods.push_back(summarise(to_string(StereoMatcher::kSgbm), tally_sgbm, visible));
@@ -230,7 +232,8 @@ std::string format_table(const SensorEvalReport& r) {
   out << "distance  method        visible  decoded  median|e|  p95|e|   outliers  <= 5 mm  time median  time p99\n";
   for (const DistanceFigures& d : r.distances) {
     for (const MethodFigures& m : d.methods) {
-      std::snprintf(line, sizeof line, "%5.0f mm  %-12s  %7.0f  %6.1f%%  %6.3f mm  %6.3f mm  %6.2f%%  %6.1f%%  %8.3f ms  %6.3f ms\n",
+      std::snprintf(line, sizeof line,
+                    "%5.0f mm  %-12s  %7.0f  %6.1f%%  %6.3f mm  %6.3f mm  %6.2f%%  %6.1f%%  %8.3f ms  %6.3f ms\n",
                     d.distance_mm, m.method.c_str(), d.visible_dots_mean, 100 * m.decoded_share, m.median_abs_error_mm,
                     m.p95_abs_error_mm, 100 * m.outlier_share, 100 * m.within_5mm_share, m.median_ms, m.p99_ms);
       out << line;
@@ -243,7 +246,8 @@ std::string format_table(const SensorEvalReport& r) {
   for (const DistanceFigures& d : r.distances) {
     const MissedDots& m = d.missed;
     const double v = d.visible ? 100.0 / static_cast<double>(d.visible) : 0.0;
-    std::snprintf(line, sizeof line, "%5.0f mm  %.2f%% missed: undetected %.2f%% | %.2f%%, ambiguous %.2f%%, out of range "
+    std::snprintf(line, sizeof line,
+                  "%5.0f mm  %.2f%% missed: undetected %.2f%% | %.2f%%, ambiguous %.2f%%, out of range "
                   "%.2f%%, inconsistent %.2f%%, uncertain %.2f%%\n",
                   d.distance_mm, v * m.total(), v * m.undetected_dim, v * m.undetected_bright, v * m.ambiguous,
                   v * m.out_of_range, v * m.inconsistent, v * m.uncertain);

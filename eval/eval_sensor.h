@@ -15,19 +15,19 @@ namespace sparseface::eval {
 struct SensorEvalOptions {
   SensorConfig config;
   std::vector<double> distances_mm{250.0, 300.0, 400.0, 500.0};
-  std::uint32_t frames = 100;                 // per distance
-  std::uint64_t first_identity = 4'000'000;   // the protocol's sensor test seeds
+  std::uint32_t frames = 100;                // per distance
+  std::uint64_t first_identity = 4'000'000;  // the protocol's sensor test seeds
   std::uint32_t calibration_frames = 8;
   bool compare_opencv = true;
-  std::string png_dir;                        // empty: no images
+  std::string png_dir;  // empty: no images
   bool quiet = false;
 };
 
 struct MethodFigures {
   std::string method;
   double median_abs_error_mm = 0, p95_abs_error_mm = 0;
-  double decoded_share = 0;   // decoded points / visible dots
-  double outlier_share = 0;   // decoded points more than 5 mm off / decoded points
+  double decoded_share = 0;  // decoded points / visible dots
+  double outlier_share = 0;  // decoded points more than 5 mm off / decoded points
   // Decoded points within 5 mm of the true surface / visible dots: the share
   // of the dots a user gets right. A dense matcher's decoded_share counts
   // every visible dot where it has a disparity, however wrong.

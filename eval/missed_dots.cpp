@@ -48,13 +48,15 @@ void count_missed_dots(const SimTruth& truth, const SparseFrame& decoded, std::s
     points.add(f * decoded.xyz[k][0] / z + static_cast<float>(camera.cx),
                f * decoded.xyz[k][1] / z + static_cast<float>(camera.cy), k);
   }
-  for (std::size_t i = 0; i < detections.size(); ++i) dots.add(detections[i].u, detections[i].v, static_cast<std::uint32_t>(i));
+  for (std::size_t i = 0; i < detections.size(); ++i)
+    dots.add(detections[i].u, detections[i].v, static_cast<std::uint32_t>(i));
 
   for (const DotTruth& d : truth.dots) {
     if (!d.visible || points.find(d.pixel.x(), d.pixel.y()) >= 0) continue;
     const long i = dots.find(d.pixel.x(), d.pixel.y());
     if (i < 0 || static_cast<std::size_t>(i) >= outcomes.size()) {
-      ++(static_cast<double>(d.signal_electrons) < MissedDots::kDimElectrons ? missed.undetected_dim : missed.undetected_bright);
+      ++(static_cast<double>(d.signal_electrons) < MissedDots::kDimElectrons ? missed.undetected_dim
+                                                                             : missed.undetected_bright);
       continue;
     }
     switch (outcomes[static_cast<std::size_t>(i)]) {

@@ -63,12 +63,14 @@ void append_row(std::string& out, const Row& r) {
   if (r.agreement.is_object()) {
     char text[96];
     std::snprintf(text, sizeof text, " vs ours: %s, up to %.2f quanta",
-                  r.agreement["identical"].get<bool>() ? "identical" : "differs", r.agreement["max_quanta"].get<double>());
+                  r.agreement["identical"].get<bool>() ? "identical" : "differs",
+                  r.agreement["max_quanta"].get<double>());
     note += text;
   }
   char line[512];
   std::snprintf(line, sizeof line, "%-22s %-24s %9.3f ms %8.1f GMAC/s   cpu %9.3f ms %8.1f GMAC/s%s\n",
-                r.network.c_str(), r.path.c_str(), r.t.ms, r.mmac / r.t.ms, r.t.cpu_ms, r.mmac / r.t.cpu_ms, note.c_str());
+                r.network.c_str(), r.path.c_str(), r.t.ms, r.mmac / r.t.ms, r.t.cpu_ms, r.mmac / r.t.cpu_ms,
+                note.c_str());
   out += line;
 }
 
@@ -135,7 +137,8 @@ BarChart networks_chart(const NnBenchReport& report) {
   const std::string& cpu = report.cpu;
   BarChart chart;
   chart.title = "sparseface bench nn: batch 1, one thread, " + cpu;
-  chart.axis = "time relative to oneDNN int8 (8-bit weights, fused adds) of the same network (ratio; shorter is faster)";
+  chart.axis =
+      "time relative to oneDNN int8 (8-bit weights, fused adds) of the same network (ratio; shorter is faster)";
   chart.kind_names = {"sparseface int8", "oneDNN", "other (fp32, PyTorch)"};
   chart.axis_max = 2.5;
   for (const nn::ResNetSpec& spec : nn::benchmark_networks()) {
@@ -164,11 +167,12 @@ BarChart networks_chart(const NnBenchReport& report) {
     for (const auto& [suffix, r] : mine) {
       const BarKind kind = r.path.rfind("ours_int8", 0) == 0 ? BarKind::kOurs
                            : r.path.rfind("onednn", 0) == 0  ? BarKind::kTheirs
-                                                              : BarKind::kOther;
+                                                             : BarKind::kOther;
       add(bar_label(r.path, suffix), r.t.ms, kind);
     }
     for (const auto& r : torch_rows)
-      if (r["network"] == spec.name) add(bar_label(r["path"].get<std::string>(), ""), r["ms"].get<double>(), BarKind::kOther);
+      if (r["network"] == spec.name)
+        add(bar_label(r["path"].get<std::string>(), ""), r["ms"].get<double>(), BarKind::kOther);
     chart.groups.push_back(std::move(group));
   }
   return chart;
@@ -221,7 +225,7 @@ Result<NnBenchReport> run_nn_bench(const NnBenchOptions& a) {
 #if defined(SPARSEFACE_HAVE_ONEDNN)
       std::deque<OnednnNetwork> onednn;  // sum post-ops, binary adds
 #endif
-      std::vector<std::size_t> rows;     // its entries in compared_rows
+      std::vector<std::size_t> rows;  // its entries in compared_rows
     };
     std::deque<Variant> variants;
     // Every SIMD int8 network of every variant, ours and oneDNN's, in one set
@@ -255,8 +259,9 @@ Result<NnBenchReport> run_nn_bench(const NnBenchOptions& a) {
         if (!net) return net.error();
         const std::string path = std::string("ours_int8_") + to_string(isa);
         if (isa == Isa::scalar) {
-          reference_rows.push_back({v.name, path, median_ms([&] { (void)net->run(input); }, std::max(1, a.repeats / 10)),
-                                    v.mmac, nullptr, nullptr, nullptr});
+          reference_rows.push_back({v.name, path,
+                                    median_ms([&] { (void)net->run(input); }, std::max(1, a.repeats / 10)), v.mmac,
+                                    nullptr, nullptr, nullptr});
           continue;
         }
         nn::Int8Network& ours = v.int8.emplace_back(std::move(net).value());
@@ -273,8 +278,13 @@ Result<NnBenchReport> run_nn_bench(const NnBenchOptions& a) {
         OnednnNetwork& theirs = v.onednn.emplace_back(std::move(net).value());
         compared.emplace_back([&theirs, &input] { (void)theirs.run(input); });
         v.rows.push_back(compared_rows.size());
-        compared_rows.push_back({v.name, fuse ? "onednn_int8" : "onednn_int8_binary_add", {}, v.mmac,
-                                 implementations(theirs), nullptr, nullptr});
+        compared_rows.push_back({v.name,
+                                 fuse ? "onednn_int8" : "onednn_int8_binary_add",
+                                 {},
+                                 v.mmac,
+                                 implementations(theirs),
+                                 nullptr,
+                                 nullptr});
       }
 #endif
     }
@@ -315,9 +325,9 @@ Result<NnBenchReport> run_nn_bench(const NnBenchOptions& a) {
 #if defined(SPARSEFACE_HAVE_ONEDNN)
   // One OpenMP thread, on the calling thread: no thread was started.
   report.onednn = {{"version", onednn_version()},
-                 {"openmp_max_threads", onednn_max_threads()},
-                 {"process_threads_before", threads_before},
-                 {"process_threads_after", process_thread_count()}};
+                   {"openmp_max_threads", onednn_max_threads()},
+                   {"process_threads_before", threads_before},
+                   {"process_threads_after", process_thread_count()}};
 #endif
   nlohmann::json& torch_rows = report.torch_rows;
   torch_rows = nlohmann::json::array();
@@ -362,33 +372,33 @@ std::string format_table(const NnBenchReport& report) {
 }
 
 nlohmann::json to_json(const NnBenchReport& report) {
-    nlohmann::json j;
-    j["threads"] = 1;
-    j["batch"] = 1;
-    j["repeats"] = report.repeats;
-    j["cpu"] = report.cpu;
-    std::vector<std::string> isas;
-    for (Isa isa : available_isas()) isas.emplace_back(to_string(isa));
-    j["isas"] = isas;
-    j["onednn"] = report.onednn;
-    j["peak_gmacs"] = report.peaks;
-    j["statistic"] =
-        "median ms (wall) and cpu_ms (the thread's CPU time); gmac_per_s from wall; our SIMD int8 paths and oneDNN's "
-        "rows in interleaved rounds";
-    for (const Row& r : report.rows) {
-      nlohmann::json row = {{"network", r.network}, {"path", r.path}, {"ms", r.t.ms}, {"cpu_ms", r.t.cpu_ms},
-                            {"mmac", r.mmac},       {"gmac_per_s", r.mmac / r.t.ms}};
-      if (!r.implementations.is_null()) row["implementations"] = r.implementations;
-      if (!r.kernels.is_null()) row["dot_kernels"] = r.kernels;
-      if (!r.agreement.is_null()) row["output_vs_ours"] = r.agreement;
-      j["rows"].push_back(row);
-    }
-    for (const auto& r : report.torch_rows) j["rows"].push_back(r);
-    if (report.with_layers) {
-      j["layers"] = nlohmann::json::array();
-      for (const NnBenchLayers& l : report.layers) j["layers"].push_back(layer_times_json(l.network, l.isa, l.times));
-    }
-    return j;
+  nlohmann::json j;
+  j["threads"] = 1;
+  j["batch"] = 1;
+  j["repeats"] = report.repeats;
+  j["cpu"] = report.cpu;
+  std::vector<std::string> isas;
+  for (Isa isa : available_isas()) isas.emplace_back(to_string(isa));
+  j["isas"] = isas;
+  j["onednn"] = report.onednn;
+  j["peak_gmacs"] = report.peaks;
+  j["statistic"] =
+      "median ms (wall) and cpu_ms (the thread's CPU time); gmac_per_s from wall; our SIMD int8 paths and oneDNN's "
+      "rows in interleaved rounds";
+  for (const Row& r : report.rows) {
+    nlohmann::json row = {{"network", r.network}, {"path", r.path}, {"ms", r.t.ms},
+                          {"cpu_ms", r.t.cpu_ms}, {"mmac", r.mmac}, {"gmac_per_s", r.mmac / r.t.ms}};
+    if (!r.implementations.is_null()) row["implementations"] = r.implementations;
+    if (!r.kernels.is_null()) row["dot_kernels"] = r.kernels;
+    if (!r.agreement.is_null()) row["output_vs_ours"] = r.agreement;
+    j["rows"].push_back(row);
+  }
+  for (const auto& r : report.torch_rows) j["rows"].push_back(r);
+  if (report.with_layers) {
+    j["layers"] = nlohmann::json::array();
+    for (const NnBenchLayers& l : report.layers) j["layers"].push_back(layer_times_json(l.network, l.isa, l.times));
+  }
+  return j;
 }
 
 }  // namespace sparseface::eval

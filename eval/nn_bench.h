@@ -41,12 +41,12 @@ struct NnBenchLayers {
 struct NnBenchReport {
   std::string cpu;
   int repeats = 0;
-  nlohmann::json peaks;       // GMAC/s per kernel path
+  nlohmann::json peaks;  // GMAC/s per kernel path
   std::vector<NnBenchRow> rows;
   bool with_layers = false;
   std::vector<NnBenchLayers> layers;
-  nlohmann::json onednn;      // version and threads; null without libdnnl
-  nlohmann::json torch_rows;  // the PyTorch script's rows, as it wrote them
+  nlohmann::json onednn;           // version and threads; null without libdnnl
+  nlohmann::json torch_rows;       // the PyTorch script's rows, as it wrote them
   std::vector<std::string> notes;  // what this build could not run
 };
 

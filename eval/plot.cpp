@@ -84,8 +84,8 @@ RgbImage to_image(const cv::Mat& m) {
 }
 
 // Legend entries in rows across the figure, from (left, top).
-int draw_legend(cv::Mat& image, int left, int top, int right,
-                const std::vector<std::pair<std::string, Rgb>>& entries, bool bars, PlotLayout* layout) {
+int draw_legend(cv::Mat& image, int left, int top, int right, const std::vector<std::pair<std::string, Rgb>>& entries,
+                bool bars, PlotLayout* layout) {
   constexpr int kSwatch = 26, kGap = 22, kRow = 22;
   int x = left, y = top;
   for (const auto& [name, colour] : entries) {
@@ -161,12 +161,12 @@ Result<RgbImage> render(const LineFigure& f, PlotLayout* layout) {
     const int left = k * (kLeft + kPanelWidth + kRight) + kLeft, top = kTop;
     const int right = left + kPanelWidth, bottom = top + kPanelHeight;
     const auto px = [&](double v) {
-      return left + static_cast<int>(std::lround((std::clamp(v, p.x.min, p.x.max) - p.x.min) / (p.x.max - p.x.min) *
-                                                 kPanelWidth));
+      return left + static_cast<int>(
+                        std::lround((std::clamp(v, p.x.min, p.x.max) - p.x.min) / (p.x.max - p.x.min) * kPanelWidth));
     };
     const auto py = [&](double v) {
-      return bottom - static_cast<int>(std::lround((std::clamp(v, p.y.min, p.y.max) - p.y.min) /
-                                                   (p.y.max - p.y.min) * kPanelHeight));
+      return bottom - static_cast<int>(std::lround((std::clamp(v, p.y.min, p.y.max) - p.y.min) / (p.y.max - p.y.min) *
+                                                   kPanelHeight));
     };
     // Grid and ticks with their values.
     const int x_ticks = static_cast<int>(std::floor((p.x.max - p.x.min) / p.x.tick + 1e-9));

@@ -21,8 +21,7 @@ Axis map_axis(const char* label, int pixels, float pixel_mm) {
   return {label, -half, half, tick};
 }
 
-ImageFigure map_figure(const std::string& title, int width, int height, std::vector<std::uint8_t> rgb,
-                       float pixel_mm) {
+ImageFigure map_figure(const std::string& title, int width, int height, std::vector<std::uint8_t> rgb, float pixel_mm) {
   ImageFigure f;
   f.title = title;
   f.image = {width, height, std::move(rgb)};

@@ -42,9 +42,11 @@ Result<std::unique_ptr<RegistrationMethod>> make_drnet_method(const MethodContex
   options.drnet.passes = passes;
   options.refine.enabled = refine;
   if (context.refine_iterations) options.refine.icp.criteria.max_iterations = *context.refine_iterations;
-  if (context.refine_distance_mm) options.refine.icp.criteria.max_correspondence_distance_mm = *context.refine_distance_mm;
+  if (context.refine_distance_mm)
+    options.refine.icp.criteria.max_correspondence_distance_mm = *context.refine_distance_mm;
   if (context.refine_grid)
-    options.refine.icp.search = *context.refine_grid ? CorrespondenceSearch::kProjectiveGrid : CorrespondenceSearch::kKdTree;
+    options.refine.icp.search =
+        *context.refine_grid ? CorrespondenceSearch::kProjectiveGrid : CorrespondenceSearch::kKdTree;
   auto registration = FrameRegistration::create(std::move(network).value(), options);
   if (!registration) return Error{registration.error().code, name + ": " + registration.error().message};
   return std::unique_ptr<RegistrationMethod>(new DrnetMethod(name, std::move(registration).value()));

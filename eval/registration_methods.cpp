@@ -1,6 +1,5 @@
 #include "eval/registration_methods.h"
 
-
 #include <cstdlib>
 
 #include "eval/registration_drnet.h"
@@ -85,7 +84,8 @@ Result<std::vector<std::unique_ptr<RegistrationMethod>>> make_registration_metho
     if (found == nullptr) {
       std::string known;
       for (const RegistrationMethodEntry& e : kMethods) known += (known.empty() ? "" : ", ") + std::string(e.name);
-      return Error{ErrorCode::kInvalidArgument, "unknown registration method '" + name + "' (this build has: " + known + ")"};
+      return Error{ErrorCode::kInvalidArgument,
+                   "unknown registration method '" + name + "' (this build has: " + known + ")"};
     }
     auto m = found->make(context);
     if (!m) return m.error();

@@ -22,13 +22,13 @@ const char* to_string(IrFrameCheck check);
 
 struct IrFrame {
   std::uint32_t version = kIrFrameVersion;
-  std::uint32_t width = 0;             // pixels, <= kIrFrameMaxWidth
-  std::uint32_t height = 0;            // pixels, <= kIrFrameMaxHeight
-  std::uint32_t bits_per_pixel = 10;   // 8 or 10: pixel values are < 2^bits
+  std::uint32_t width = 0;            // pixels, <= kIrFrameMaxWidth
+  std::uint32_t height = 0;           // pixels, <= kIrFrameMaxHeight
+  std::uint32_t bits_per_pixel = 10;  // 8 or 10: pixel values are < 2^bits
   std::uint64_t sequence_number = 0;
-  std::int64_t capture_time_ns = 0;    // steady clock
+  std::int64_t capture_time_ns = 0;  // steady clock
   std::uint32_t sensor_id = 0;
-  std::uint32_t valid = 0;             // 1 once the source filled the frame completely
+  std::uint32_t valid = 0;  // 1 once the source filled the frame completely
   // Row-major, width * height used, row stride = width.
   std::uint16_t pixels[kIrFrameMaxWidth * kIrFrameMaxHeight];
 

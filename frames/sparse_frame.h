@@ -33,15 +33,15 @@ const char* to_string(FrameCheck check);
 
 struct SparseFrame {
   std::uint32_t version = kSparseFrameVersion;
-  std::uint32_t count = 0;             // valid points, <= kSparseFrameCapacity
-  std::uint64_t sequence_number = 0;   // frame counter of the source
-  std::int64_t capture_time_ns = 0;    // steady clock
+  std::uint32_t count = 0;            // valid points, <= kSparseFrameCapacity
+  std::uint64_t sequence_number = 0;  // frame counter of the source
+  std::int64_t capture_time_ns = 0;   // steady clock
   std::uint32_t sensor_id = 0;
   std::uint32_t frame_flags = 0;       // reserved, 0
   float xyz[kSparseFrameCapacity][3];  // mm, camera frame (x right, y down, z forward)
   std::uint8_t point_flags[kSparseFrameCapacity];
   std::uint8_t confidence[kSparseFrameCapacity];  // 0..255, 255 = sure
-  std::uint32_t checksum = 0;          // CRC-32 of the header and the first `count` points; see seal()
+  std::uint32_t checksum = 0;                     // CRC-32 of the header and the first `count` points; see seal()
 };
 static_assert(std::is_trivially_copyable_v<SparseFrame>);
 static_assert(std::is_standard_layout_v<SparseFrame>);

@@ -12,14 +12,14 @@ std::size_t pixel_count(const MapGeometry& g) {
 
 // Writes each point that lands in the map into its pixel (nearest wins).
 // x and y are empty for a depth map, which keeps only z.
-void rasterize(std::span<const Eigen::Vector3f> points, const MapGeometry& g, std::span<float> x,
-               std::span<float> y, std::span<float> z, std::span<std::uint8_t> measured) {
+void rasterize(std::span<const Eigen::Vector3f> points, const MapGeometry& g, std::span<float> x, std::span<float> y,
+               std::span<float> z, std::span<std::uint8_t> measured) {
   for (const Eigen::Vector3f& p : points) {
     if (!p.allFinite()) continue;
     const std::optional<Pixel> pixel = project_to_pixel(p, g);
     if (!pixel) continue;
-    const std::size_t i = static_cast<std::size_t>(pixel->row) * static_cast<std::size_t>(g.width) +
-                          static_cast<std::size_t>(pixel->col);
+    const std::size_t i =
+        static_cast<std::size_t>(pixel->row) * static_cast<std::size_t>(g.width) + static_cast<std::size_t>(pixel->col);
     const float dz = p.z() - g.center.z();
     if (measured[i] != 0 && !(dz < z[i])) continue;  // an earlier point is nearer (or as near)
     measured[i] = 1;
@@ -57,8 +57,8 @@ CoordinateMap make_coordinate_map(std::span<const Eigen::Vector3f> points, const
   return map;
 }
 
-void make_depth_map(std::span<const Eigen::Vector3f> points, const MapGeometry& geometry,
-                    const FillOptions& options, DepthMap& out, FillScratch& scratch) {
+void make_depth_map(std::span<const Eigen::Vector3f> points, const MapGeometry& geometry, const FillOptions& options,
+                    DepthMap& out, FillScratch& scratch) {
   const std::size_t n = pixel_count(geometry);
   out.width = std::max(geometry.width, 0);
   out.height = std::max(geometry.height, 0);

@@ -28,9 +28,9 @@ struct CoordinateMap {
   int width = 0;
   int height = 0;
   // Planar, row-major: pixel (row, col) is element row * width + col.
-  std::vector<float> x, y, z;         // point - center, mm
-  std::vector<std::uint8_t> mask;     // 1 = valid (measured or filled)
-  std::vector<std::uint8_t> measured; // 1 = a point landed here
+  std::vector<float> x, y, z;          // point - center, mm
+  std::vector<std::uint8_t> mask;      // 1 = valid (measured or filled)
+  std::vector<std::uint8_t> measured;  // 1 = a point landed here
 
   std::size_t index(int row, int col) const {
     return static_cast<std::size_t>(row) * static_cast<std::size_t>(width) + static_cast<std::size_t>(col);
@@ -40,9 +40,9 @@ struct CoordinateMap {
 struct DepthMap {
   int width = 0;
   int height = 0;
-  std::vector<float> depth;           // z - center.z, mm; planar, row-major
-  std::vector<std::uint8_t> mask;     // 1 = valid (measured or filled)
-  std::vector<std::uint8_t> measured; // 1 = a point landed here
+  std::vector<float> depth;            // z - center.z, mm; planar, row-major
+  std::vector<std::uint8_t> mask;      // 1 = valid (measured or filled)
+  std::vector<std::uint8_t> measured;  // 1 = a point landed here
 
   std::size_t index(int row, int col) const {
     return static_cast<std::size_t>(row) * static_cast<std::size_t>(width) + static_cast<std::size_t>(col);
@@ -58,7 +58,7 @@ void make_coordinate_map(std::span<const Eigen::Vector3f> points, const MapGeome
 // coordinate map's z channel exactly.
 DepthMap make_depth_map(std::span<const Eigen::Vector3f> points, const MapGeometry& geometry,
                         const FillOptions& options = {});
-void make_depth_map(std::span<const Eigen::Vector3f> points, const MapGeometry& geometry,
-                    const FillOptions& options, DepthMap& out, FillScratch& scratch);
+void make_depth_map(std::span<const Eigen::Vector3f> points, const MapGeometry& geometry, const FillOptions& options,
+                    DepthMap& out, FillScratch& scratch);
 
 }  // namespace sparseface

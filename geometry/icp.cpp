@@ -60,14 +60,13 @@ IcpAligner::Evaluation IcpAligner::find_correspondences(const IcpTarget& target,
 
 std::span<const IcpCorrespondence> IcpAligner::trimmed(double trim_share) {
   if (trim_share <= 0.0) return correspondences_;
-  const auto keep = static_cast<std::size_t>(
-      std::ceil((1.0 - trim_share) * static_cast<double>(correspondences_.size())));
+  const auto keep =
+      static_cast<std::size_t>(std::ceil((1.0 - trim_share) * static_cast<double>(correspondences_.size())));
   trimmed_.assign(correspondences_.begin(), correspondences_.end());
   if (keep < trimmed_.size()) {
-    std::nth_element(trimmed_.begin(), trimmed_.begin() + static_cast<std::ptrdiff_t>(keep), trimmed_.end(),
-                     [](const IcpCorrespondence& a, const IcpCorrespondence& b) {
-                       return a.distance_sq < b.distance_sq;
-                     });
+    std::nth_element(
+        trimmed_.begin(), trimmed_.begin() + static_cast<std::ptrdiff_t>(keep), trimmed_.end(),
+        [](const IcpCorrespondence& a, const IcpCorrespondence& b) { return a.distance_sq < b.distance_sq; });
     trimmed_.resize(keep);
   }
   return trimmed_;
@@ -96,7 +95,8 @@ Result<IcpResult> IcpAligner::align(std::span<const Eigen::Vector3f> source, con
                  "grid radius 0 to 8 cells)"};
   }
   if (options.search == CorrespondenceSearch::kProjectiveGrid && target.grid().empty()) {
-    return Error{ErrorCode::kInvalidArgument, "ICP: the target has no cell grid (not a sparse frame in front of the camera)"};
+    return Error{ErrorCode::kInvalidArgument,
+                 "ICP: the target has no cell grid (not a sparse frame in front of the camera)"};
   }
   source_.resize(source.size());
   moved_.resize(source.size());

@@ -33,8 +33,9 @@ struct IcpCriteria {
 };
 
 enum class CorrespondenceSearch : std::uint8_t {
-  kKdTree,         // the true nearest target point (the protocol's baseline, as Open3D)
-  kProjectiveGrid, // the nearest among the target points in the query's image-cell window (cell_grid.h): for refinement from a close start
+  kKdTree,          // the true nearest target point (the protocol's baseline, as Open3D)
+  kProjectiveGrid,  // the nearest among the target points in the query's image-cell window (cell_grid.h): for
+                    // refinement from a close start
 };
 
 struct IcpOptions {
@@ -48,12 +49,12 @@ struct IcpOptions {
 };
 
 struct IcpResult {
-  RigidTransform transform;          // source -> target, camera coordinates
-  double fitness = 0.0;              // correspondences / source points
-  double inlier_rmse_mm = 0.0;       // RMS distance over the correspondences
-  std::uint32_t iterations = 0;      // estimates applied
-  std::uint32_t correspondences = 0; // within the maximum distance, at the final transform
-  bool converged = false;            // stopped by the relative criteria, not by max_iterations or degeneracy
+  RigidTransform transform;           // source -> target, camera coordinates
+  double fitness = 0.0;               // correspondences / source points
+  double inlier_rmse_mm = 0.0;        // RMS distance over the correspondences
+  std::uint32_t iterations = 0;       // estimates applied
+  std::uint32_t correspondences = 0;  // within the maximum distance, at the final transform
+  bool converged = false;             // stopped by the relative criteria, not by max_iterations or degeneracy
 };
 
 // The protocol's initial guess: the translation that moves the source
@@ -72,12 +73,11 @@ class IcpAligner {
                           const TransformationEstimator& estimator, const IcpOptions& options,
                           const RigidTransform& initial);
   // The same for a frame, which must pass check().
-  Result<IcpResult> align(const SparseFrame& source, const IcpTarget& target,
-                          const TransformationEstimator& estimator, const IcpOptions& options,
-                          const RigidTransform& initial);
+  Result<IcpResult> align(const SparseFrame& source, const IcpTarget& target, const TransformationEstimator& estimator,
+                          const IcpOptions& options, const RigidTransform& initial);
   // From the protocol's initial guess.
-  Result<IcpResult> align(const SparseFrame& source, const IcpTarget& target,
-                          const TransformationEstimator& estimator, const IcpOptions& options = {});
+  Result<IcpResult> align(const SparseFrame& source, const IcpTarget& target, const TransformationEstimator& estimator,
+                          const IcpOptions& options = {});
 
  private:
   struct Evaluation {

@@ -16,12 +16,9 @@ Eigen::Vector3d target_point(const IcpTarget& target, const IcpCorrespondence& c
 
 const char* to_string(RobustKernelKind kind) {
   switch (kind) {
-    case RobustKernelKind::kNone:
-      return "none";
-    case RobustKernelKind::kHuber:
-      return "huber";
-    case RobustKernelKind::kTukey:
-      return "tukey";
+    case RobustKernelKind::kNone: return "none";
+    case RobustKernelKind::kHuber: return "huber";
+    case RobustKernelKind::kTukey: return "tukey";
   }
   return "?";
 }

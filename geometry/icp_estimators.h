@@ -32,8 +32,7 @@ class TransformationEstimator {
   // The increment T (applied after the current estimate: new = T * current),
   // or nothing when the correspondences do not determine one (too few,
   // degenerate geometry, every weight zero). Allocates nothing.
-  virtual std::optional<RigidTransform> estimate(std::span<const Eigen::Vector3d> moved_source,
-                                                 const IcpTarget& target,
+  virtual std::optional<RigidTransform> estimate(std::span<const Eigen::Vector3d> moved_source, const IcpTarget& target,
                                                  std::span<const IcpCorrespondence> correspondences,
                                                  const RobustKernel& kernel) const = 0;
 };

@@ -23,8 +23,8 @@ Status IcpTarget::prepare(const SparseFrame& frame, bool with_normals, std::size
 Status IcpTarget::prepare(std::span<const Eigen::Vector3f> points, bool with_normals, std::size_t normal_neighbors) {
   prepared_ = false;
   if (points.size() < 3 || points.size() > kSparseFrameCapacity) {
-    return Error{ErrorCode::kInvalidArgument, "ICP target has " + std::to_string(points.size()) +
-                                                  " points (3 to " + std::to_string(kSparseFrameCapacity) + ")"};
+    return Error{ErrorCode::kInvalidArgument, "ICP target has " + std::to_string(points.size()) + " points (3 to " +
+                                                  std::to_string(kSparseFrameCapacity) + ")"};
   }
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   for (const Eigen::Vector3f& p : points) {

@@ -23,8 +23,8 @@ struct SpanAdaptor {
   }
 };
 
-using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, SpanAdaptor>,
-                                                 SpanAdaptor, 3, std::uint32_t>;
+using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, SpanAdaptor>, SpanAdaptor, 3,
+                                                 std::uint32_t>;
 
 // nanoflann's own radius result set appends std::pairs to a vector it owns
 // the type of; this one appends Neighbors to the caller's vector instead.

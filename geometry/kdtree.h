@@ -26,8 +26,8 @@
 namespace sparseface {
 
 struct Neighbor {
-  std::uint32_t index = 0;  // into the points the tree was built on
-  float distance_sq = 0.0f; // squared Euclidean distance to the query, mm^2
+  std::uint32_t index = 0;   // into the points the tree was built on
+  float distance_sq = 0.0f;  // squared Euclidean distance to the query, mm^2
 };
 
 class KdTree {
@@ -51,8 +51,7 @@ class KdTree {
   // The k = min(indices.size(), distances_sq.size()) nearest points, nearest
   // first, written to the front of both buffers. Returns how many were
   // written: k, or size() if the tree holds fewer points.
-  std::size_t knn(const Eigen::Vector3f& query, std::span<std::uint32_t> indices,
-                  std::span<float> distances_sq) const;
+  std::size_t knn(const Eigen::Vector3f& query, std::span<std::uint32_t> indices, std::span<float> distances_sq) const;
 
   // Every point with squared distance <= radius^2, sorted nearest first when
   // `sorted` (unsorted is cheaper when the caller only counts or averages).

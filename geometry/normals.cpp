@@ -16,13 +16,12 @@ Eigen::Vector3f face_sensor(Eigen::Vector3f n, const Eigen::Vector3f& p) {
 
 Status estimate_normals(const KdTree& tree, std::span<Eigen::Vector3f> normals, std::size_t k) {
   if (normals.size() != tree.size()) {
-    return Error{ErrorCode::kInvalidArgument, "estimate_normals: " + std::to_string(normals.size()) +
-                                                  " normals for " + std::to_string(tree.size()) + " points"};
+    return Error{ErrorCode::kInvalidArgument, "estimate_normals: " + std::to_string(normals.size()) + " normals for " +
+                                                  std::to_string(tree.size()) + " points"};
   }
   if (k < 3 || k > kMaxNormalNeighbors) {
-    return Error{ErrorCode::kInvalidArgument,
-                 "estimate_normals: k = " + std::to_string(k) + " is outside [3, " +
-                     std::to_string(kMaxNormalNeighbors) + "]"};
+    return Error{ErrorCode::kInvalidArgument, "estimate_normals: k = " + std::to_string(k) + " is outside [3, " +
+                                                  std::to_string(kMaxNormalNeighbors) + "]"};
   }
   if (tree.size() < 3) {
     return Error{ErrorCode::kInvalidArgument,

@@ -18,15 +18,14 @@
 
 namespace sparseface {
 
-inline constexpr std::size_t kNormalNeighbors = 30;      // PROTOCOLS.md's ICP baseline
-inline constexpr std::size_t kMaxNormalNeighbors = 64;   // the stack buffer's size
+inline constexpr std::size_t kNormalNeighbors = 30;     // PROTOCOLS.md's ICP baseline
+inline constexpr std::size_t kMaxNormalNeighbors = 64;  // the stack buffer's size
 
 // Writes one unit normal per point of `tree` into `normals` (same size as the
 // tree). Allocates nothing. kInvalidArgument when the sizes differ, k is
 // outside [3, kMaxNormalNeighbors] or the tree holds fewer than 3 points.
 // A neighbourhood with no plane at all (every neighbour the same point) gets
 // the normal that faces the sensor along the viewing ray.
-Status estimate_normals(const KdTree& tree, std::span<Eigen::Vector3f> normals,
-                        std::size_t k = kNormalNeighbors);
+Status estimate_normals(const KdTree& tree, std::span<Eigen::Vector3f> normals, std::size_t k = kNormalNeighbors);
 
 }  // namespace sparseface

@@ -21,8 +21,7 @@ struct RigidTransform {
   // Returns t_about for this transform.
   Eigen::Vector3d translation_about(const Eigen::Vector3d& pivot) const;
   // Builds x -> R (x - c) + c + t from (R, c, t).
-  static RigidTransform about_pivot(const Quaternion& rotation, const Eigen::Vector3d& pivot,
-                                    const Eigen::Vector3d& t);
+  static RigidTransform about_pivot(const Quaternion& rotation, const Eigen::Vector3d& pivot, const Eigen::Vector3d& t);
 };
 
 // (a * b)(x) = a(b(x)).

@@ -30,10 +30,8 @@ struct RobustKernel {
   double weight(double residual) const {
     const double r = std::abs(residual);
     switch (kind) {
-      case RobustKernelKind::kNone:
-        return 1.0;
-      case RobustKernelKind::kHuber:
-        return r <= scale_mm ? 1.0 : scale_mm / r;
+      case RobustKernelKind::kNone: return 1.0;
+      case RobustKernelKind::kHuber: return r <= scale_mm ? 1.0 : scale_mm / r;
       case RobustKernelKind::kTukey: {
         if (r >= scale_mm) return 0.0;
         const double u = r / scale_mm;

@@ -11,8 +11,7 @@ namespace sparseface {
 namespace {
 
 bool sizes_fit(int width, int height, std::size_t size) {
-  return width > 0 && height > 0 &&
-         size == static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
+  return width > 0 && height > 0 && size == static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
 }
 
 struct Range {
@@ -52,8 +51,8 @@ std::uint8_t stretch(float v, const Range& range) {
 
 }  // namespace
 
-std::vector<std::uint8_t> colorize_depth(std::span<const float> depth, std::span<const std::uint8_t> mask,
-                                         int width, int height) {
+std::vector<std::uint8_t> colorize_depth(std::span<const float> depth, std::span<const std::uint8_t> mask, int width,
+                                         int height) {
   if (!sizes_fit(width, height, depth.size()) || mask.size() != depth.size()) return {};
   const std::vector<bool> valid = valid_pixels(mask, {depth});
   const Range range = masked_range(depth, valid);
@@ -71,10 +70,9 @@ std::vector<std::uint8_t> colorize_depth(std::span<const float> depth, std::span
 }
 
 std::vector<std::uint8_t> colorize_coordinates(std::span<const float> x, std::span<const float> y,
-                                               std::span<const float> z, std::span<const std::uint8_t> mask,
-                                               int width, int height) {
-  if (!sizes_fit(width, height, x.size()) || y.size() != x.size() || z.size() != x.size() ||
-      mask.size() != x.size()) {
+                                               std::span<const float> z, std::span<const std::uint8_t> mask, int width,
+                                               int height) {
+  if (!sizes_fit(width, height, x.size()) || y.size() != x.size() || z.size() != x.size() || mask.size() != x.size()) {
     return {};
   }
   const std::vector<bool> valid = valid_pixels(mask, {x, y, z});

@@ -47,9 +47,7 @@ Result<std::vector<SequenceRecord>> read_all_sequences(const std::filesystem::pa
   return read_all<SequenceRecord>(path);
 }
 
-Result<std::vector<PairRecord>> read_all_pairs(const std::filesystem::path& path) {
-  return read_all<PairRecord>(path);
-}
+Result<std::vector<PairRecord>> read_all_pairs(const std::filesystem::path& path) { return read_all<PairRecord>(path); }
 
 Result<std::vector<std::unique_ptr<IrFrame>>> read_all_ir_frames(const std::filesystem::path& path) {
   Result<DatasetReader> opened = DatasetReader::open(path);

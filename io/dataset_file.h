@@ -61,8 +61,7 @@ class DatasetWriter {
   std::uint64_t records_written() const { return records_; }
 
  private:
-  DatasetWriter(std::filesystem::path path, std::filesystem::path partial_path, DatasetKind kind,
-                std::ofstream file);
+  DatasetWriter(std::filesystem::path path, std::filesystem::path partial_path, DatasetKind kind, std::ofstream file);
   Status check_can_append(DatasetKind record_kind) const;
   // An error about the record being appended, with the file and its index.
   Error refuse(const Error& why) const;
@@ -76,9 +75,9 @@ class DatasetWriter {
   std::ofstream file_;
   std::vector<std::uint8_t> payload_;  // reused between records
   std::uint64_t records_ = 0;
-  std::uint64_t offset_ = 0;           // bytes written so far, for messages
+  std::uint64_t offset_ = 0;  // bytes written so far, for messages
   bool closed_ = false;
-  bool broken_ = false;                // a write failed part-way
+  bool broken_ = false;  // a write failed part-way
 };
 
 class DatasetReader {
@@ -102,8 +101,7 @@ class DatasetReader {
   Result<bool> next(IrFrame& out);
 
  private:
-  DatasetReader(std::filesystem::path path, std::ifstream file, std::uint64_t file_size,
-                DatasetKind kind);
+  DatasetReader(std::filesystem::path path, std::ifstream file, std::uint64_t file_size, DatasetKind kind);
   // Reads the next record's payload into payload_, or the trailer. Result:
   // true = payload ready, false = clean end.
   Result<bool> next_payload(DatasetKind wanted);
@@ -119,8 +117,8 @@ class DatasetReader {
   DatasetKind kind_;
   std::vector<std::uint8_t> payload_;  // reused between records
   std::uint64_t records_ = 0;
-  std::uint64_t offset_ = 0;           // where the next read starts
-  std::uint64_t record_offset_ = 0;    // where the record being read starts
+  std::uint64_t offset_ = 0;         // where the next read starts
+  std::uint64_t record_offset_ = 0;  // where the record being read starts
   bool finished_ = false;
   std::optional<Error> failure_;
 };

@@ -36,5 +36,4 @@ inline constexpr std::size_t kTrailerBytes = kFrameHeaderBytes + 8 + 8 + 4;
 // capacity; 256 MiB allows sequences of more than 4,000 full frames.
 inline constexpr std::uint32_t kMaxPayloadBytes = 256u << 20;
 
-
 }  // namespace sparseface::io_detail

@@ -30,9 +30,11 @@ std::string bytes_text(std::uint64_t n) { return std::to_string(n) + (n == 1 ? "
 
 }  // namespace
 
-DatasetReader::DatasetReader(std::filesystem::path path, std::ifstream file, std::uint64_t file_size,
-                             DatasetKind kind)
-    : path_(std::move(path)), file_(std::move(file)), file_size_(file_size), kind_(kind),
+DatasetReader::DatasetReader(std::filesystem::path path, std::ifstream file, std::uint64_t file_size, DatasetKind kind)
+    : path_(std::move(path)),
+      file_(std::move(file)),
+      file_size_(file_size),
+      kind_(kind),
       offset_(io_detail::kHeaderBytes) {}
 
 Result<DatasetReader> DatasetReader::open(const std::filesystem::path& path) {
@@ -59,21 +61,18 @@ Result<DatasetReader> DatasetReader::open(const std::filesystem::path& path) {
     return Error{ErrorCode::kCorrupt, name + ": byte 0: not a sparseface dataset file (bad magic)"};
   }
   if (have < 12) {
-    return Error{ErrorCode::kTruncated,
-                 name + ": file ends at byte " + std::to_string(have) + ", inside the " +
-                     std::to_string(io_detail::kHeaderBytes) + "-byte header"};
+    return Error{ErrorCode::kTruncated, name + ": file ends at byte " + std::to_string(have) + ", inside the " +
+                                            std::to_string(io_detail::kHeaderBytes) + "-byte header"};
   }
   ByteReader fields(std::span<const std::uint8_t>(header).subspan(8, have - 8));
   const std::uint32_t version = fields.u32();
   if (version != io_detail::kFormatVersion) {
     return Error{ErrorCode::kVersion, name + ": byte 8: format version " + std::to_string(version) +
-                                          ", this build reads version " +
-                                          std::to_string(io_detail::kFormatVersion)};
+                                          ", this build reads version " + std::to_string(io_detail::kFormatVersion)};
   }
   if (have < io_detail::kHeaderBytes) {
-    return Error{ErrorCode::kTruncated,
-                 name + ": file ends at byte " + std::to_string(have) + ", inside the " +
-                     std::to_string(io_detail::kHeaderBytes) + "-byte header"};
+    return Error{ErrorCode::kTruncated, name + ": file ends at byte " + std::to_string(have) + ", inside the " +
+                                            std::to_string(io_detail::kHeaderBytes) + "-byte header"};
   }
   const std::uint32_t kind = fields.u32();
   const std::uint32_t stored_crc = fields.u32();
@@ -118,18 +117,18 @@ Result<bool> DatasetReader::next_payload(DatasetKind wanted) {
   if (failure_) return *failure_;
   if (wanted != kind_) {
     // The caller's mistake, not the file's: the reader stays usable.
-    return Error{ErrorCode::kInvalidArgument, path_.string() + ": the file holds " + to_string(kind_) +
-                                                  ", not " + to_string(wanted)};
+    return Error{ErrorCode::kInvalidArgument,
+                 path_.string() + ": the file holds " + to_string(kind_) + ", not " + to_string(wanted)};
   }
   if (finished_) return false;
 
   record_offset_ = offset_;
   const std::uint64_t left = file_size_ - offset_;
   if (left < io_detail::kFrameHeaderBytes) {
-    return fail(ErrorCode::kTruncated,
-                left == 0 ? "file ends with no trailer"
-                          : "file ends " + bytes_text(left) + " into the " + std::to_string(io_detail::kFrameHeaderBytes) +
-                                "-byte record header");
+    return fail(ErrorCode::kTruncated, left == 0
+                                           ? "file ends with no trailer"
+                                           : "file ends " + bytes_text(left) + " into the " +
+                                                 std::to_string(io_detail::kFrameHeaderBytes) + "-byte record header");
   }
   std::array<std::uint8_t, io_detail::kFrameHeaderBytes> frame_header{};
   if (!read_exact(frame_header)) return fail(ErrorCode::kIo, "reading the record header failed");
@@ -139,8 +138,7 @@ Result<bool> DatasetReader::next_payload(DatasetKind wanted) {
   const std::uint32_t length_crc = crc32_of(std::span<const std::uint8_t>(frame_header).first(4));
   if (stored_length_crc != length_crc) {
     return fail(ErrorCode::kCorrupt, "record length checksum mismatch (length field " + std::to_string(length) +
-                                         ", stored " + hex(stored_length_crc) + ", computed " +
-                                         hex(length_crc) + ")");
+                                         ", stored " + hex(stored_length_crc) + ", computed " + hex(length_crc) + ")");
   }
   if (length == io_detail::kEndMarker) return read_trailer();
   if (length > io_detail::kMaxPayloadBytes) {
@@ -151,8 +149,8 @@ Result<bool> DatasetReader::next_payload(DatasetKind wanted) {
   const std::uint64_t needed = std::uint64_t{length} + io_detail::kPayloadCrcBytes;
   const std::uint64_t present = file_size_ - offset_;
   if (present < needed) {
-    return fail(ErrorCode::kTruncated, "record needs " + bytes_text(needed) + " after its header, file has " +
-                                           bytes_text(present));
+    return fail(ErrorCode::kTruncated,
+                "record needs " + bytes_text(needed) + " after its header, file has " + bytes_text(present));
   }
   payload_.resize(length);
   std::array<std::uint8_t, io_detail::kPayloadCrcBytes> crc_bytes{};
@@ -160,8 +158,8 @@ Result<bool> DatasetReader::next_payload(DatasetKind wanted) {
   const std::uint32_t stored_crc = ByteReader(crc_bytes).u32();
   const std::uint32_t crc = crc32_of(payload_);
   if (stored_crc != crc) {
-    return fail(ErrorCode::kCorrupt, "payload checksum mismatch (stored " + hex(stored_crc) + ", computed " +
-                                         hex(crc) + ")");
+    return fail(ErrorCode::kCorrupt,
+                "payload checksum mismatch (stored " + hex(stored_crc) + ", computed " + hex(crc) + ")");
   }
   return true;
 }
@@ -171,8 +169,8 @@ Result<bool> DatasetReader::read_trailer() {
   const std::uint64_t left = file_size_ - offset_;
   if (left < kRest) {
     return fail_trailer(ErrorCode::kTruncated, "file ends " + bytes_text(io_detail::kFrameHeaderBytes + left) +
-                                           " into the " + std::to_string(io_detail::kTrailerBytes) +
-                                           "-byte trailer");
+                                                   " into the " + std::to_string(io_detail::kTrailerBytes) +
+                                                   "-byte trailer");
   }
   std::array<std::uint8_t, io_detail::kTrailerBytes> trailer{};
   // The end marker and its crc were checked already; rebuild them for the
@@ -194,12 +192,12 @@ Result<bool> DatasetReader::read_trailer() {
   const std::uint32_t crc = crc32_of(std::span<const std::uint8_t>(trailer).first(io_detail::kTrailerBytes - 4));
   if (stored_crc != crc) {
     return fail_trailer(ErrorCode::kCorrupt,
-                "trailer checksum mismatch (stored " + hex(stored_crc) + ", computed " + hex(crc) + ")");
+                        "trailer checksum mismatch (stored " + hex(stored_crc) + ", computed " + hex(crc) + ")");
   }
   if (magic != io_detail::kTrailerMagic) return fail_trailer(ErrorCode::kCorrupt, "bad trailer magic");
   if (count != records_) {
-    return fail_trailer(ErrorCode::kCorrupt, "trailer says " + std::to_string(count) + " records, the file has " +
-                                         std::to_string(records_));
+    return fail_trailer(ErrorCode::kCorrupt,
+                        "trailer says " + std::to_string(count) + " records, the file has " + std::to_string(records_));
   }
   if (offset_ != file_size_) {
     return fail_trailer(ErrorCode::kCorrupt, bytes_text(file_size_ - offset_) + " after the trailer");

@@ -30,8 +30,8 @@ void put_frame_header(std::vector<std::uint8_t>& out, std::uint32_t length) {
 
 }  // namespace
 
-DatasetWriter::DatasetWriter(std::filesystem::path path, std::filesystem::path partial_path,
-                             DatasetKind kind, std::ofstream file)
+DatasetWriter::DatasetWriter(std::filesystem::path path, std::filesystem::path partial_path, DatasetKind kind,
+                             std::ofstream file)
     : path_(std::move(path)), partial_path_(std::move(partial_path)), kind_(kind), file_(std::move(file)) {}
 
 Result<DatasetWriter> DatasetWriter::create(const std::filesystem::path& path, DatasetKind kind) {
@@ -89,14 +89,13 @@ Status DatasetWriter::check_can_append(DatasetKind record_kind) const {
 }
 
 Error DatasetWriter::refuse(const Error& why) const {
-  return Error{why.code, partial_path_.string() + ": record " + std::to_string(records_) +
-                             " not written: " + why.message};
+  return Error{why.code,
+               partial_path_.string() + ": record " + std::to_string(records_) + " not written: " + why.message};
 }
 
 Status DatasetWriter::write_record() {
   if (payload_.size() > io_detail::kMaxPayloadBytes) {
-    return refuse(Error{ErrorCode::kInvalidArgument, std::to_string(payload_.size()) +
-                                                         " bytes, the format allows " +
+    return refuse(Error{ErrorCode::kInvalidArgument, std::to_string(payload_.size()) + " bytes, the format allows " +
                                                          std::to_string(io_detail::kMaxPayloadBytes)});
   }
   std::vector<std::uint8_t> framing;
@@ -131,8 +130,7 @@ Status DatasetWriter::close() {
   std::error_code ec;
   std::filesystem::rename(partial_path_, path_, ec);
   if (ec) {
-    return Error{ErrorCode::kIo, partial_path_.string() + ": cannot rename to " + path_.string() + ": " +
-                                     ec.message()};
+    return Error{ErrorCode::kIo, partial_path_.string() + ": cannot rename to " + path_.string() + ": " + ec.message()};
   }
   return ok_status();
 }
@@ -145,8 +143,8 @@ Status DatasetWriter::write_bytes(std::span<const std::uint8_t> bytes, const cha
   file_.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
   if (!file_) {
     broken_ = true;  // part of a record may be on disk: nothing may follow it
-    return Error{ErrorCode::kIo, partial_path_.string() + ": writing " + what + " at byte " +
-                                     std::to_string(offset_) + " failed: " + errno_text()};
+    return Error{ErrorCode::kIo, partial_path_.string() + ": writing " + what + " at byte " + std::to_string(offset_) +
+                                     " failed: " + errno_text()};
   }
   offset_ += bytes.size();
   return ok_status();

@@ -151,8 +151,8 @@ Rgb8 point_flag_color(std::uint8_t point_flags) {
 Status write_ply(const std::filesystem::path& path, std::span<const Eigen::Vector3f> points,
                  std::span<const Rgb8> colors) {
   if (!colors.empty() && colors.size() != points.size()) {
-    return Error{ErrorCode::kInvalidArgument, path.string() + ": " + std::to_string(colors.size()) +
-                                                  " colours for " + std::to_string(points.size()) + " points"};
+    return Error{ErrorCode::kInvalidArgument, path.string() + ": " + std::to_string(colors.size()) + " colours for " +
+                                                  std::to_string(points.size()) + " points"};
   }
   const bool with_colors = !colors.empty();
   const std::string header = header_text(points.size(), with_colors);
@@ -201,8 +201,8 @@ Result<std::vector<Eigen::Vector3f>> read_ply_points(const std::filesystem::path
   const std::size_t available = bytes.size() - layout.data_start;
   // Divide rather than multiply: a forged count must not overflow.
   if (layout.stride == 0 || layout.count > available / layout.stride) {
-    return Error{ErrorCode::kTruncated, name + ": header promises " + std::to_string(layout.count) +
-                                            " vertices of " + std::to_string(layout.stride) + " bytes after byte " +
+    return Error{ErrorCode::kTruncated, name + ": header promises " + std::to_string(layout.count) + " vertices of " +
+                                            std::to_string(layout.stride) + " bytes after byte " +
                                             std::to_string(layout.data_start) + ", file has " +
                                             std::to_string(available) + " bytes there"};
   }

@@ -64,11 +64,10 @@ bool encode(std::FILE* file, const PngImage& image, PngErrorState& errors) {
   return true;
 }
 
-Status check_size(const std::filesystem::path& path, int width, int height, std::size_t values,
-                  std::size_t per_pixel) {
+Status check_size(const std::filesystem::path& path, int width, int height, std::size_t values, std::size_t per_pixel) {
   if (width <= 0 || height <= 0) {
-    return Error{ErrorCode::kInvalidArgument, path.string() + ": image size " + std::to_string(width) + "x" +
-                                                  std::to_string(height) + " is empty"};
+    return Error{ErrorCode::kInvalidArgument,
+                 path.string() + ": image size " + std::to_string(width) + "x" + std::to_string(height) + " is empty"};
   }
   const std::size_t expected = static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * per_pixel;
   if (values != expected) {
@@ -91,8 +90,8 @@ Status write_png(const std::filesystem::path& path, int width, int height, int b
     return Error{ErrorCode::kIo, path.string() + ": cannot open for writing: " + std::strerror(errno)};
   }
   PngErrorState errors;
-  const PngImage image{static_cast<std::uint32_t>(width), static_cast<std::uint32_t>(height), bit_depth,
-                       color_type, rows.data()};
+  const PngImage image{static_cast<std::uint32_t>(width), static_cast<std::uint32_t>(height), bit_depth, color_type,
+                       rows.data()};
   const bool encoded = encode(file, image, errors);
   const bool closed = std::fclose(file) == 0;
   if (!encoded || !closed) {
@@ -106,8 +105,7 @@ Status write_png(const std::filesystem::path& path, int width, int height, int b
 
 }  // namespace
 
-Status write_png_gray8(const std::filesystem::path& path, int width, int height,
-                       std::span<const std::uint8_t> pixels) {
+Status write_png_gray8(const std::filesystem::path& path, int width, int height, std::span<const std::uint8_t> pixels) {
   if (Status s = check_size(path, width, height, pixels.size(), 1); !s) return s;
   std::vector<std::uint8_t> bytes(pixels.begin(), pixels.end());
   return write_png(path, width, height, 8, PNG_COLOR_TYPE_GRAY, bytes);
@@ -124,8 +122,7 @@ Status write_png_gray16(const std::filesystem::path& path, int width, int height
   return write_png(path, width, height, 16, PNG_COLOR_TYPE_GRAY, bytes);
 }
 
-Status write_png_rgb8(const std::filesystem::path& path, int width, int height,
-                      std::span<const std::uint8_t> rgb) {
+Status write_png_rgb8(const std::filesystem::path& path, int width, int height, std::span<const std::uint8_t> rgb) {
   if (Status s = check_size(path, width, height, rgb.size(), 3); !s) return s;
   std::vector<std::uint8_t> bytes(rgb.begin(), rgb.end());
   return write_png(path, width, height, 8, PNG_COLOR_TYPE_RGB, bytes);

@@ -14,11 +14,9 @@
 
 namespace sparseface {
 
-Status write_png_gray8(const std::filesystem::path& path, int width, int height,
-                       std::span<const std::uint8_t> pixels);
+Status write_png_gray8(const std::filesystem::path& path, int width, int height, std::span<const std::uint8_t> pixels);
 Status write_png_gray16(const std::filesystem::path& path, int width, int height,
                         std::span<const std::uint16_t> pixels);
-Status write_png_rgb8(const std::filesystem::path& path, int width, int height,
-                      std::span<const std::uint8_t> rgb);
+Status write_png_rgb8(const std::filesystem::path& path, int width, int height, std::span<const std::uint8_t> rgb);
 
 }  // namespace sparseface

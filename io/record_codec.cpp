@@ -27,14 +27,13 @@ Error corrupt(const ByteReader& in, const std::string& what) {
 bool finite(const Eigen::Vector3d& v) { return v.allFinite(); }
 
 bool finite(const HeadPose& pose) {
-  return std::isfinite(pose.euler.roll) && std::isfinite(pose.euler.pitch) &&
-         std::isfinite(pose.euler.yaw) && finite(pose.translation);
+  return std::isfinite(pose.euler.roll) && std::isfinite(pose.euler.pitch) && std::isfinite(pose.euler.yaw) &&
+         finite(pose.translation);
 }
 
 bool finite(const RigidTransform& t) {
   const Quaternion& q = t.rotation;
-  return std::isfinite(q.w) && std::isfinite(q.x) && std::isfinite(q.y) && std::isfinite(q.z) &&
-         finite(t.translation);
+  return std::isfinite(q.w) && std::isfinite(q.x) && std::isfinite(q.y) && std::isfinite(q.z) && finite(t.translation);
 }
 
 Status check_frame(const SparseFrame& frame, const std::string& what) {
@@ -108,13 +107,12 @@ Status get_frame(ByteReader& in, SparseFrame& frame, const std::string& what) {
   const std::uint32_t count = in.u32();
   if (!in.ok()) return corrupt(in, what + " header ends early");
   if (count > kSparseFrameCapacity) {
-    return corrupt(in, what + " has " + std::to_string(count) + " points, capacity is " +
-                           std::to_string(kSparseFrameCapacity));
+    return corrupt(
+        in, what + " has " + std::to_string(count) + " points, capacity is " + std::to_string(kSparseFrameCapacity));
   }
   if (std::size_t{count} * kBytesPerPoint > in.remaining()) {
-    return corrupt(in, what + " needs " + std::to_string(std::size_t{count} * kBytesPerPoint) +
-                           " bytes for " + std::to_string(count) + " points, payload has " +
-                           std::to_string(in.remaining()) + " left");
+    return corrupt(in, what + " needs " + std::to_string(std::size_t{count} * kBytesPerPoint) + " bytes for " +
+                           std::to_string(count) + " points, payload has " + std::to_string(in.remaining()) + " left");
   }
   frame.count = count;
   for (std::uint32_t i = 0; i < count; ++i) {
@@ -139,7 +137,6 @@ Status expect_end(const ByteReader& in) {
   return ok_status();
 }
 
-
 // IR frames (FORMAT.md, "IR frame record"): a 32-byte header, then the
 // width * height used pixels row by row, 1 byte each at 8 bits, u16 LE at 10.
 constexpr std::size_t kIrHeaderBytes = 8 + 8 + 4 + 4 + 4 + 4;
@@ -154,9 +151,8 @@ const char* ir_header_problem(std::uint32_t width, std::uint32_t height, std::ui
 }
 
 std::string ir_size_text(std::uint32_t width, std::uint32_t height, std::uint32_t bits) {
-  return std::to_string(width) + " x " + std::to_string(height) + " at " + std::to_string(bits) +
-         " bits (capacity " + std::to_string(kIrFrameMaxWidth) + " x " + std::to_string(kIrFrameMaxHeight) +
-         ", 8 or 10 bits)";
+  return std::to_string(width) + " x " + std::to_string(height) + " at " + std::to_string(bits) + " bits (capacity " +
+         std::to_string(kIrFrameMaxWidth) + " x " + std::to_string(kIrFrameMaxHeight) + ", 8 or 10 bits)";
 }
 
 }  // namespace
@@ -268,8 +264,8 @@ Status encode_ir_frame(const IrFrame& frame, std::vector<std::uint8_t>& out) {
       std::size_t i = 0;
       while (i < n && frame.pixels[i] < limit) ++i;
       return invalid("IR frame pixel (" + std::to_string(i % frame.width) + ", " + std::to_string(i / frame.width) +
-                     ") is " + std::to_string(frame.pixels[i]) + ", over the " +
-                     std::to_string(frame.bits_per_pixel) + "-bit depth");
+                     ") is " + std::to_string(frame.pixels[i]) + ", over the " + std::to_string(frame.bits_per_pixel) +
+                     "-bit depth");
     }
   }
 
@@ -326,10 +322,10 @@ Status decode_ir_frame(std::span<const std::uint8_t> payload, IrFrame& out) {
     for (std::size_t i = 0; i < n; ++i) {
       const auto value = static_cast<std::uint16_t>(pixels[2 * i] | (pixels[2 * i + 1] << 8));
       if (value >= limit) {
-        return Error{ErrorCode::kCorrupt,
-                     "payload byte " + std::to_string(in.offset() + 2 * i) + ": IR frame pixel (" +
-                         std::to_string(i % width) + ", " + std::to_string(i / width) + ") is " +
-                         std::to_string(value) + ", over the " + std::to_string(bits) + "-bit depth"};
+        return Error{ErrorCode::kCorrupt, "payload byte " + std::to_string(in.offset() + 2 * i) + ": IR frame pixel (" +
+                                              std::to_string(i % width) + ", " + std::to_string(i / width) + ") is " +
+                                              std::to_string(value) + ", over the " + std::to_string(bits) +
+                                              "-bit depth"};
       }
       out.pixels[i] = value;
     }

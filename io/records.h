@@ -15,7 +15,7 @@ namespace sparseface {
 // The protocol's head pose: x -> R (x - p) + p + t for every point x at the
 // standard pose, pivot p = (0, 0, 300) (the placement nose tip).
 struct HeadPose {
-  EulerDegrees euler;                         // degrees
+  EulerDegrees euler;                                     // degrees
   Eigen::Vector3d translation = Eigen::Vector3d::Zero();  // mm
 
   Quaternion rotation() const { return Quaternion::from_euler(euler); }
@@ -32,9 +32,9 @@ inline RigidTransform HeadPose::transform() const {
 // One burst: frame 0 is the reference, frames 1.. are posed.
 struct SequenceRecord {
   std::uint64_t identity_seed = 0;
-  std::uint32_t scan = 0;                 // j: 0 = gallery / registration scan
-  std::vector<HeadPose> poses;            // one per frame
-  std::vector<SparseFrame> frames;        // one per frame, sealed
+  std::uint32_t scan = 0;           // j: 0 = gallery / registration scan
+  std::vector<HeadPose> poses;      // one per frame
+  std::vector<SparseFrame> frames;  // one per frame, sealed
 };
 
 // A registration pair. Ground truth, as PROTOCOLS.md defines it:
@@ -42,14 +42,14 @@ struct SequenceRecord {
 struct PairRecord {
   std::uint64_t identity_seed = 0;
   std::uint32_t scan = 0;
-  std::uint32_t source_index = 1;         // frame numbers within the scan
+  std::uint32_t source_index = 1;  // frame numbers within the scan
   std::uint32_t target_index = 0;
   HeadPose source_pose;
   HeadPose target_pose;
   SparseFrame source;
   SparseFrame target;
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  // c, mm
-  RigidTransform truth;                   // (R, t) about c
+  RigidTransform truth;                                // (R, t) about c
 };
 
 }  // namespace sparseface

@@ -38,12 +38,14 @@ ArenaPlan plan_arena(const Model& model, std::span<const std::size_t> tensor_byt
   // clears every already placed tensor whose life overlaps its own.
   std::vector<std::size_t> order(n);
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return tensor_bytes[a] > tensor_bytes[b]; });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return tensor_bytes[a] > tensor_bytes[b]; });
   std::vector<std::size_t> placed;
   for (std::size_t t : order) {
     std::vector<std::pair<std::size_t, std::size_t>> busy;  // [begin, end) of overlapping placed tensors
     for (std::size_t p : placed)
-      if (first[p] <= last[t] && first[t] <= last[p]) busy.emplace_back(plan.offsets[p], plan.offsets[p] + aligned(tensor_bytes[p]));
+      if (first[p] <= last[t] && first[t] <= last[p])
+        busy.emplace_back(plan.offsets[p], plan.offsets[p] + aligned(tensor_bytes[p]));
     std::sort(busy.begin(), busy.end());
     std::size_t at = 0;
     const std::size_t need = aligned(tensor_bytes[t]);

@@ -160,8 +160,7 @@ Result<Int8Network> Int8Network::create(const Model& model, NetworkOptions optio
   Result<Isa> isa = isa_from_environment();
   if (!isa) return isa.error();
   if (Status s = bits_from_environment("SPARSEFACE_NN_WEIGHT_BITS", &options.weight_bits); !s) return s.error();
-  if (Status s = bits_from_environment("SPARSEFACE_NN_ACTIVATION_BITS", &options.activation_bits); !s)
-    return s.error();
+  if (Status s = bits_from_environment("SPARSEFACE_NN_ACTIVATION_BITS", &options.activation_bits); !s) return s.error();
   return create(model, *isa, options);
 }
 
@@ -215,8 +214,8 @@ Result<Int8Network> Int8Network::create(const Model& model, Isa isa, NetworkOpti
     const TensorQuant& qa = qp.tensors[layer.inputs[0]];
     const TensorQuant& qb = qp.tensors[layer.inputs[1]];
     const TensorQuant& qout = qp.tensors[layer.output];
-    Result<AddParams> p = make_add_params(qa.scale, qa.zero_point, qb.scale, qb.zero_point, qout.scale,
-                                          qout.zero_point, layer.relu);
+    Result<AddParams> p =
+        make_add_params(qa.scale, qa.zero_point, qb.scale, qb.zero_point, qout.scale, qout.zero_point, layer.relu);
     if (p) p->output_max = std::min(p->output_max, qout.max_code);
     return p;
   };
@@ -257,15 +256,16 @@ Result<Int8Network> Int8Network::create(const Model& model, Isa isa, NetworkOpti
         Result<Requant> rq = make_requant(qin.scale, scales, qout.scale, qout.zero_point, layer.relu);
         if (!rq) return invalid(where + rq.error().message);
         rq->output_max = std::min(rq->output_max, qout.max_code);
-        Result<PackedConv> packed = pack_conv(isa, conv_shape(layer, in, out), w, *b, qin.zero_point, *rq,
-                                              qin.max_code);
+        Result<PackedConv> packed =
+            pack_conv(isa, conv_shape(layer, in, out), w, *b, qin.zero_point, *rq, qin.max_code);
         if (!packed) return invalid(where + packed.error().message);
         scratch = std::max(scratch, packed->scratch_bytes());
         if (fused_add[i] >= 0) {
           const Layer& add = model.layers[std::size_t(fused_add[i])];
           Result<AddParams> p = add_params(add);
           if (!p) return invalid("layer " + std::to_string(fused_add[i]) + " (add): " + p.error().message);
-          if (!add_supported(*p)) return invalid("layer " + std::to_string(fused_add[i]) + " (add): input multiplier >= 1");
+          if (!add_supported(*p))
+            return invalid("layer " + std::to_string(fused_add[i]) + " (add): input multiplier >= 1");
           // The convolution's output is input a of conv_add_u8.
           const bool conv_is_a = add.inputs[0] == layer.output;
           step.fused_add = true;
@@ -290,9 +290,9 @@ Result<Int8Network> Int8Network::create(const Model& model, Isa isa, NetworkOpti
         // Max pooling is exact only when the output keeps the input's scale.
         if (qin != qout) return invalid(where + "output quantisation must equal its input's");
         const Window& w = layer.window;
-        PoolShape s{static_cast<int>(in.h), static_cast<int>(in.w), static_cast<int>(in.c),
-                    static_cast<int>(w.kernel_h), static_cast<int>(w.kernel_w), static_cast<int>(w.stride_h),
-                    static_cast<int>(w.stride_w), static_cast<int>(w.pad_top), static_cast<int>(w.pad_left),
+        PoolShape s{static_cast<int>(in.h),         static_cast<int>(in.w),       static_cast<int>(in.c),
+                    static_cast<int>(w.kernel_h),   static_cast<int>(w.kernel_w), static_cast<int>(w.stride_h),
+                    static_cast<int>(w.stride_w),   static_cast<int>(w.pad_top),  static_cast<int>(w.pad_left),
                     static_cast<int>(w.pad_bottom), static_cast<int>(w.pad_right)};
         if (Status st = check_pool_shape(s); !st) return invalid(where + st.error().message);
         step.index = net.pools_.size();
@@ -332,7 +332,8 @@ std::span<const std::uint8_t> Int8Network::tensor(std::size_t t) const {
 void Int8Network::set_tensor(std::size_t t, std::span<const float> hwc) {
   std::uint8_t* dst = arena_.data() + offsets_[t];
   const float inverse_scale = 1.0f / quant_[t].scale, zero_point = static_cast<float>(quant_[t].zero_point);
-  quantize_u8(isa_, inverse_scale, zero_point, hwc.data(), dst, hwc.size(), static_cast<std::uint8_t>(quant_[t].max_code));
+  quantize_u8(isa_, inverse_scale, zero_point, hwc.data(), dst, hwc.size(),
+              static_cast<std::uint8_t>(quant_[t].max_code));
 }
 
 void Int8Network::dequantize_tensor(std::size_t t, std::span<float> hwc) const {
@@ -367,8 +368,10 @@ void Int8Network::run_layer(std::size_t i) {
   switch (step.kind) {
     case LayerKind::kConv2d:
     case LayerKind::kFullyConnected:
-      if (step.fused_add) conv_add_u8(convs_[step.index], adds_[step.add_index], x, arena + step.in1, y, scratch_.data());
-      else conv_u8(convs_[step.index], x, y, scratch_.data());
+      if (step.fused_add)
+        conv_add_u8(convs_[step.index], adds_[step.add_index], x, arena + step.in1, y, scratch_.data());
+      else
+        conv_u8(convs_[step.index], x, y, scratch_.data());
       break;
     case LayerKind::kAdd:
       // A fused add's output is its convolution's (that step wrote it).
@@ -407,7 +410,8 @@ Result<std::span<const float>> Int8Network::run(std::span<const float> input) {
   const std::size_t pixels = std::size_t{s.h} * s.w;
   const float inverse_scale = 1.0f / quant_[0].scale, zero_point = static_cast<float>(quant_[0].zero_point);
   std::uint8_t* planar = input_planar_.data();
-  quantize_u8(isa_, inverse_scale, zero_point, input.data(), planar, input.size(), static_cast<std::uint8_t>(quant_[0].max_code));
+  quantize_u8(isa_, inverse_scale, zero_point, input.data(), planar, input.size(),
+              static_cast<std::uint8_t>(quant_[0].max_code));
   std::uint8_t* in = arena_.data() + offsets_[0];
   interleave_u8(isa_, planar, pixels, s.c, in);
   for (std::size_t i = 0; i < steps_.size(); ++i) run_layer(i);
@@ -419,8 +423,8 @@ Result<std::span<const float>> Int8Network::run(std::span<const float> input) {
     const std::uint8_t* q = arena_.data() + offsets_[t];
     for (std::size_t c = 0; c < os.c; ++c)
       for (std::size_t p = 0; p < op; ++p)
-        dst[c * op + p] = float_results_[t].empty() ? dequantize_value(q[p * os.c + c], quant_[t])
-                                                    : float_results_[t][p * os.c + c];
+        dst[c * op + p] =
+            float_results_[t].empty() ? dequantize_value(q[p * os.c + c], quant_[t]) : float_results_[t][p * os.c + c];
   }
   return std::span<const float>(output_buffers_[0]);
 }

@@ -115,7 +115,7 @@ class Int8Network {
     // into adds_ (the add's parameters with the convolution as input a).
     bool fused_add = false;
     std::size_t add_index = 0;
-    bool fused_away = false;                // a residual add its convolution computes
+    bool fused_away = false;  // a residual add its convolution computes
   };
   // A fully connected layer whose output is a network output: its few
   // multiply-accumulates run in float on the dequantised input, because a

@@ -33,15 +33,17 @@ std::uint32_t window_extent(std::uint32_t in, std::uint32_t kernel, std::uint32_
 }
 
 Status check_window(const Window& w, bool pool) {
-  if (w.kernel_h == 0 || w.kernel_w == 0 || w.kernel_h > 64 || w.kernel_w > 64) return corrupt("kernel size out of range");
+  if (w.kernel_h == 0 || w.kernel_w == 0 || w.kernel_h > 64 || w.kernel_w > 64)
+    return corrupt("kernel size out of range");
   if (w.stride_h == 0 || w.stride_w == 0 || w.stride_h > 64 || w.stride_w > 64) return corrupt("stride out of range");
   if (w.dilation_h == 0 || w.dilation_w == 0 || w.dilation_h > 64 || w.dilation_w > 64)
     return corrupt("dilation out of range");
-  if (w.pad_top > 64 || w.pad_left > 64 || w.pad_bottom > 64 || w.pad_right > 64) return corrupt("padding out of range");
+  if (w.pad_top > 64 || w.pad_left > 64 || w.pad_bottom > 64 || w.pad_right > 64)
+    return corrupt("padding out of range");
   if (pool && (w.dilation_h != 1 || w.dilation_w != 1)) return corrupt("pools take no dilation");
   // A pool window made only of padding has no defined value.
-  if (pool && (w.pad_top >= w.kernel_h || w.pad_bottom >= w.kernel_h || w.pad_left >= w.kernel_w ||
-               w.pad_right >= w.kernel_w))
+  if (pool &&
+      (w.pad_top >= w.kernel_h || w.pad_bottom >= w.kernel_h || w.pad_left >= w.kernel_w || w.pad_right >= w.kernel_w))
     return corrupt("pool padding must be smaller than the window");
   return ok_status();
 }
@@ -50,11 +52,12 @@ Status check_window(const Window& w, bool pool) {
 
 Result<TensorShape> infer_output_shape(const Layer& layer, const std::vector<TensorShape>& tensors) {
   const std::size_t want_inputs = layer.kind == LayerKind::kAdd ? 2 : 1;
-  if (layer.inputs.size() != want_inputs) return corrupt(std::string(to_string(layer.kind)) + " needs " +
-                                                         std::to_string(want_inputs) + " input(s)");
+  if (layer.inputs.size() != want_inputs)
+    return corrupt(std::string(to_string(layer.kind)) + " needs " + std::to_string(want_inputs) + " input(s)");
   for (std::uint32_t t : layer.inputs)
     if (t >= tensors.size()) return corrupt("input tensor " + std::to_string(t) + " does not exist");
-  if (layer.output >= tensors.size()) return corrupt("output tensor " + std::to_string(layer.output) + " does not exist");
+  if (layer.output >= tensors.size())
+    return corrupt("output tensor " + std::to_string(layer.output) + " does not exist");
   const TensorShape in = tensors[layer.inputs[0]];
   const TensorShape out = tensors[layer.output];
   const Window& w = layer.window;
@@ -118,8 +121,9 @@ Status validate_model(const Model& model) {
         return corrupt(where + "fully connected layers have no window");
       if (layer.weight_count != out_c * per_out) return corrupt(where + "weight count does not match its shape");
       if (layer.bias_count != out_c) return corrupt(where + "bias count does not match its output channels");
-      if (layer.weight_offset > model.weights.size() || layer.weight_count > model.weights.size() - layer.weight_offset ||
-          layer.bias_offset > model.weights.size() || layer.bias_count > model.weights.size() - layer.bias_offset)
+      if (layer.weight_offset > model.weights.size() ||
+          layer.weight_count > model.weights.size() - layer.weight_offset || layer.bias_offset > model.weights.size() ||
+          layer.bias_count > model.weights.size() - layer.bias_offset)
         return corrupt(where + "weights lie outside the weight section");
     } else if (layer.weight_count != 0 || layer.bias_count != 0) {
       return corrupt(where + "has weights it cannot use");
@@ -142,8 +146,8 @@ Status validate_model(const Model& model) {
     if (q.tensors.size() != model.tensors.size()) return corrupt("int8 section: one (scale, zero point) per tensor");
     for (std::size_t t = 0; t < q.tensors.size(); ++t) {
       const TensorQuant tq = q.tensors[t];
-      if (!(tq.scale > 0.0f && std::isfinite(tq.scale)) || tq.max_code < 1 || tq.max_code > 255 ||
-          tq.zero_point < 0 || tq.zero_point > tq.max_code)
+      if (!(tq.scale > 0.0f && std::isfinite(tq.scale)) || tq.max_code < 1 || tq.max_code > 255 || tq.zero_point < 0 ||
+          tq.zero_point > tq.max_code)
         return corrupt("int8 section: tensor " + std::to_string(t) +
                        " has an impossible scale, largest code or zero point (0 <= zero point <= largest code <= 255)");
     }

@@ -53,9 +53,9 @@ struct Layer {
   std::vector<std::uint32_t> inputs;  // tensor indices (1, or 2 for kAdd)
   std::uint32_t output = 0;           // tensor index this layer writes
   Window window;
-  bool relu = false;                  // conv, fc, add
-  bool count_include_pad = true;      // avg pool
-  float eps = 0.0f;                   // L2 normalise
+  bool relu = false;              // conv, fc, add
+  bool count_include_pad = true;  // avg pool
+  float eps = 0.0f;               // L2 normalise
   // Ranges in Model::weights (conv and fc; 0/0 otherwise).
   std::uint64_t weight_offset = 0, weight_count = 0;
   std::uint64_t bias_offset = 0, bias_count = 0;
@@ -82,10 +82,10 @@ struct QuantParams {
 };
 
 struct Model {
-  std::vector<TensorShape> tensors;   // tensor 0 is the network input
-  std::vector<Layer> layers;          // in execution order
-  std::vector<std::uint32_t> outputs; // tensor indices returned by run()
-  std::vector<float> weights;         // every layer's weights and biases
+  std::vector<TensorShape> tensors;    // tensor 0 is the network input
+  std::vector<Layer> layers;           // in execution order
+  std::vector<std::uint32_t> outputs;  // tensor indices returned by run()
+  std::vector<float> weights;          // every layer's weights and biases
   std::optional<QuantParams> quant;
   bool operator==(const Model&) const = default;
 };

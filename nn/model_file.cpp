@@ -111,7 +111,8 @@ Error corrupt(const std::string& name, const std::string& what) {
 Status decode_graph(std::span<const std::uint8_t> bytes, const std::string& name, Model& m) {
   ByteReader r(bytes);
   const std::uint32_t tensor_count = r.u32();
-  if (!r.ok() || tensor_count == 0 || tensor_count > kMaxTensors) return corrupt(name, "graph: impossible tensor count");
+  if (!r.ok() || tensor_count == 0 || tensor_count > kMaxTensors)
+    return corrupt(name, "graph: impossible tensor count");
   m.tensors.resize(tensor_count);
   for (TensorShape& t : m.tensors) {
     t.c = r.u32();
@@ -129,8 +130,8 @@ Status decode_graph(std::span<const std::uint8_t> bytes, const std::string& name
     for (std::uint32_t& t : l.inputs) t = r.u32();
     l.output = r.u32();
     Window& k = l.window;
-    for (std::uint32_t* v : {&k.kernel_h, &k.kernel_w, &k.stride_h, &k.stride_w, &k.pad_top, &k.pad_left,
-                             &k.pad_bottom, &k.pad_right, &k.dilation_h, &k.dilation_w})
+    for (std::uint32_t* v : {&k.kernel_h, &k.kernel_w, &k.stride_h, &k.stride_w, &k.pad_top, &k.pad_left, &k.pad_bottom,
+                             &k.pad_right, &k.dilation_h, &k.dilation_w})
       *v = r.u32();
     const std::uint32_t flags = r.u32();
     if (flags > 3) return corrupt(name, "graph: unknown layer flags");
@@ -144,7 +145,8 @@ Status decode_graph(std::span<const std::uint8_t> bytes, const std::string& name
     if (!r.ok()) return corrupt(name, "graph section too short for its layers");
   }
   const std::uint32_t output_count = r.u32();
-  if (!r.ok() || output_count == 0 || output_count > tensor_count) return corrupt(name, "graph: impossible output count");
+  if (!r.ok() || output_count == 0 || output_count > tensor_count)
+    return corrupt(name, "graph: impossible output count");
   m.outputs.resize(output_count);
   for (std::uint32_t& t : m.outputs) t = r.u32();
   if (!r.ok()) return corrupt(name, "graph section too short for its outputs");
@@ -238,7 +240,8 @@ Result<Model> decode_model(std::span<const std::uint8_t> bytes, const std::strin
   const std::uint32_t expected_tags[3] = {kGraphTag, kWeightsTag, kInt8Tag};
   for (std::uint32_t s = 0; s < sections; ++s) {
     const std::string where = "section " + std::to_string(s) + " at byte " + std::to_string(at);
-    if (bytes.size() - at < kSectionHeadBytes) return Error{ErrorCode::kTruncated, name + ": file ends before " + where};
+    if (bytes.size() - at < kSectionHeadBytes)
+      return Error{ErrorCode::kTruncated, name + ": file ends before " + where};
     ByteReader head(bytes.subspan(at, kSectionHeadBytes));
     const std::uint32_t section_tag = head.u32();
     const std::uint32_t length = head.u32();
@@ -247,7 +250,8 @@ Result<Model> decode_model(std::span<const std::uint8_t> bytes, const std::strin
     if (section_tag != expected_tags[s]) return corrupt(name, where + ": unexpected section");
     if (length > kMaxSectionBytes) return corrupt(name, where + ": impossible length");
     at += kSectionHeadBytes;
-    if (bytes.size() - at < std::size_t{length} + 4) return Error{ErrorCode::kTruncated, name + ": file ends inside " + where};
+    if (bytes.size() - at < std::size_t{length} + 4)
+      return Error{ErrorCode::kTruncated, name + ": file ends inside " + where};
     const std::span<const std::uint8_t> payload = bytes.subspan(at, length);
     ByteReader tail(bytes.subspan(at + length, 4));
     if (tail.u32() != crc32_of(payload)) return corrupt(name, where + ": payload checksum mismatch");

@@ -38,8 +38,11 @@ Result<Network> Network::create(const Model& model, NetworkOptions options) {
   std::size_t scratch = 0;
   for (std::size_t i = 0; i < model.layers.size(); ++i) {
     const Layer& layer = model.layers[i];
-    Step step{layer.kind, net.tensor_offsets_[layer.inputs[0]],
-              layer.inputs.size() > 1 ? net.tensor_offsets_[layer.inputs[1]] : 0, net.tensor_offsets_[layer.output], i,
+    Step step{layer.kind,
+              net.tensor_offsets_[layer.inputs[0]],
+              layer.inputs.size() > 1 ? net.tensor_offsets_[layer.inputs[1]] : 0,
+              net.tensor_offsets_[layer.output],
+              i,
               0};
     if (layer.kind == LayerKind::kConv2d || layer.kind == LayerKind::kFullyConnected) {
       step.conv = net.convs_.size();
@@ -66,8 +69,7 @@ std::span<const float> Network::tensor(std::size_t t) const {
 Result<std::span<const float>> Network::run(std::span<const float> input) {
   if (input.size() != tensors_[0].elements())
     return Error{ErrorCode::kInvalidArgument, "network input has " + std::to_string(input.size()) +
-                                                  " values, the model takes " +
-                                                  std::to_string(tensors_[0].elements())};
+                                                  " values, the model takes " + std::to_string(tensors_[0].elements())};
   float* arena = arena_.data();
   planar_to_hwc(tensors_[0], input.data(), arena + tensor_offsets_[0]);
   for (const Step& step : steps_) {

@@ -163,8 +163,7 @@ Result<QuantParams> calibrate(const Model& model, std::span<const float> inputs,
 }
 
 Result<std::vector<std::vector<float>>> weight_scales(const Model& model, int weight_bits) {
-  if (weight_bits != 7 && weight_bits != 8)
-    return Error{ErrorCode::kInvalidArgument, "weight bits must be 7 or 8"};
+  if (weight_bits != 7 && weight_bits != 8) return Error{ErrorCode::kInvalidArgument, "weight bits must be 7 or 8"};
   const float levels = static_cast<float>(weight_levels(weight_bits));
   std::vector<std::vector<float>> all;
   for (const Layer& layer : model.layers) {
@@ -229,8 +228,8 @@ Result<QuantizationReport> measure_quantization_error(const Model& quantized, st
   for (std::size_t i = 0; i < layers; ++i) {
     const Layer& layer = quantized.layers[i];
     report.layers.push_back(LayerError{i, layer.kind, layer.output, int8_weight_max(quantized, i),
-                                       whole->tensor_quant(layer.output),
-                                       added[i].rms(), added[i].cosine(), through[i].rms(), through[i].cosine()});
+                                       whole->tensor_quant(layer.output), added[i].rms(), added[i].cosine(),
+                                       through[i].rms(), through[i].cosine()});
   }
   return report;
 }
@@ -241,10 +240,9 @@ Result<std::vector<float>> read_calibration_file(const std::filesystem::path& pa
   const auto bytes = static_cast<std::size_t>(file.tellg());
   const std::size_t per_input = input.elements() * sizeof(float);
   if (bytes == 0 || bytes % per_input != 0)
-    return Error{ErrorCode::kInvalidArgument, path.string() + ": " + std::to_string(bytes) +
-                                                  " bytes is not a whole number of float32 inputs of " +
-                                                  std::to_string(input.c) + " x " + std::to_string(input.h) + " x " +
-                                                  std::to_string(input.w)};
+    return Error{ErrorCode::kInvalidArgument,
+                 path.string() + ": " + std::to_string(bytes) + " bytes is not a whole number of float32 inputs of " +
+                     std::to_string(input.c) + " x " + std::to_string(input.h) + " x " + std::to_string(input.w)};
   std::vector<std::uint8_t> raw(bytes);
   file.seekg(0);
   if (!file.read(reinterpret_cast<char*>(raw.data()), static_cast<std::streamsize>(bytes)))

@@ -57,7 +57,8 @@ inline Model resnet18(const ResNetSpec& spec, std::uint32_t seed = 1) {
     l.relu = relu;
     return with_weights(l, k);
   };
-  auto simple = [&](LayerKind kind, std::vector<std::uint32_t> inputs, TensorShape out, Window w = {}, bool relu = false) {
+  auto simple = [&](LayerKind kind, std::vector<std::uint32_t> inputs, TensorShape out, Window w = {},
+                    bool relu = false) {
     Layer l;
     l.kind = kind;
     l.inputs = std::move(inputs);
@@ -70,7 +71,8 @@ inline Model resnet18(const ResNetSpec& spec, std::uint32_t seed = 1) {
   std::uint32_t x = tensor(spec.in_channels, spec.size, spec.size);
   x = conv(x, spec.width, 7, 2, 3, true);
   const TensorShape s = m.tensors[x];
-  x = simple(LayerKind::kMaxPool, {x}, {s.c, (s.h - 1) / 2 + 1, (s.w - 1) / 2 + 1}, Window{3, 3, 2, 2, 1, 1, 1, 1, 1, 1});
+  x = simple(LayerKind::kMaxPool, {x}, {s.c, (s.h - 1) / 2 + 1, (s.w - 1) / 2 + 1},
+             Window{3, 3, 2, 2, 1, 1, 1, 1, 1, 1});
   std::uint32_t cin = spec.width;
   for (int stage = 0; stage < 4; ++stage) {
     const std::uint32_t c = spec.width << stage;
@@ -119,8 +121,8 @@ inline std::vector<float> random_input(const TensorShape& s, std::uint32_t seed)
 // resnet18(spec, seed) with its int8 section, calibrated (min/max) on
 // `calibration`, the weights at `weight_bits` (8: [-127, 127]; 7: [-63, 63],
 // which the AVX2-only kernels run on vpmaddubsw).
-inline Result<Model> quantized_resnet18(const ResNetSpec& spec, std::span<const float> calibration,
-                                        int weight_bits = 8, std::uint32_t seed = 1) {
+inline Result<Model> quantized_resnet18(const ResNetSpec& spec, std::span<const float> calibration, int weight_bits = 8,
+                                        std::uint32_t seed = 1) {
   Model m = resnet18(spec, seed);
   CalibrationOptions options;
   options.weight_bits = weight_bits;

@@ -6,10 +6,8 @@ namespace sparseface {
 
 const char* to_string(BurstVerdict verdict) {
   switch (verdict) {
-    case BurstVerdict::kFused:
-      return "fused";
-    case BurstVerdict::kTooFewTrusted:
-      return "too few trusted registrations";
+    case BurstVerdict::kFused: return "fused";
+    case BurstVerdict::kTooFewTrusted: return "too few trusted registrations";
   }
   return "?";
 }
@@ -30,7 +28,8 @@ Result<BurstResult> BurstRegistration::run(std::span<const SparseFrame> frames, 
   if (frames.size() < 2 || frames.size() > kMaxBurstFrames)
     return Error{ErrorCode::kInvalidArgument,
                  "burst: " + std::to_string(frames.size()) + " frames (2.." + std::to_string(kMaxBurstFrames) + ")"};
-  if (auto s = registration_.set_reference(frames[0]); !s.ok()) return Error{s.error().code, "burst: reference: " + s.error().message};
+  if (auto s = registration_.set_reference(frames[0]); !s.ok())
+    return Error{s.error().code, "burst: reference: " + s.error().message};
   BurstResult result;
   result.frames = static_cast<std::uint32_t>(frames.size());
   result.registration[0].quality.score = 1.0;

@@ -26,8 +26,8 @@ struct BurstOptions {
 };
 
 enum class BurstVerdict : std::uint8_t {
-  kFused,            // enough frames trusted; `cloud` holds the fused burst
-  kTooFewTrusted,    // fewer than min_trusted_frames registrations trusted
+  kFused,          // enough frames trusted; `cloud` holds the fused burst
+  kTooFewTrusted,  // fewer than min_trusted_frames registrations trusted
 };
 const char* to_string(BurstVerdict verdict);
 
@@ -36,7 +36,7 @@ struct BurstResult {
   std::uint32_t frames = 0;
   std::uint32_t trusted = 0;  // registered frames that passed the quality check
   std::array<FrameRegistrationResult, kMaxBurstFrames> registration{};  // [0] is the reference (identity)
-  std::array<bool, kMaxBurstFrames> used{};                            // fused
+  std::array<bool, kMaxBurstFrames> used{};                             // fused
 };
 
 class BurstRegistration {

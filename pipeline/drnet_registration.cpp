@@ -26,8 +26,7 @@ DrnetRegistration::DrnetRegistration(std::unique_ptr<PoseNetwork> network, Drnet
   geometry_.pixel_mm = options_.map_extent_mm / static_cast<float>(options_.map_size);
   source_points_.reserve(kSparseFrameCapacity);
   moved_points_.reserve(kSparseFrameCapacity);
-  input_.assign(6 * static_cast<std::size_t>(options_.map_size) * static_cast<std::size_t>(options_.map_size),
-                0.0f);
+  input_.assign(6 * static_cast<std::size_t>(options_.map_size) * static_cast<std::size_t>(options_.map_size), 0.0f);
 }
 
 Result<DrnetRegistration> DrnetRegistration::create(std::unique_ptr<PoseNetwork> network, DrnetOptions options) {

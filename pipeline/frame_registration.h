@@ -47,15 +47,14 @@ struct FrameRegistrationOptions {
 struct FrameRegistrationResult {
   RigidTransform transform;  // frame point -> reference point, camera coordinates
   DrnetEstimate drnet;
-  IcpResult icp;             // when refined
+  IcpResult icp;  // when refined
   bool refined = false;
   RegistrationQuality quality;
 };
 
 class FrameRegistration {
  public:
-  static Result<FrameRegistration> create(std::unique_ptr<PoseNetwork> network,
-                                          FrameRegistrationOptions options = {});
+  static Result<FrameRegistration> create(std::unique_ptr<PoseNetwork> network, FrameRegistrationOptions options = {});
 
   Status set_reference(const SparseFrame& reference);
   Result<FrameRegistrationResult> register_frame(const SparseFrame& frame);

@@ -32,8 +32,8 @@ Status Fuser::fuse(std::span<const SparseFrame* const> frames, std::span<const R
     return Error{ErrorCode::kInvalidArgument, "fuse: " + std::to_string(frames.size()) + " frames but " +
                                                   std::to_string(to_reference.size()) + " transforms"};
   if (frames.size() * kSparseFrameCapacity > max_points_)
-    return Error{ErrorCode::kInvalidArgument, "fuse: " + std::to_string(frames.size()) +
-                                                  " frames exceed the fuser's capacity"};
+    return Error{ErrorCode::kInvalidArgument,
+                 "fuse: " + std::to_string(frames.size()) + " frames exceed the fuser's capacity"};
   out.points.reserve(max_points_);
   out.frame.reserve(max_points_);
   out.flags.reserve(max_points_);

@@ -28,8 +28,7 @@ Result<std::unique_ptr<PoseNetwork>> wrap(Result<Executor> executor) {
 
 }  // namespace
 
-Result<std::unique_ptr<PoseNetwork>> open_pose_network(const std::filesystem::path& model,
-                                                       NetworkPrecision precision) {
+Result<std::unique_ptr<PoseNetwork>> open_pose_network(const std::filesystem::path& model, NetworkPrecision precision) {
   if (precision == NetworkPrecision::kInt8) return wrap(nn::Int8Network::open(model));
   if (precision == NetworkPrecision::kInt8SevenBit)
     return wrap(nn::Int8Network::open(model, nn::NetworkOptions{.weight_bits = 7}));

@@ -24,7 +24,6 @@ enum class NetworkPrecision { kFp32, kInt8, kInt8SevenBit, kInt8SevenBitActivati
 // The int8 precisions need a model with an int8 section (`sparseface nn
 // quantize`); their instruction set comes from SPARSEFACE_NN_ISA or the
 // CPU's best.
-Result<std::unique_ptr<PoseNetwork>> open_pose_network(const std::filesystem::path& model,
-                                                       NetworkPrecision precision);
+Result<std::unique_ptr<PoseNetwork>> open_pose_network(const std::filesystem::path& model, NetworkPrecision precision);
 
 }  // namespace sparseface

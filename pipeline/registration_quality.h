@@ -27,7 +27,7 @@ namespace sparseface {
 struct QualityOptions {
   float neighbour_distance_mm = 6.0f;  // about 1.5 sample spacings
   float surface_distance_mm = 1.5f;
-  double min_score = 0.55;             // trusted at or above (validation seeds, see the model card)
+  double min_score = 0.55;  // trusted at or above (validation seeds, see the model card)
 };
 
 struct RegistrationQuality {

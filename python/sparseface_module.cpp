@@ -64,8 +64,8 @@ py::array_t<double> pose_array(const HeadPose& p) {
 
 // Source and target maps stacked as 6 channels (source x, y, z, target x, y, z).
 struct PairMaps {
-  std::vector<float> maps;           // 6 * H * W
-  std::vector<std::uint8_t> masks;   // 2 * H * W
+  std::vector<float> maps;          // 6 * H * W
+  std::vector<std::uint8_t> masks;  // 2 * H * W
 };
 
 void fill_pair_maps(const PairRecord& pair, const MapParams& m, float* maps, std::uint8_t* masks) {
@@ -83,7 +83,7 @@ void fill_pair_maps(const PairRecord& pair, const MapParams& m, float* maps, std
 }
 
 py::array_t<double> truth_array(const PairRecord& p) {
-  const double v[7] = {p.truth.rotation.w, p.truth.rotation.x, p.truth.rotation.y, p.truth.rotation.z,
+  const double v[7] = {p.truth.rotation.w,      p.truth.rotation.x,      p.truth.rotation.y,     p.truth.rotation.z,
                        p.truth.translation.x(), p.truth.translation.y(), p.truth.translation.z()};
   return to_array(v, {7});
 }
@@ -102,10 +102,10 @@ T unwrap(Result<T>&& r) {
 
 class PySynthesizer {
  public:
-  PySynthesizer(std::optional<std::string> facemodel, double noise_sigma, std::uint32_t noisy_percent,
-                double cell_size, double crop_radius, std::uint32_t frames) {
-    auto model = load_face_model(resolve_facemodel_dir(facemodel ? std::optional<std::filesystem::path>(*facemodel)
-                                                                 : std::nullopt));
+  PySynthesizer(std::optional<std::string> facemodel, double noise_sigma, std::uint32_t noisy_percent, double cell_size,
+                double crop_radius, std::uint32_t frames) {
+    auto model = load_face_model(
+        resolve_facemodel_dir(facemodel ? std::optional<std::filesystem::path>(*facemodel) : std::nullopt));
     if (!model) throw std::runtime_error(model.error().message);
     model_ = std::make_unique<FaceModel>(std::move(model).value());
     SynthOptions options;
@@ -167,8 +167,8 @@ class PySynthesizer {
       for (std::size_t i = 0; i < n; ++i) {
         const PairRecord pair = unwrap(make_registration_pair(*synth_, s, identities[i], protocol_));
         fill_pair_maps(pair, m, maps.data() + i * 6 * plane, masks.data() + i * 2 * plane);
-        const double v[7] = {pair.truth.rotation.w,    pair.truth.rotation.x,    pair.truth.rotation.y,
-                             pair.truth.rotation.z,    pair.truth.translation.x(), pair.truth.translation.y(),
+        const double v[7] = {pair.truth.rotation.w,     pair.truth.rotation.x,      pair.truth.rotation.y,
+                             pair.truth.rotation.z,     pair.truth.translation.x(), pair.truth.translation.y(),
                              pair.truth.translation.z()};
         std::copy(v, v + 7, truth.data() + 7 * i);
       }
@@ -278,53 +278,65 @@ py::dict set_dict(const RecognitionSet& set) {
 PYBIND11_MODULE(_sparseface, m) {
   m.doc() = "sparseface synthetic data (PROTOCOLS.md), deterministic per seed";
 
-  m.def("identity_weights", [](std::uint64_t seed) { return identity_weights(seed); }, py::arg("seed"),
-        "The protocol's 100 identity weights of an identity seed");
-  m.def("rng_outputs", [](std::uint64_t seed, int n) {
-    ProtocolRng rng(seed);
-    std::vector<std::uint64_t> out(static_cast<std::size_t>(n));
-    for (auto& v : out) v = rng.next();
-    return out;
-  }, py::arg("seed"), py::arg("n") = 3, "The first n outputs of the protocol's generator");
+  m.def(
+      "identity_weights", [](std::uint64_t seed) { return identity_weights(seed); }, py::arg("seed"),
+      "The protocol's 100 identity weights of an identity seed");
+  m.def(
+      "rng_outputs",
+      [](std::uint64_t seed, int n) {
+        ProtocolRng rng(seed);
+        std::vector<std::uint64_t> out(static_cast<std::size_t>(n));
+        for (auto& v : out) v = rng.next();
+        return out;
+      },
+      py::arg("seed"), py::arg("n") = 3, "The first n outputs of the protocol's generator");
   static_assert(sizeof(Eigen::Vector3f) == 3 * sizeof(float), "points are read in place as (N, 3)");
   // Coordinate map of any points (N, 3) float32: training builds the second
   // pass's input (a source moved by a first estimate) with the same rules
   // the pipeline uses at run time.
-  m.def("coordinate_map", [](py::array_t<float, py::array::c_style | py::array::forcecast> points,
-                             std::array<float, 3> center, int map_size, float map_extent, bool fill) {
-    if (points.ndim() != 2 || points.shape(1) != 3) throw py::value_error("points must have shape (N, 3)");
-    if (map_size < 1 || map_size > 4096) throw py::value_error("map_size must be 1..4096");
-    const MapParams params{map_size, map_extent, fill};
-    const std::size_t plane = static_cast<std::size_t>(map_size) * map_size;
-    std::vector<float> maps(3 * plane);
-    std::vector<std::uint8_t> mask(plane);
-    {
-      const auto* data = reinterpret_cast<const Eigen::Vector3f*>(points.data());
-      const std::span<const Eigen::Vector3f> pts(data, static_cast<std::size_t>(points.shape(0)));
-      py::gil_scoped_release release;
-      const CoordinateMap map =
-          make_coordinate_map(pts, params.geometry(Eigen::Vector3f(center[0], center[1], center[2])),
-                              params.fill_options());
-      std::memcpy(maps.data(), map.x.data(), plane * sizeof(float));
-      std::memcpy(maps.data() + plane, map.y.data(), plane * sizeof(float));
-      std::memcpy(maps.data() + 2 * plane, map.z.data(), plane * sizeof(float));
-      std::memcpy(mask.data(), map.mask.data(), plane);
-    }
-    py::tuple out(2);
-    out[0] = to_array(maps.data(), {3, map_size, map_size});
-    out[1] = to_array(mask.data(), {map_size, map_size});
-    return out;
-  }, py::arg("points"), py::arg("center"), py::arg("map_size") = 256, py::arg("map_extent") = 200.0f,
-     py::arg("fill") = true, "Coordinate map (3, H, W) and mask (H, W) of points (N, 3) about center");
+  m.def(
+      "coordinate_map",
+      [](py::array_t<float, py::array::c_style | py::array::forcecast> points, std::array<float, 3> center,
+         int map_size, float map_extent, bool fill) {
+        if (points.ndim() != 2 || points.shape(1) != 3) throw py::value_error("points must have shape (N, 3)");
+        if (map_size < 1 || map_size > 4096) throw py::value_error("map_size must be 1..4096");
+        const MapParams params{map_size, map_extent, fill};
+        const std::size_t plane = static_cast<std::size_t>(map_size) * map_size;
+        std::vector<float> maps(3 * plane);
+        std::vector<std::uint8_t> mask(plane);
+        {
+          const auto* data = reinterpret_cast<const Eigen::Vector3f*>(points.data());
+          const std::span<const Eigen::Vector3f> pts(data, static_cast<std::size_t>(points.shape(0)));
+          py::gil_scoped_release release;
+          const CoordinateMap map = make_coordinate_map(
+              pts, params.geometry(Eigen::Vector3f(center[0], center[1], center[2])), params.fill_options());
+          std::memcpy(maps.data(), map.x.data(), plane * sizeof(float));
+          std::memcpy(maps.data() + plane, map.y.data(), plane * sizeof(float));
+          std::memcpy(maps.data() + 2 * plane, map.z.data(), plane * sizeof(float));
+          std::memcpy(mask.data(), map.mask.data(), plane);
+        }
+        py::tuple out(2);
+        out[0] = to_array(maps.data(), {3, map_size, map_size});
+        out[1] = to_array(mask.data(), {map_size, map_size});
+        return out;
+      },
+      py::arg("points"), py::arg("center"), py::arg("map_size") = 256, py::arg("map_extent") = 200.0f,
+      py::arg("fill") = true, "Coordinate map (3, H, W) and mask (H, W) of points (N, 3) about center");
   m.def("scan_seed", &scan_seed, py::arg("identity_seed"), py::arg("scan"), py::arg("purpose"));
-  m.def("recognition_set", [](const std::string& name) {
-    auto set = make_recognition_set(name);
-    if (!set) throw py::value_error("set must be B, C or U");
-    return set_dict(*set);
-  }, py::arg("name"), "Gallery and probe lists of recognition set B, C or U");
-  m.def("recognition_training_set", [](std::uint64_t first, std::uint32_t identities, std::uint32_t scans) {
-    return set_dict(make_recognition_training_set(first, identities, scans));
-  }, py::arg("first_identity") = 0, py::arg("identities") = 888, py::arg("scans") = 15);
+  m.def(
+      "recognition_set",
+      [](const std::string& name) {
+        auto set = make_recognition_set(name);
+        if (!set) throw py::value_error("set must be B, C or U");
+        return set_dict(*set);
+      },
+      py::arg("name"), "Gallery and probe lists of recognition set B, C or U");
+  m.def(
+      "recognition_training_set",
+      [](std::uint64_t first, std::uint32_t identities, std::uint32_t scans) {
+        return set_dict(make_recognition_training_set(first, identities, scans));
+      },
+      py::arg("first_identity") = 0, py::arg("identities") = 888, py::arg("scans") = 15);
 
   py::class_<PySynthesizer>(m, "Synthesizer")
       .def(py::init<std::optional<std::string>, double, std::uint32_t, double, double, std::uint32_t>(),

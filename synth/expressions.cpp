@@ -24,7 +24,7 @@ struct RecipeEntry {
 std::vector<RecipeEntry> recipe(NamedExpression e) {
   switch (e) {
     case NamedExpression::kNeutral: return {};
-    case NamedExpression::kHappy:   // broad open smile, raised cheeks
+    case NamedExpression::kHappy:  // broad open smile, raised cheeks
       return {{"mouthSmile_*", 1.0f}, {"cheekSquint_*", 0.6f}, {"eyeSquint_*", 0.3f}, {"jawOpen", 0.15f}};
     case NamedExpression::kSurprise:  // dropped jaw, raised brows, wide eyes
       return {{"jawOpen", 0.55f}, {"browInnerUp_*", 1.0f}, {"browOuterUp_*", 0.8f}, {"eyeWide_*", 0.8f}};
@@ -49,8 +49,8 @@ std::vector<RecipeEntry> recipe(NamedExpression e) {
   return {};
 }
 
-constexpr std::string_view kNames[] = {"neutral", "happy",   "surprise", "anger", "sadness",
-                                       "disgust", "fear",    "smile",    "bored", "hungry", "eyes_closed"};
+constexpr std::string_view kNames[] = {"neutral", "happy", "surprise", "anger",  "sadness",    "disgust",
+                                       "fear",    "smile", "bored",    "hungry", "eyes_closed"};
 static_assert(std::size(kNames) == static_cast<std::size_t>(NamedExpression::kCount));
 
 }  // namespace
@@ -115,7 +115,8 @@ ExpressionWeights named_expression(const FaceModel& model, NamedExpression e, do
   for (const RecipeEntry& r : recipe(e)) {
     std::string shape = r.shape;
     const auto apply = [&](const std::string& name) {
-      if (auto index = model.expression_index(name)) weights[*index] = static_cast<float>(static_cast<double>(r.weight) * intensity);
+      if (auto index = model.expression_index(name))
+        weights[*index] = static_cast<float>(static_cast<double>(r.weight) * intensity);
     };
     if (ends_with(shape, "_*")) {
       const std::string stem = shape.substr(0, shape.size() - 2);

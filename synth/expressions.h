@@ -18,7 +18,7 @@ using ExpressionWeights = std::vector<float>;
 
 // One protocol mode: a blend shape, or an _L/_R pair driven together.
 struct ExpressionMode {
-  std::string name;                 // the pair's name without its suffix
+  std::string name;                   // the pair's name without its suffix
   std::vector<std::uint32_t> shapes;  // 1 or 2 blend-shape indices
 };
 

@@ -32,8 +32,7 @@ std::string hex(const unsigned char* bytes, std::size_t n) {
 }
 
 template <typename T>
-void copy_block(const std::vector<unsigned char>& bytes, std::size_t offset, std::vector<T>& out,
-                std::size_t count) {
+void copy_block(const std::vector<unsigned char>& bytes, std::size_t offset, std::vector<T>& out, std::size_t count) {
   out.resize(count);
   std::memcpy(out.data(), bytes.data() + offset, count * sizeof(T));
 }
@@ -70,7 +69,8 @@ Result<FaceModel> load_face_model(const std::filesystem::path& dir) {
   const std::filesystem::path bin_path = dir / "ict_face_light.bin";
 
   std::ifstream json_file(json_path);
-  if (!json_file) return model_error(ErrorCode::kIo, json_path, "cannot open (set --facemodel or SPARSEFACE_FACEMODEL)");
+  if (!json_file)
+    return model_error(ErrorCode::kIo, json_path, "cannot open (set --facemodel or SPARSEFACE_FACEMODEL)");
   nlohmann::json meta;
   try {
     meta = nlohmann::json::parse(json_file);
@@ -103,8 +103,9 @@ Result<FaceModel> load_face_model(const std::filesystem::path& dir) {
     return model_error(ErrorCode::kCorrupt, json_path, std::string("missing or malformed field: ") + e.what());
   }
   const auto& regions = meta["regions"];
-  for (auto [range, name] : {std::pair{&m.face, "face"}, std::pair{&m.head_neck, "head_neck"},
-                             std::pair{&m.eyeball_left, "eyeball_left"}, std::pair{&m.eyeball_right, "eyeball_right"}}) {
+  for (auto [range, name] :
+       {std::pair{&m.face, "face"}, std::pair{&m.head_neck, "head_neck"}, std::pair{&m.eyeball_left, "eyeball_left"},
+        std::pair{&m.eyeball_right, "eyeball_right"}}) {
     auto r = read_range(regions, name, m.vertex_count, json_path);
     if (!r) return r.error();
     *range = *r;
@@ -119,9 +120,9 @@ Result<FaceModel> load_face_model(const std::filesystem::path& dir) {
   if (!bin) return model_error(ErrorCode::kIo, bin_path, "cannot open");
   const auto actual_size = static_cast<std::size_t>(bin.tellg());
   if (actual_size != expected_size) {
-    return model_error(actual_size < expected_size ? ErrorCode::kTruncated : ErrorCode::kCorrupt, bin_path,
-                       "size " + std::to_string(actual_size) + " bytes, the JSON describes " +
-                           std::to_string(expected_size));
+    return model_error(
+        actual_size < expected_size ? ErrorCode::kTruncated : ErrorCode::kCorrupt, bin_path,
+        "size " + std::to_string(actual_size) + " bytes, the JSON describes " + std::to_string(expected_size));
   }
   for (int b = 0; b < 4; ++b) {
     if (offsets[b] + sizes[b] > actual_size) {
@@ -139,7 +140,8 @@ Result<FaceModel> load_face_model(const std::filesystem::path& dir) {
   crypto_hash_sha256(digest, bytes.data(), bytes.size());
   const std::string actual_hash = hex(digest, sizeof digest);
   if (actual_hash != m.sha256) {
-    return model_error(ErrorCode::kCorrupt, bin_path, "SHA-256 " + actual_hash + " does not match the JSON's " + m.sha256);
+    return model_error(ErrorCode::kCorrupt, bin_path,
+                       "SHA-256 " + actual_hash + " does not match the JSON's " + m.sha256);
   }
 
   // The .bin is little-endian; so is every target this project builds for.

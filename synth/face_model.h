@@ -28,10 +28,10 @@ struct FaceModel {
   std::uint32_t identity_modes = 0;
   std::uint32_t expression_count = 0;
 
-  std::vector<float> neutral;              // [V][3]
-  std::vector<std::uint32_t> triangles;    // [T][3], counter-clockwise from outside
-  std::vector<float> identity;             // [K][V][3] deltas
-  std::vector<float> expression;           // [E][V][3] deltas
+  std::vector<float> neutral;            // [V][3]
+  std::vector<std::uint32_t> triangles;  // [T][3], counter-clockwise from outside
+  std::vector<float> identity;           // [K][V][3] deltas
+  std::vector<float> expression;         // [E][V][3] deltas
   std::vector<std::string> expression_names;
 
   VertexRange face, head_neck, eyeball_left, eyeball_right;

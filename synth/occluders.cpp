@@ -8,7 +8,7 @@
 namespace sparseface {
 namespace {
 
-constexpr std::string_view kNames[] = {"none",  "hand_mouth", "hand_eye", "glasses", "hair",
+constexpr std::string_view kNames[] = {"none",  "hand_mouth", "hand_eye", "glasses",  "hair",
                                        "scarf", "hat_brim",   "phone",    "book_edge"};
 static_assert(std::size(kNames) == static_cast<std::size_t>(OccluderKind::kCount));
 
@@ -103,7 +103,9 @@ TriangleMesh make_ellipsoid(const Eigen::Vector3f& center, const Eigen::Vector3f
     }
   }
   m.vertices.push_back(center + rotation * Eigen::Vector3f(0, 0, -radii.z()));
-  const auto ring = [segments](int i, int s) { return static_cast<std::uint32_t>(1 + (i - 1) * segments + (s % segments)); };
+  const auto ring = [segments](int i, int s) {
+    return static_cast<std::uint32_t>(1 + (i - 1) * segments + (s % segments));
+  };
   const auto south = static_cast<std::uint32_t>(m.vertices.size() - 1);
   for (int s = 0; s < segments; ++s) {
     m.triangles.push_back({0, ring(1, s), ring(1, s + 1)});
@@ -166,13 +168,12 @@ TriangleMesh build_occluder(const FaceModel& model, const FaceShape& face, Occlu
   TriangleMesh mesh;
   switch (kind) {
     case OccluderKind::kNone:
-    case OccluderKind::kCount:
-      break;
+    case OccluderKind::kCount: break;
     case OccluderKind::kHandOverMouth: {
       // The back of a hand: a flattened ellipsoid over mouth and chin.
       const float front = surface_front(model, face, mouth.x(), mouth.y());
-      mesh = make_ellipsoid(Eigen::Vector3f(mouth.x(), mouth.y() - 8, front + 22) + shift,
-                            Eigen::Vector3f(48, 38, 13), roll);
+      mesh = make_ellipsoid(Eigen::Vector3f(mouth.x(), mouth.y() - 8, front + 22) + shift, Eigen::Vector3f(48, 38, 13),
+                            roll);
       break;
     }
     case OccluderKind::kHandOverEye: {

@@ -51,8 +51,8 @@ TriangleMesh build_occluder(const FaceModel& model, const FaceShape& face, Occlu
                             const OccluderJitter& jitter);
 
 // Primitive closed meshes (exposed for tests): edges at most about `max_edge_mm`.
-TriangleMesh make_ellipsoid(const Eigen::Vector3f& center, const Eigen::Vector3f& radii, const Eigen::Matrix3f& rotation,
-                            float max_edge_mm = 4.0f);
+TriangleMesh make_ellipsoid(const Eigen::Vector3f& center, const Eigen::Vector3f& radii,
+                            const Eigen::Matrix3f& rotation, float max_edge_mm = 4.0f);
 TriangleMesh make_box(const Eigen::Vector3f& center, const Eigen::Vector3f& half_extents,
                       const Eigen::Matrix3f& rotation, float max_edge_mm = 4.0f);
 

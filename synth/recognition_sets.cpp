@@ -123,8 +123,13 @@ RecognitionSet make_u() {
       Draws d(seed, e.scan);
       const std::size_t category = (4 * i + m) % kCategories;
       constexpr std::array kExpressions{NE::kNeutral, NE::kSmile, NE::kBored, NE::kHungry};
-      const std::array kOccluders{OK::kScarf, i % 2 == 0 ? OK::kHandOverMouth : OK::kHandOverEye, OK::kGlasses,
-                                  OK::kHatBrim, OK::kHairOverForehead, OK::kPhone, OK::kBookEdge};
+      const std::array kOccluders{OK::kScarf,
+                                  i % 2 == 0 ? OK::kHandOverMouth : OK::kHandOverEye,
+                                  OK::kGlasses,
+                                  OK::kHatBrim,
+                                  OK::kHairOverForehead,
+                                  OK::kPhone,
+                                  OK::kBookEdge};
       const double intensity = d.rng.uniform(0.6, 1.0);
       if (category < kExpressions.size()) {
         e.expression = kExpressions[category];

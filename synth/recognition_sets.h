@@ -16,20 +16,20 @@
 namespace sparseface {
 
 struct RecognitionEntry {
-  std::uint32_t subject = 0;        // index of the identity within its set
+  std::uint32_t subject = 0;  // index of the identity within its set
   std::uint64_t identity_seed = 0;
-  std::uint32_t scan = 0;           // j: 0 = the gallery scan, probes 1, 2, ...
+  std::uint32_t scan = 0;  // j: 0 = the gallery scan, probes 1, 2, ...
   NamedExpression expression = NamedExpression::kNeutral;
-  float intensity = 0.0f;           // in [0, 1]
-  EulerDegrees base_pose;           // head pose of the reference frame
+  float intensity = 0.0f;  // in [0, 1]
+  EulerDegrees base_pose;  // head pose of the reference frame
   OccluderKind occluder = OccluderKind::kNone;
 };
 
 struct RecognitionSet {
-  std::string name;                 // "B", "C", "U", "train", "validation"
+  std::string name;  // "B", "C", "U", "train", "validation"
   std::vector<RecognitionEntry> gallery;
   std::vector<RecognitionEntry> probes;
-  std::uint32_t identities = 0;     // subjects, gallery or not
+  std::uint32_t identities = 0;  // subjects, gallery or not
 };
 
 // "B", "C" or "U", per the protocol's table.

@@ -2,9 +2,7 @@
 
 namespace sparseface {
 
-std::string_view to_string(RegistrationSet set) {
-  return set == RegistrationSet::kStandard ? "standard" : "difficult";
-}
+std::string_view to_string(RegistrationSet set) { return set == RegistrationSet::kStandard ? "standard" : "difficult"; }
 
 std::optional<RegistrationSet> parse_registration_set(std::string_view name) {
   if (name == "standard") return RegistrationSet::kStandard;

@@ -16,9 +16,9 @@ std::string_view to_string(RegistrationSet set);
 std::optional<RegistrationSet> parse_registration_set(std::string_view name);
 
 struct RegistrationProtocol {
-  PoseRanges poses;                // standard set and sequences
-  DifficultPoseRanges difficult;   // difficult set
-  std::uint32_t frames = 6;        // sequence length
+  PoseRanges poses;               // standard set and sequences
+  DifficultPoseRanges difficult;  // difficult set
+  std::uint32_t frames = 6;       // sequence length
 };
 
 // Test-set seed ranges of the protocol.

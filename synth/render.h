@@ -22,9 +22,9 @@ struct PinholeCamera {
 enum class Surface : std::uint8_t { kFace = 0, kOccluder = 1 };
 
 struct RenderMesh {
-  std::vector<Eigen::Vector3f> vertices;            // camera frame, mm
+  std::vector<Eigen::Vector3f> vertices;                // camera frame, mm
   std::vector<std::array<std::uint32_t, 3>> triangles;  // counter-clockwise seen from outside
-  std::vector<Surface> surface;                      // one per triangle
+  std::vector<Surface> surface;                         // one per triangle
 };
 
 // Points in pixel order (rows from the top, each row left to right).

@@ -53,9 +53,8 @@ Status sample_sparse_frame(const DenseScan& dense, const PinholeCamera& camera, 
     keyed[p] = {floor_div(std::int64_t{dense.pixel_j[p]} * cell.den, cell.num),
                 floor_div(std::int64_t{dense.pixel_i[p]} * cell.den, cell.num), static_cast<std::uint32_t>(p)};
   }
-  std::stable_sort(keyed.begin(), keyed.end(), [](const Keyed& a, const Keyed& b) {
-    return a.row != b.row ? a.row < b.row : a.col < b.col;
-  });
+  std::stable_sort(keyed.begin(), keyed.end(),
+                   [](const Keyed& a, const Keyed& b) { return a.row != b.row ? a.row < b.row : a.col < b.col; });
 
   for (std::size_t begin = 0; begin < n;) {
     std::size_t end = begin + 1;

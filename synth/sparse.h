@@ -14,9 +14,9 @@
 namespace sparseface {
 
 struct SparseSamplingOptions {
-  double noise_sigma_mm = 2.0;    // the paper's N(0, 4)
+  double noise_sigma_mm = 2.0;       // the paper's N(0, 4)
   std::uint32_t noisy_percent = 10;  // q = floor((n * pct + 50) / 100): floor((n + 5) / 10) at 10%
-  double cell_size = 0.0125;      // side of a cell in normalised image units (3.75 mm at 300 mm)
+  double cell_size = 0.0125;         // side of a cell in normalised image units (3.75 mm at 300 mm)
 };
 
 // Cell side in pixels as an exact fraction num/den, so that cell indices are

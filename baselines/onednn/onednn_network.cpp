@@ -47,8 +47,8 @@ bool is_reference(const std::string& implementation) { return implementation.rfi
 // One model tensor as oneDNN holds it.
 struct Value {
   bool defined = false;
-  bool is_float = false;      // f32 (planar), else u8 with the tensor's scale and zero point
-  memory::desc md;            // the layout its producer chose
+  bool is_float = false;  // f32 (planar), else u8 with the tensor's scale and zero point
+  memory::desc md;        // the layout its producer chose
   // The tensor whose arena bytes hold it: itself, the residual it was summed
   // into, or flatten's input.
   std::uint32_t storage = 0;
@@ -72,8 +72,8 @@ struct Step {
 
 // A residual add carried out by the convolution producing one of its inputs.
 struct Fusion {
-  std::size_t add = 0;        // the add layer
-  std::uint32_t residual = 0; // its other input, which the convolution overwrites
+  std::size_t add = 0;         // the add layer
+  std::uint32_t residual = 0;  // its other input, which the convolution overwrites
 };
 
 class Executor {
@@ -351,8 +351,7 @@ Status Executor::add(std::size_t i) {
   dnnl::post_ops ops;
   const double offset = qo.zero_point - s0 * qa.zero_point - s1 * qb.zero_point;
   ops.append_eltwise(1.0f, dnnl::algorithm::eltwise_linear, 1.0f, static_cast<float>(offset));
-  if (layer.relu)
-    ops.append_eltwise(1.0f, dnnl::algorithm::eltwise_clip, static_cast<float>(qo.zero_point), 255.0f);
+  if (layer.relu) ops.append_eltwise(1.0f, dnnl::algorithm::eltwise_clip, static_cast<float>(qo.zero_point), 255.0f);
   attr.set_post_ops(ops);
   const dnnl::binary::desc desc(dnnl::algorithm::binary_add, *ma, *mb,
                                 memory::desc(dims_of(shapes[layer.output]), dt::u8, tag::any));
@@ -508,8 +507,8 @@ Status Executor::l2_normalize(std::size_t i) {
       step.args[arg] = memory(flat, engine_, input.get_data_handle());
   };
 
-  const dnnl::binary::primitive_desc spd(dnnl::binary::desc(dnnl::algorithm::binary_mul, flat, flat, flat),
-                                         base_attr(), engine_);
+  const dnnl::binary::primitive_desc spd(dnnl::binary::desc(dnnl::algorithm::binary_mul, flat, flat, flat), base_attr(),
+                                         engine_);
   const memory squares(flat, engine_);
   Step square;
   square.primitive = dnnl::binary(spd);
@@ -523,9 +522,8 @@ Status Executor::l2_normalize(std::size_t i) {
   ops.append_eltwise(1.0f, dnnl::algorithm::eltwise_sqrt, 0.0f, 0.0f);
   ops.append_eltwise(1.0f, dnnl::algorithm::eltwise_clip, layer.eps, std::numeric_limits<float>::max());
   rattr.set_post_ops(ops);
-  const dnnl::reduction::primitive_desc rpd(dnnl::reduction::desc(dnnl::algorithm::reduction_sum, flat, scalar, 0.0f,
-                                                                  0.0f),
-                                            rattr, engine_);
+  const dnnl::reduction::primitive_desc rpd(
+      dnnl::reduction::desc(dnnl::algorithm::reduction_sum, flat, scalar, 0.0f, 0.0f), rattr, engine_);
   const memory norm(scalar, engine_);
   Step reduce;
   reduce.primitive = dnnl::reduction(rpd);

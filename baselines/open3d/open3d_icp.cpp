@@ -15,11 +15,13 @@ namespace {
 namespace reg = open3d::pipelines::registration;
 
 Result<open3d::geometry::PointCloud> to_open3d(std::span<const Eigen::Vector3f> points, const char* which) {
-  if (points.size() < 3) return Error{ErrorCode::kInvalidArgument, std::string("Open3D ICP: the ") + which + " has fewer than 3 points"};
+  if (points.size() < 3)
+    return Error{ErrorCode::kInvalidArgument, std::string("Open3D ICP: the ") + which + " has fewer than 3 points"};
   open3d::geometry::PointCloud cloud;
   cloud.points_.reserve(points.size());
   for (const Eigen::Vector3f& p : points) {
-    if (!p.allFinite()) return Error{ErrorCode::kInvalidArgument, std::string("Open3D ICP: the ") + which + " has a non-finite point"};
+    if (!p.allFinite())
+      return Error{ErrorCode::kInvalidArgument, std::string("Open3D ICP: the ") + which + " has a non-finite point"};
     cloud.points_.push_back(p.cast<double>());
   }
   return cloud;

@@ -40,8 +40,8 @@ OpenCvStereo::OpenCvStereo(StereoMatcher kind, const SensorConfig& config, const
   if (kind == StereoMatcher::kSgbm) {
     // Block size 5 covers a dot and its surroundings; P1/P2 the usual 8/32 * channels * block^2.
     constexpr int kBlock = 5;
-    impl_->matcher = cv::StereoSGBM::create(min_d, num, kBlock, 8 * kBlock * kBlock, 32 * kBlock * kBlock, 1, 0, 5,
-                                            100, 1, cv::StereoSGBM::MODE_SGBM);
+    impl_->matcher = cv::StereoSGBM::create(min_d, num, kBlock, 8 * kBlock * kBlock, 32 * kBlock * kBlock, 1, 0, 5, 100,
+                                            1, cv::StereoSGBM::MODE_SGBM);
   } else {
     auto bm = cv::StereoBM::create(num, 9);
     bm->setMinDisparity(min_d);

@@ -81,8 +81,8 @@ constexpr Peaks kSwapHalves = {2, 3, 0, 1, 6, 7, 4, 5, 10, 11, 8, 9, 14, 15, 12,
 // pixel; `load` dereferences) or Peaks (16 pixels; load16): the one
 // definition for both paths.
 template <typename T, typename Load>
-[[gnu::always_inline]] inline auto local_maxima(const std::int16_t* row, const std::int16_t* up,
-                                                const std::int16_t* dn, const std::int16_t* thr, Load load) {
+[[gnu::always_inline]] inline auto local_maxima(const std::int16_t* row, const std::int16_t* up, const std::int16_t* dn,
+                                                const std::int16_t* thr, Load load) {
   const auto max = [](T a, T b) __attribute__((always_inline)) { return a > b ? a : b; };
   const T p = load(row);
   const T before = max(max(load(up - 1), load(up)), max(load(up + 1), load(row - 1)));
@@ -93,7 +93,8 @@ template <typename T, typename Load>
 // Whether any of pixels [x0, x1) exceeds its threshold. A full 64-pixel chunk
 // is compared in four 16-lane vectors whose masks are OR-ed (no per-pixel
 // store or branch); a partial chunk (the frame's right edge) one by one.
-[[gnu::always_inline]] inline bool any_above(const std::int16_t* row, const std::int16_t* thr, std::uint32_t x0, std::uint32_t x1) {
+[[gnu::always_inline]] inline bool any_above(const std::int16_t* row, const std::int16_t* thr, std::uint32_t x0,
+                                             std::uint32_t x1) {
   if (x1 - x0 != kChunk) {
     bool any = false;
     for (std::uint32_t x = x0; x < x1; ++x) any |= row[x] > thr[x];
@@ -187,9 +188,10 @@ std::size_t DotDetector::detect(const IrFrame& frame, std::span<DetectedDot> out
   return detect_pixels(frame.pixels, frame.width, frame.height, frame.bits_per_pixel, 1.0, 1.0, out);
 }
 
-SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uint16_t* pixels, std::uint32_t width, std::uint32_t height,
-                                       std::uint32_t bits_per_pixel, double value_scale, double frames_averaged,
-                                       std::span<DetectedDot> out) {
+SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uint16_t* pixels, std::uint32_t width,
+                                                                  std::uint32_t height, std::uint32_t bits_per_pixel,
+                                                                  double value_scale, double frames_averaged,
+                                                                  std::span<DetectedDot> out) {
   counters_ = {};
   if (pixels == nullptr || width < 5 || height < 5 || width > kIrFrameMaxWidth || height > kIrFrameMaxHeight ||
       !(value_scale > 0.0) || !(frames_averaged > 0.0)) {
@@ -222,7 +224,7 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
   std::uint32_t* const candidates = candidates_.data();
   const std::size_t max_candidates = candidates_.size();
   std::size_t n_candidates = 0;
-  constexpr std::uint32_t kMargin = 2;  // the 5 x 5 centroid window
+  constexpr std::uint32_t kMargin = 2;           // the 5 x 5 centroid window
   const std::uint32_t full_chunks = w / kChunk;  // a partial last chunk is tested pixel by pixel
   static_assert(kIrFrameMaxWidth / kChunk <= 32, "a row's chunks are one 32-bit mask");
   // Per full chunk, its lanes inside the margin columns (a peak needs its
@@ -459,10 +461,10 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
       const std::uint32_t x = packed & 0xffffu, y = packed >> 16;
       xs[l] = x;
       ys[l] = y;
-      const float fx = std::clamp((static_cast<float>(x) - (kBlock - 1) * 0.5f) / kBlock, 0.0f,
-                                  static_cast<float>(nbx - 1));
-      const float fy = std::clamp((static_cast<float>(y) - (kBlock - 1) * 0.5f) / kBlock, 0.0f,
-                                  static_cast<float>(nby - 1));
+      const float fx =
+          std::clamp((static_cast<float>(x) - (kBlock - 1) * 0.5f) / kBlock, 0.0f, static_cast<float>(nbx - 1));
+      const float fy =
+          std::clamp((static_cast<float>(y) - (kBlock - 1) * 0.5f) / kBlock, 0.0f, static_cast<float>(nby - 1));
       const std::uint32_t bx0 = std::min(static_cast<std::uint32_t>(fx), nbx - 1);
       const std::uint32_t by0 = std::min(static_cast<std::uint32_t>(fy), nby - 1);
       const std::uint32_t bx1 = std::min(bx0 + 1, nbx - 1), by1 = std::min(by0 + 1, nby - 1);
@@ -491,7 +493,8 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
       constexpr Pixels kLo64 = {0, 1, 2, 3, 8, 9, 10, 11}, kHi64 = {4, 5, 6, 7, 12, 13, 14, 15};
       for (int j = 0; j < 5; ++j) {
         Pixels r[kLanes];
-        for (std::size_t l = 0; l < kLanes; ++l) std::memcpy(&r[l], bases[l] + static_cast<std::size_t>(j) * w, sizeof r[l]);
+        for (std::size_t l = 0; l < kLanes; ++l)
+          std::memcpy(&r[l], bases[l] + static_cast<std::size_t>(j) * w, sizeof r[l]);
         // t: lanes paired (a0 b0 a1 b1 ...), u: in fours, then columns: col[i] is pixel i of every lane.
         const Pixels t0 = zip(r[0], r[1], kLo16), t1 = zip(r[0], r[1], kHi16), t2 = zip(r[2], r[3], kLo16),
                      t3 = zip(r[2], r[3], kHi16), t4 = zip(r[4], r[5], kLo16), t5 = zip(r[4], r[5], kHi16),
@@ -516,7 +519,7 @@ SPARSEFACE_X86_64_V3_CLONE std::size_t DotDetector::detect_pixels(const std::uin
         q[tap] = __builtin_convertvector(p, Vec) - bg;
       }
     }
-    const auto at = [&](int j, int i) __attribute__((always_inline)) -> const Vec& { return q[j * 5 + i]; };
+    const auto at = [&](int j, int i) __attribute__((always_inline))->const Vec& { return q[j * 5 + i]; };
 
     // Three-point profiles of the central 3 x 3.
     const Vec sx0 = at(1, 1) + at(2, 1) + at(3, 1), sx1 = at(1, 2) + at(2, 2) + at(3, 2),

@@ -96,20 +96,20 @@ class DotDetector {
   static constexpr int kLutSize = 1025;
   static constexpr float kLutRange = 1.0f;  // raw offsets in [-kLutRange, kLutRange]
   std::array<float, kLutSize> offset_lut_{};
-  float relax_ = 2.0f;                  // over-relaxation of the weighted-centroid step
+  float relax_ = 2.0f;                            // over-relaxation of the weighted-centroid step
   float inv_sw2_ = 1.0f, k1_ = 0.0f, k2_ = 0.0f;  // weights: 1 / s^2, exp(-1 / 2 s^2), exp(-4 / 2 s^2)
   float min_ratio_ = 0.0f, max_ratio_ = 0.0f;     // width gate on the centre profile pixel
 
-  std::vector<std::int16_t> row_min_;     // one 4-row strip's column minima
-  std::vector<std::int32_t> block_sum_;    // one block row's sums of its 4 x 4 cell minima, per block
-  std::vector<std::int16_t> threshold_;   // per 16 x 16 block: a candidate is > this
-  std::vector<std::int16_t> clip_;        // per block: background pixels are <= this
-  std::vector<float> coarse_bg_;          // per block
-  std::vector<float> background_;         // per block: fine background
-  std::vector<float> sigma_;              // per block: noise sigma at the background
-  std::vector<std::int16_t> thr_px_;      // one block row's threshold and clip, per column
+  std::vector<std::int16_t> row_min_;    // one 4-row strip's column minima
+  std::vector<std::int32_t> block_sum_;  // one block row's sums of its 4 x 4 cell minima, per block
+  std::vector<std::int16_t> threshold_;  // per 16 x 16 block: a candidate is > this
+  std::vector<std::int16_t> clip_;       // per block: background pixels are <= this
+  std::vector<float> coarse_bg_;         // per block
+  std::vector<float> background_;        // per block: fine background
+  std::vector<float> sigma_;             // per block: noise sigma at the background
+  std::vector<std::int16_t> thr_px_;     // one block row's threshold and clip, per column
   std::vector<std::int16_t> clip_px_;
-  std::vector<std::uint16_t> col_sum_;    // one block row's background accumulators, per column
+  std::vector<std::uint16_t> col_sum_;  // one block row's background accumulators, per column
   std::vector<std::uint16_t> col_count_;
   std::vector<std::uint32_t> candidates_;  // y << 16 | x
 };

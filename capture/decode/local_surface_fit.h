@@ -72,19 +72,19 @@ class LocalSurfaceFit {
     const auto spread = [&sums](int r, int c) { return static_cast<double>(sums.spread[kMonomialOf[r][c]]); };
     double l[kTerms][kTerms];  // lower triangle only
     double inv_diag[kTerms];
-    #pragma GCC unroll 6
+#pragma GCC unroll 6
     for (int j = 0; j < kTerms; ++j) {
       double d = a(j, j);
-      #pragma GCC unroll 6
+#pragma GCC unroll 6
       for (int m = 0; m < j; ++m) d -= l[j][m] * l[j][m];
       // Relative to the diagonal, above the float accumulation's rounding (~1e-7).
       if (!(d > 1e-6 * a(j, j)) || !(d > 0.0)) return p;
       l[j][j] = std::sqrt(d);
       inv_diag[j] = 1.0 / l[j][j];
-      #pragma GCC unroll 6
+#pragma GCC unroll 6
       for (int i = j + 1; i < kTerms; ++i) {
         double s = a(i, j);
-        #pragma GCC unroll 6
+#pragma GCC unroll 6
         for (int m = 0; m < j; ++m) s -= l[i][m] * l[j][m];
         l[i][j] = s * inv_diag[j];
       }
@@ -93,10 +93,10 @@ class LocalSurfaceFit {
     // side: the intercept p0 = e0^T N^-1 rhs = e . b, and the misfit's
     // params . rhs = rhs^T N^-1 rhs = b . b.
     double b[kTerms], e[kTerms];
-    #pragma GCC unroll 6
+#pragma GCC unroll 6
     for (int i = 0; i < kTerms; ++i) {
       double s = static_cast<double>(sums.rhs[i]), t = i == 0 ? 1.0 : 0.0;
-      #pragma GCC unroll 6
+#pragma GCC unroll 6
       for (int m = 0; m < i; ++m) {
         s -= l[i][m] * b[m];
         t -= l[i][m] * e[m];
@@ -111,18 +111,18 @@ class LocalSurfaceFit {
     // matrix), not z[0] = (N^-1)_00, which is right only for untapered
     // inverse-variance weights and overstates it with the taper.
     double z[kTerms];
-    #pragma GCC unroll 6
+#pragma GCC unroll 6
     for (int i = kTerms - 1; i >= 0; --i) {
       double t = e[i];
-      #pragma GCC unroll 6
+#pragma GCC unroll 6
       for (int m = i + 1; m < kTerms; ++m) t -= l[m][i] * z[m];
       z[i] = t * inv_diag[i];
     }
     double variance = 0.0;
-    #pragma GCC unroll 6
+#pragma GCC unroll 6
     for (int r = 0; r < kTerms; ++r) {
       double row = 0.5 * spread(r, r) * z[r];  // S is symmetric: the upper triangle twice
-      #pragma GCC unroll 6
+#pragma GCC unroll 6
       for (int c = r + 1; c < kTerms; ++c) row += spread(r, c) * z[c];
       variance += z[r] * row;
     }
@@ -130,7 +130,7 @@ class LocalSurfaceFit {
     // Misfit: chi^2 over its expectation under the model, sum_k taper_k (1 -
     // leverage_k), with the mean leverage kTerms / count for each.
     double intercept = 0.0, explained = 0.0;
-    #pragma GCC unroll 6
+#pragma GCC unroll 6
     for (int i = 0; i < kTerms; ++i) {
       intercept += e[i] * b[i];
       explained += b[i] * b[i];
@@ -153,9 +153,9 @@ class LocalSurfaceFit {
   // the 15 moments sum_k w_k x^a y^b, a + b <= 4, in this order:
   // 1, x, y, x^2, xy, y^2, x^3, x^2y, xy^2, y^3, x^4, x^3y, x^2y^2, xy^3, y^4.
   static constexpr int kMoments = 15;
-  static constexpr std::uint8_t kMonomialOf[kTerms][kTerms] = {
-      {0, 1, 2, 3, 4, 5},     {1, 3, 4, 6, 7, 8},      {2, 4, 5, 7, 8, 9},
-      {3, 6, 7, 10, 11, 12},  {4, 7, 8, 11, 12, 13},  {5, 8, 9, 12, 13, 14}};
+  static constexpr std::uint8_t kMonomialOf[kTerms][kTerms] = {{0, 1, 2, 3, 4, 5},    {1, 3, 4, 6, 7, 8},
+                                                               {2, 4, 5, 7, 8, 9},    {3, 6, 7, 10, 11, 12},
+                                                               {4, 7, 8, 11, 12, 13}, {5, 8, 9, 12, 13, 14}};
 
   struct Sums {
     float normal[kMoments];  // sum_k w_k m(x_k, y_k)
@@ -191,7 +191,7 @@ class LocalSurfaceFit {
       load(w_, w);
       load(taper_, t);
       const Lanes x2 = x * x, xy = x * y, y2 = y * y;
-      const Lanes m[kMoments] = {Lanes{} + 1.0f, x,      y,       x2,      xy,      y2,      x2 * x,  x2 * y,
+      const Lanes m[kMoments] = {Lanes{} + 1.0f, x,      y,       x2,      xy,      y2,      x2 * x, x2 * y,
                                  x * y2,         y2 * y, x2 * x2, x2 * xy, x2 * y2, xy * y2, y2 * y2};
       const Lanes wt = w * t, wd = w * d;
       for (int k = 0; k < kMoments; ++k) {

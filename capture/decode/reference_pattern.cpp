@@ -24,8 +24,7 @@ Result<ReferencePattern> calibrate_reference(std::span<const IrFrame> plane_fram
     }
     if (f.width != width || f.height != height) {
       return invalid("calibrate_reference: frame " + std::to_string(i) + " is " + std::to_string(f.width) + "x" +
-                     std::to_string(f.height) + ", the camera " + std::to_string(width) + "x" +
-                     std::to_string(height));
+                     std::to_string(f.height) + ", the camera " + std::to_string(width) + "x" + std::to_string(height));
     }
     if (f.bits_per_pixel != bits) return invalid("calibrate_reference: frames differ in bit depth");
   }
@@ -51,8 +50,8 @@ Result<ReferencePattern> calibrate_reference(std::span<const IrFrame> plane_fram
   options.threshold_sigma = 6.0f;
   DotDetector detector(config, options);
   std::vector<DetectedDot> found(1u << 16);
-  const std::size_t count =
-      detector.detect_pixels(image.data(), width, height, bits, static_cast<double>(scale), static_cast<double>(n), found);
+  const std::size_t count = detector.detect_pixels(image.data(), width, height, bits, static_cast<double>(scale),
+                                                   static_cast<double>(n), found);
   if (count < 16) {
     return Error{ErrorCode::kCorrupt,
                  "calibrate_reference: only " + std::to_string(count) + " dots found in the plane frames"};

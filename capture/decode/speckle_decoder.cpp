@@ -514,7 +514,8 @@ SPARSEFACE_DECODE_STEP void SpeckleDecoder::grow_at_edges(DecodeStats& st) {
       std::uint32_t agree = 0;
       neighbours = 0;
       for (std::int32_t r = -1; r <= 1; ++r) {
-        const std::size_t row = static_cast<std::size_t>(static_cast<std::int64_t>(t0) + r * static_cast<std::int64_t>(stride));
+        const std::size_t row =
+            static_cast<std::size_t>(static_cast<std::int64_t>(t0) + r * static_cast<std::int64_t>(stride));
         for (std::uint32_t q = tile_count[row - 1]; q < tile_count[row + 2]; ++q) {
           const std::uint32_t k = tile_items[q];
           const float du = dots[k].u - dots[i].u, dv = dots[k].v - dots[i].v;

@@ -79,16 +79,16 @@ enum class DotOutcome : std::uint8_t {
 
 struct SpeckleDecoderOptions {
   DotDetectorOptions detector;
-  float row_tolerance_px = 0.4f;        // |v - v_ref| of a candidate (wider for weak dots, at most 1 px)
+  float row_tolerance_px = 0.4f;  // |v - v_ref| of a candidate (wider for weak dots, at most 1 px)
   std::uint32_t min_support = 2;
   std::uint32_t min_agree = 3;
-  float centroid_noise_factor = 1.0f;   // a centroid's sigma is this / SNR px (SNR: peak / noise; measured)
-  float reference_sigma_px = 0.03f;     // the calibrated reference's sigma
-  std::uint32_t min_grow = 1;           // step 4b: decoded neighbours that must agree (0: no growth)
-  float grow_tolerance_px = 0.5f;       // their disparity within this of the candidate's ...
-  float grow_slope = 0.08f;             // ... plus this per px of their distance
-  float refine_sigma_z_mm = 0.6f;       // refine dots whose depth sigma exceeds this
-  float refine_radius_px = 6.0f;        // the refinement's weights fall as 1 / (1 + (r / this)^2)
+  float centroid_noise_factor = 1.0f;        // a centroid's sigma is this / SNR px (SNR: peak / noise; measured)
+  float reference_sigma_px = 0.03f;          // the calibrated reference's sigma
+  std::uint32_t min_grow = 1;                // step 4b: decoded neighbours that must agree (0: no growth)
+  float grow_tolerance_px = 0.5f;            // their disparity within this of the candidate's ...
+  float grow_slope = 0.08f;                  // ... plus this per px of their distance
+  float refine_sigma_z_mm = 0.6f;            // refine dots whose depth sigma exceeds this
+  float refine_radius_px = 6.0f;             // the refinement's weights fall as 1 / (1 + (r / this)^2)
   std::uint32_t max_wide_refinements = 128;  // second tries over 5 x 5 tiles per frame (their time is bounded)
   // Output no point whose depth sigma (after refinement) exceeds this: at
   // 2 mm a point at the limit is > 5 mm off 1.2% of the time. Looser limits
@@ -100,13 +100,13 @@ struct SpeckleDecoderOptions {
   // for clear spots, not for those near the detection threshold (a looser
   // limit let outliers through on that wall: the same section).
   float max_own_sigma_z_mm = 4.0f;
-  float full_confidence_votes = 6.0f;   // agreeing neighbours at which the vote factor saturates
+  float full_confidence_votes = 6.0f;  // agreeing neighbours at which the vote factor saturates
 };
 
 class SpeckleDecoder {
  public:
-  static constexpr std::size_t kMaxDots = 16384;       // detections kept per frame
-  static constexpr std::size_t kMaxCandidates = 8;     // reference candidates per dot
+  static constexpr std::size_t kMaxDots = 16384;    // detections kept per frame
+  static constexpr std::size_t kMaxCandidates = 8;  // reference candidates per dot
 
   // Builds the row index of the reference and allocates all scratch.
   explicit SpeckleDecoder(ReferencePattern reference, const SpeckleDecoderOptions& options = {});
@@ -125,7 +125,6 @@ class SpeckleDecoder {
   std::span<const DotOutcome> last_outcomes() const { return {outcome_.data(), n_dots_}; }
   // The last frame's reference candidates, in all.
   std::size_t last_candidate_count() const { return n_dots_ ? cand_begin_[n_dots_] : 0; }
-
 
  private:
   // decode()'s steps (numbered as in the comment at the top), in order, each
@@ -157,7 +156,7 @@ class SpeckleDecoder {
 
   // Reference, sorted by (nearest row, u).
   std::vector<float> ref_u_, ref_v_, ref_inv_z0_;  // inv_z0 = 1 / Z0 - u_ref / (f B)
-  std::vector<std::uint32_t> row_begin_;          // height + 1
+  std::vector<std::uint32_t> row_begin_;           // height + 1
 
   // Per row and 8-px bucket of u: the first reference dot at or right of it.
   static constexpr std::uint32_t kRefBuckets = kIrFrameMaxWidth / 8 + 1;
@@ -186,17 +185,18 @@ class SpeckleDecoder {
   // (zero between frames).
   AlignedBuffer<std::uint8_t> cand_hist_, chosen_hist_;
   std::vector<std::uint8_t> chosen_count_;  // per tile
-  std::vector<std::int32_t> choice_;  // round 1: candidate index (global), -1 none
+  std::vector<std::int32_t> choice_;        // round 1: candidate index (global), -1 none
   std::vector<std::uint16_t> support_;
-  std::vector<std::int32_t> final_;   // round 2
+  std::vector<std::int32_t> final_;  // round 2
   std::vector<std::uint16_t> agree_;
   std::vector<std::uint16_t> voters_;
   std::vector<DotOutcome> outcome_;
-  std::vector<std::int32_t> owner_;   // per reference dot
+  std::vector<std::int32_t> owner_;        // per reference dot
   std::vector<std::uint32_t> tile_count_;  // decoded dots per tile, then their start
   std::vector<std::uint32_t> tile_items_;
-  std::vector<float> disp_, var_, refined_, refined_var_;  // per dot: disparity and its variance (px^2), raw and refined
-  std::vector<float> inv_var_;                            // 1 / var_
+  std::vector<float> disp_, var_, refined_,
+      refined_var_;             // per dot: disparity and its variance (px^2), raw and refined
+  std::vector<float> inv_var_;  // 1 / var_
 };
 
 }  // namespace sparseface

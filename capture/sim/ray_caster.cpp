@@ -138,8 +138,7 @@ RayCaster::RayCaster(const RenderMesh& mesh, const Eigen::Vector3d& origin, doub
   }
 }
 
-void RayCaster::test(std::uint32_t index, const Eigen::Vector3d& dir, double& best_t,
-                     std::uint32_t& best_index) const {
+void RayCaster::test(std::uint32_t index, const Eigen::Vector3d& dir, double& best_t, std::uint32_t& best_index) const {
   // Moller-Trumbore with the ray starting at the origin (tvec = -v0).
   const Triangle& tri = triangles_[index];
   const Eigen::Vector3d pvec = dir.cross(tri.e2);
@@ -172,8 +171,8 @@ std::optional<RayHit> RayCaster::cast(const Eigen::Vector3d& direction) const {
       const double px = (dir.x() / dir.z() - x0_) / cell_;
       const double py = (dir.y() / dir.z() - y0_) / cell_;
       if (px >= 0.0 && py >= 0.0 && px < static_cast<double>(nx_) && py < static_cast<double>(ny_)) {
-        const std::size_t cell = static_cast<std::size_t>(static_cast<std::int64_t>(py) * nx_ +
-                                                          static_cast<std::int64_t>(px));
+        const std::size_t cell =
+            static_cast<std::size_t>(static_cast<std::int64_t>(py) * nx_ + static_cast<std::int64_t>(px));
         for (std::uint32_t i = cell_start_[cell]; i < cell_start_[cell + 1]; ++i) {
           test(cell_items_[i], dir, best_t, best_index);
         }

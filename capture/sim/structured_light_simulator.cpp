@@ -31,8 +31,8 @@ double dot_signal(double gain, double cos_emission, double camera_distance) {
   const double rc = kReferenceDistance / camera_distance;
   return gain * cos_emission * rc * rc;
 }
-constexpr double kOcclusionTolerance = 0.5;   // mm: the camera's first hit may be this much nearer than P
-constexpr int kSpotRadius = 3;                // 7 x 7 pixel footprint
+constexpr double kOcclusionTolerance = 0.5;  // mm: the camera's first hit may be this much nearer than P
+constexpr int kSpotRadius = 3;               // 7 x 7 pixel footprint
 
 Error invalid(std::string message) { return Error{ErrorCode::kInvalidArgument, std::move(message)}; }
 
@@ -58,8 +58,9 @@ Status StructuredLightSimulator::check_config() const {
   if (!(ph.spot_sigma_px > 0.0) || !(ph.electrons_per_dn > 0.0) || !(ph.peak_electrons_300mm >= 0.0) ||
       !(ph.ambient_electrons >= 0.0) || !(ph.read_noise_electrons >= 0.0) || !(ph.albedo >= 0.0) ||
       !std::isfinite(ph.ambient_gradient)) {
-    return invalid("simulator: photometry out of range (spot sigma and gain > 0; signal, ambient, read noise, "
-                   "albedo >= 0)");
+    return invalid(
+        "simulator: photometry out of range (spot sigma and gain > 0; signal, ambient, read noise, "
+        "albedo >= 0)");
   }
   return ok_status();
 }

@@ -21,13 +21,11 @@
 // that lands whole on the surface whatever its distance and incidence, and a
 // Lambertian surface sends a spot's power back by the cosine towards the
 // camera, whose aperture takes ~ 1 / |P|^2 of it (the extended-target range
-// equation; see dot_signal() for the law this replaced). S is spread as a Gaussian of spot_sigma_px integrated over each pixel's
-// area (erf differences, 7 x 7 pixels around the nearest pixel) at its exact
-// sub-pixel projection. Every pixel adds ambient_electrons *
-// (1 - ambient_gradient * u / width). With noise on, each pixel draws (in
-// row-major order, one pair of normals by Marsaglia's polar method from the
-// rng's uniforms) shot noise N(0, mean) with the result clamped at 0
-// electrons, plus read noise N(0, read^2). DN = electrons / electrons_per_dn
+// equation; see dot_signal() for the law this replaced). S is spread as a Gaussian of spot_sigma_px integrated over
+// each pixel's area (erf differences, 7 x 7 pixels around the nearest pixel) at its exact sub-pixel projection. Every
+// pixel adds ambient_electrons * (1 - ambient_gradient * u / width). With noise on, each pixel draws (in row-major
+// order, one pair of normals by Marsaglia's polar method from the rng's uniforms) shot noise N(0, mean) with the result
+// clamped at 0 electrons, plus read noise N(0, read^2). DN = electrons / electrons_per_dn
 // (/ 4 more at 8 bits), rounded (half up) and clamped to [0, 2^bits - 1].
 #pragma once
 

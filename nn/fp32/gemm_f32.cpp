@@ -17,8 +17,8 @@ typedef float v8f __attribute__((vector_size(32)));
 #endif
 
 SPARSEFACE_GEMM_CLONES
-void gemm_panels(const float* a, std::size_t lda, std::size_t m, std::size_t k, const float* panels,
-                 const float* bias, std::size_t n, bool relu, float* c, std::size_t ldc) {
+void gemm_panels(const float* a, std::size_t lda, std::size_t m, std::size_t k, const float* panels, const float* bias,
+                 std::size_t n, bool relu, float* c, std::size_t ldc) {
   const std::size_t panel_count = (n + kGemmPanel - 1) / kGemmPanel;
   for (std::size_t p = 0; p < panel_count; ++p) {
     const float* bp = panels + p * k * kGemmPanel;

@@ -22,8 +22,7 @@ struct PackedGemmB {
 
 // From weights stored O x K (output-major, as the model file holds them):
 // B = W transposed.
-PackedGemmB pack_gemm_b(std::span<const float> weights_ok, std::span<const float> bias, std::size_t out,
-                        std::size_t k);
+PackedGemmB pack_gemm_b(std::span<const float> weights_ok, std::span<const float> bias, std::size_t out, std::size_t k);
 
 // C[m x n] (row stride ldc) = A[m x k] (row stride lda) * B + bias, then
 // max(0, .) if relu.

@@ -14,8 +14,8 @@ struct ConvF32 {
   TensorShape in, out;
   Window window;
   bool relu = false;
-  bool direct = false;          // 1x1, stride 1, no padding: the input is already A
-  std::size_t block_rows = 0;   // output pixels per im2col block
+  bool direct = false;         // 1x1, stride 1, no padding: the input is already A
+  std::size_t block_rows = 0;  // output pixels per im2col block
   PackedGemmB b;
 };
 

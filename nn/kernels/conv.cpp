@@ -14,8 +14,7 @@ Error invalid(std::string message) { return Error{ErrorCode::kInvalidArgument, s
 
 std::string describe(const ConvShape& s) {
   return std::to_string(s.in_h) + "x" + std::to_string(s.in_w) + "x" + std::to_string(s.in_c) + " -> " +
-         std::to_string(s.out_c) + " channels, kernel " + std::to_string(s.kernel_h) + "x" +
-         std::to_string(s.kernel_w);
+         std::to_string(s.out_c) + " channels, kernel " + std::to_string(s.kernel_h) + "x" + std::to_string(s.kernel_w);
 }
 
 }  // namespace
@@ -50,9 +49,9 @@ Status check_conv_shape(const ConvShape& s) {
   }
   // Bounds that keep every index product in an int and the tensors under 2 GiB.
   constexpr long long kMaxDim = 1 << 15;
-  if (s.in_h > kMaxDim || s.in_w > kMaxDim || s.in_c > kMaxDim || s.out_c > kMaxDim ||
-      s.kernel_h > 64 || s.kernel_w > 64 || s.stride_h > 64 || s.stride_w > 64 || s.dilation_h > 64 ||
-      s.dilation_w > 64 || s.pad_top > 256 || s.pad_left > 256 || s.pad_bottom > 256 || s.pad_right > 256) {
+  if (s.in_h > kMaxDim || s.in_w > kMaxDim || s.in_c > kMaxDim || s.out_c > kMaxDim || s.kernel_h > 64 ||
+      s.kernel_w > 64 || s.stride_h > 64 || s.stride_w > 64 || s.dilation_h > 64 || s.dilation_w > 64 ||
+      s.pad_top > 256 || s.pad_left > 256 || s.pad_bottom > 256 || s.pad_right > 256) {
     return invalid("convolution shape out of the supported range (" + describe(s) + ")");
   }
   const long long span_h = (long long)s.dilation_h * (s.kernel_h - 1) + 1;
@@ -74,8 +73,8 @@ Status check_conv_shape(const ConvShape& s) {
 }
 
 Result<PackedConv> pack_conv(Isa isa, const ConvShape& shape, std::span<const std::int8_t> weights_ohwi,
-                             std::span<const std::int32_t> bias, std::int32_t input_zero_point,
-                             const Requant& requant, std::int32_t input_max) {
+                             std::span<const std::int32_t> bias, std::int32_t input_zero_point, const Requant& requant,
+                             std::int32_t input_max) {
   if (Status s = check_conv_shape(shape); !s) return s.error();
   if (input_max < 1 || input_max > 255) {
     return invalid("largest input code " + std::to_string(input_max) + " is outside [1, 255]");
@@ -88,8 +87,8 @@ Result<PackedConv> pack_conv(Isa isa, const ConvShape& shape, std::span<const st
                    std::to_string(shape.weight_count()));
   }
   if (bias.size() != std::size_t(shape.out_c)) {
-    return invalid("convolution has " + std::to_string(bias.size()) + " biases for " +
-                   std::to_string(shape.out_c) + " output channels");
+    return invalid("convolution has " + std::to_string(bias.size()) + " biases for " + std::to_string(shape.out_c) +
+                   " output channels");
   }
   if (input_zero_point < 0 || input_zero_point > input_max) {
     return invalid("input zero point " + std::to_string(input_zero_point) + " is outside [0, " +

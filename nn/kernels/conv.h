@@ -42,9 +42,7 @@ struct ConvShape {
   std::size_t output_size() const { return std::size_t(out_h()) * out_w() * out_c; }
   std::size_t weight_count() const { return std::size_t(out_c) * kernel_h * kernel_w * in_c; }
   // Multiply-accumulates of one inference (the benchmarks' unit).
-  std::int64_t macs() const {
-    return std::int64_t(out_h()) * out_w() * out_c * kernel_h * kernel_w * in_c;
-  }
+  std::int64_t macs() const { return std::int64_t(out_h()) * out_w() * out_c * kernel_h * kernel_w * in_c; }
 };
 
 // Positive sizes, strides and dilations, non-negative padding smaller than the
@@ -83,13 +81,10 @@ int max_abs_weight(std::span<const std::int8_t> weights);
 // to max_abs_weight in magnitude can be added in s16 without wrapping:
 // 4 * input_max * max_abs_weight <= 32767. 7-bit activations (codes up to
 // 127) and 7-bit weights (63, or 64) fit: 4 * 127 * 64 = 32512.
-constexpr bool fits_ubsw_s16(int input_max, int max_abs_weight) {
-  return 4LL * input_max * max_abs_weight <= 32767;
-}
+constexpr bool fits_ubsw_s16(int input_max, int max_abs_weight) { return 4LL * input_max * max_abs_weight <= 32767; }
 
 class PackedConv;
-using ConvKernel = void (*)(const PackedConv&, const std::uint8_t* in, std::uint8_t* out,
-                            std::byte* scratch);
+using ConvKernel = void (*)(const PackedConv&, const std::uint8_t* in, std::uint8_t* out, std::byte* scratch);
 using ConvAddKernel = void (*)(const PackedConv&, const AddParams& add, const std::uint8_t* in,
                                const std::uint8_t* skip, std::uint8_t* out, std::byte* scratch);
 
@@ -110,23 +105,24 @@ class PackedConv {
   std::size_t scratch_bytes_ = 0;
   DotKernel dot_kernel_ = DotKernel::native;
   ConvKernel kernel = nullptr;
-  ConvAddKernel kernel_add = nullptr;     // the same with the residual add fused (conv_add_u8)
+  ConvAddKernel kernel_add = nullptr;  // the same with the residual add fused (conv_add_u8)
   std::int32_t input_zero_point = 0;
-  std::int32_t input_max = 255;           // the largest input code the caller promised (pack_conv)
+  std::int32_t input_max = 255;  // the largest input code the caller promised (pack_conv)
   Requant requant;
-  AlignedBuffer<std::int8_t> weights;     // Isa-specific order
-  AlignedBuffer<std::int32_t> bias;       // per output channel, zero points folded in (Isa-specific)
+  AlignedBuffer<std::int8_t> weights;         // Isa-specific order
+  AlignedBuffer<std::int32_t> bias;           // per output channel, zero points folded in (Isa-specific)
   AlignedBuffer<std::int32_t> requant_lanes;  // per output channel vectors for SIMD requant (Isa-specific)
-  AlignedBuffer<std::uint8_t> zp_row;     // direct and row-tap layouts: tap_bytes of zp_in, a padded tap's input
-  AlignedBuffer<std::int32_t> tap_corrections;  // direct and row-tap layouts: taps x oc_padded, a padded tap's (zp_in - offset) * sum(w)
-  int k_padded = 0;                       // reduction length as packed (Isa-specific)
-  int taps = 0;                           // kernel positions the packed layout loops over
-  int tap_bytes = 0;                      // packed reduction bytes per tap (a multiple of 4)
-  int oc_padded = 0;                      // output channels rounded up to the vector width
-  int block_vecs = 0;                     // vectors of output channels per packed block
-  bool im2col = false;                    // the kernel gathers patches into scratch first
-  bool row_taps = false;                  // a tap is a whole kernel row (kernel_w * in_c bytes)
-  bool left_shifts = false;               // some channel's multiplier is >= 1
+  AlignedBuffer<std::uint8_t> zp_row;         // direct and row-tap layouts: tap_bytes of zp_in, a padded tap's input
+  AlignedBuffer<std::int32_t>
+      tap_corrections;       // direct and row-tap layouts: taps x oc_padded, a padded tap's (zp_in - offset) * sum(w)
+  int k_padded = 0;          // reduction length as packed (Isa-specific)
+  int taps = 0;              // kernel positions the packed layout loops over
+  int tap_bytes = 0;         // packed reduction bytes per tap (a multiple of 4)
+  int oc_padded = 0;         // output channels rounded up to the vector width
+  int block_vecs = 0;        // vectors of output channels per packed block
+  bool im2col = false;       // the kernel gathers patches into scratch first
+  bool row_taps = false;     // a tap is a whole kernel row (kernel_w * in_c bytes)
+  bool left_shifts = false;  // some channel's multiplier is >= 1
 };
 
 // Checks the shape, the weight and bias counts (weights OHWI, values in
@@ -139,12 +135,11 @@ class PackedConv {
 // [0, 127]); a kernel may rely on it, and a larger code gives unspecified
 // bytes.
 Result<PackedConv> pack_conv(Isa isa, const ConvShape& shape, std::span<const std::int8_t> weights_ohwi,
-                             std::span<const std::int32_t> bias, std::int32_t input_zero_point,
-                             const Requant& requant, std::int32_t input_max = 255);
+                             std::span<const std::int32_t> bias, std::int32_t input_zero_point, const Requant& requant,
+                             std::int32_t input_max = 255);
 
 // Runs the packed layer: in is in_h x in_w x in_c, out is out_h x out_w x out_c.
-inline void conv_u8(const PackedConv& conv, const std::uint8_t* in, std::uint8_t* out,
-                    std::byte* scratch) {
+inline void conv_u8(const PackedConv& conv, const std::uint8_t* in, std::uint8_t* out, std::byte* scratch) {
   conv.kernel(conv, in, out, scratch);
 }
 
@@ -155,11 +150,9 @@ inline void conv_u8(const PackedConv& conv, const std::uint8_t* in, std::uint8_t
 // (the same bytes) but must not overlap it otherwise, nor may either overlap
 // in or scratch. For an add whose convolution input is b, swap_add_inputs().
 // add must satisfy add_supported (make_add_params' always do).
-inline bool add_supported(const AddParams& add) {
-  return add.a_multiplier.shift <= 0 && add.b_multiplier.shift <= 0;
-}
-inline void conv_add_u8(const PackedConv& conv, const AddParams& add, const std::uint8_t* in,
-                        const std::uint8_t* skip, std::uint8_t* out, std::byte* scratch) {
+inline bool add_supported(const AddParams& add) { return add.a_multiplier.shift <= 0 && add.b_multiplier.shift <= 0; }
+inline void conv_add_u8(const PackedConv& conv, const AddParams& add, const std::uint8_t* in, const std::uint8_t* skip,
+                        std::uint8_t* out, std::byte* scratch) {
   conv.kernel_add(conv, add, in, skip, out, scratch);
 }
 

@@ -91,9 +91,9 @@ inline void with_local_tile(Vec (&acc)[N][M], Body&& body) {
 // row-tap mode it is room for one gathered row per tile pixel.
 // With kAdd, the residual add (add, skip) is fused into the epilogue.
 template <class K, int M, bool kLeftShifts, bool kAdd>
-void conv_block(const PackedConv& c, const typename K::AddLanes* add, const std::uint8_t* in,
-                const std::uint8_t* skip, std::uint8_t* out, const std::uint8_t* cols, int oc0,
-                const std::int8_t* w_block, int p_begin, int p_end) {
+void conv_block(const PackedConv& c, const typename K::AddLanes* add, const std::uint8_t* in, const std::uint8_t* skip,
+                std::uint8_t* out, const std::uint8_t* cols, int oc0, const std::int8_t* w_block, int p_begin,
+                int p_end) {
   using Vec = typename K::Vec;
   constexpr int N = K::tile_pixels(M);
   const ConvShape& s = c.shape();
@@ -160,13 +160,14 @@ void conv_block(const PackedConv& c, const typename K::AddLanes* add, const std:
       for (int m = 0; m < M; ++m) acc[n][m] = bias[m];
 
     constexpr std::size_t kGroupBytes = std::size_t(M) * K::kGroupVecBytes;
-    with_local_tile(acc, [&](Vec (&a)[N][M]) {
+    with_local_tile(acc, [&](Vec(&a)[N][M]) {
       if (c.im2col) {
         const std::uint8_t* x[N];
         for (int n = 0; n < N; ++n) {
           x[n] = cols + std::size_t(p0 + std::min(n, count - 1) - p_begin) * c.k_padded;
         }
-        for (int g = 0; g < groups_per_tap; ++g) K::template group<N, M>(a, x, w_block + g * kGroupBytes, K::kGroupK * g);
+        for (int g = 0; g < groups_per_tap; ++g)
+          K::template group<N, M>(a, x, w_block + g * kGroupBytes, K::kGroupK * g);
         return;
       }
       // Every tap of every pixel inside the input, and (row taps) every row's
@@ -175,8 +176,7 @@ void conv_block(const PackedConv& c, const typename K::AddLanes* add, const std:
       // with no bounds tests.
       bool interior = true;
       for (int n = 0; n < N; ++n) {
-        interior = interior && ih0[n] >= 0 && iw0[n] >= 0 && ih0[n] + kh_reach < s.in_h &&
-                   iw0[n] + kw_reach < s.in_w;
+        interior = interior && ih0[n] >= 0 && iw0[n] >= 0 && ih0[n] + kh_reach < s.in_h && iw0[n] + kw_reach < s.in_w;
       }
       if (interior && c.row_taps) {
         // The furthest read: the last pixel's last row (pixels only move forward).
@@ -241,7 +241,8 @@ void conv_block(const PackedConv& c, const typename K::AddLanes* add, const std:
               Vec one[1][M];
 #pragma GCC unroll 4
               for (int m = 0; m < M; ++m) one[0][m] = a[n][m];
-              for (int g = 0; g < groups_per_tap; ++g) K::template group<1, M>(one, x1, w + g * kGroupBytes, K::kGroupK * g);
+              for (int g = 0; g < groups_per_tap; ++g)
+                K::template group<1, M>(one, x1, w + g * kGroupBytes, K::kGroupK * g);
 #pragma GCC unroll 4
               for (int m = 0; m < M; ++m) a[n][m] = one[0][m];
             } else {
@@ -259,16 +260,18 @@ void conv_block(const PackedConv& c, const typename K::AddLanes* add, const std:
     for (int n = 0; n < N; ++n) {
       if (n >= count) break;
       const std::size_t at = std::size_t(p0 + n) * s.out_c + oc0;
-      if constexpr (kAdd) epilogue.template store_add<kLeftShifts>(acc[n], *add, skip + at, out + at);
-      else epilogue.template store<kLeftShifts>(acc[n], out + at);
+      if constexpr (kAdd)
+        epilogue.template store_add<kLeftShifts>(acc[n], *add, skip + at, out + at);
+      else
+        epilogue.template store<kLeftShifts>(acc[n], out + at);
     }
   }
 }
 
 // Every block over the pixels [p_begin, p_end).
 template <class K, bool kLeftShifts, bool kAdd>
-void run_blocks(const PackedConv& c, const typename K::AddLanes* add, const std::uint8_t* in,
-                const std::uint8_t* skip, std::uint8_t* out, const std::uint8_t* cols, int p_begin, int p_end) {
+void run_blocks(const PackedConv& c, const typename K::AddLanes* add, const std::uint8_t* in, const std::uint8_t* skip,
+                std::uint8_t* out, const std::uint8_t* cols, int p_begin, int p_end) {
   static_assert(K::kBlockVecs >= 1 && K::kBlockVecs <= 4);
   constexpr int kBlock = K::kLanes * K::kBlockVecs;
   const int out_c = c.shape().out_c;
@@ -280,13 +283,16 @@ void run_blocks(const PackedConv& c, const typename K::AddLanes* add, const std:
     switch (block_vecs(out_c, oc0, K::kBlockVecs, K::kLanes)) {
       case 1: conv_block<K, 1, kLeftShifts, kAdd>(c, add, in, skip, out, cols, oc0, w, p_begin, p_end); break;
       case 2:
-        if constexpr (K::kBlockVecs >= 2) conv_block<K, 2, kLeftShifts, kAdd>(c, add, in, skip, out, cols, oc0, w, p_begin, p_end);
+        if constexpr (K::kBlockVecs >= 2)
+          conv_block<K, 2, kLeftShifts, kAdd>(c, add, in, skip, out, cols, oc0, w, p_begin, p_end);
         break;
       case 3:
-        if constexpr (K::kBlockVecs >= 3) conv_block<K, 3, kLeftShifts, kAdd>(c, add, in, skip, out, cols, oc0, w, p_begin, p_end);
+        if constexpr (K::kBlockVecs >= 3)
+          conv_block<K, 3, kLeftShifts, kAdd>(c, add, in, skip, out, cols, oc0, w, p_begin, p_end);
         break;
       default:
-        if constexpr (K::kBlockVecs >= 4) conv_block<K, 4, kLeftShifts, kAdd>(c, add, in, skip, out, cols, oc0, w, p_begin, p_end);
+        if constexpr (K::kBlockVecs >= 4)
+          conv_block<K, 4, kLeftShifts, kAdd>(c, add, in, skip, out, cols, oc0, w, p_begin, p_end);
         break;
     }
   }
@@ -328,8 +334,10 @@ constexpr bool gathers_whole_tiles() {
 template <class K>
 void conv_u8(const PackedConv& c, const std::uint8_t* in, std::uint8_t* out, std::byte* scratch) {
   static_assert(gathers_whole_tiles<K>(), "im2col gathers whole tiles of every block width");
-  if (c.left_shifts) run<K, true, false>(c, nullptr, in, nullptr, out, scratch);
-  else run<K, false, false>(c, nullptr, in, nullptr, out, scratch);
+  if (c.left_shifts)
+    run<K, true, false>(c, nullptr, in, nullptr, out, scratch);
+  else
+    run<K, false, false>(c, nullptr, in, nullptr, out, scratch);
 }
 
 // The ConvAddKernel of a microkernel K: the add's constants made once per
@@ -339,8 +347,10 @@ void conv_add_u8(const PackedConv& c, const AddParams& add, const std::uint8_t* 
                  std::uint8_t* out, std::byte* scratch) {
   static_assert(gathers_whole_tiles<K>(), "im2col gathers whole tiles of every block width");
   const typename K::AddLanes lanes = K::make_add_lanes(add);
-  if (c.left_shifts) run<K, true, true>(c, &lanes, in, skip, out, scratch);
-  else run<K, false, true>(c, &lanes, in, skip, out, scratch);
+  if (c.left_shifts)
+    run<K, true, true>(c, &lanes, in, skip, out, scratch);
+  else
+    run<K, false, true>(c, &lanes, in, skip, out, scratch);
 }
 
 }  // namespace conv

@@ -63,8 +63,8 @@ inline void fill_run(std::uint8_t* dst, std::uint8_t value, std::size_t n) {
 // Gathers one output pixel's patch (k order kh, kw, ic) into row, padded
 // taps and the k tail as zp_in. A kernel row lying wholly inside the input
 // is one copy (dilation 1), which is the common case.
-void gather_patch(const ConvShape& s, const std::uint8_t* in, int oh, int ow, std::uint8_t zp,
-                  int k_padded, std::uint8_t* row) {
+void gather_patch(const ConvShape& s, const std::uint8_t* in, int oh, int ow, std::uint8_t zp, int k_padded,
+                  std::uint8_t* row) {
   std::uint8_t* r = row;
   const std::size_t c = std::size_t(s.in_c);
   const int iw0 = ow * s.stride_w - s.pad_left;
@@ -79,8 +79,10 @@ void gather_patch(const ConvShape& s, const std::uint8_t* in, int oh, int ow, st
     } else {
       for (int kw = 0; kw < s.kernel_w; ++kw) {
         const int iw = iw0 + kw * s.dilation_w;
-        if (iw >= 0 && iw < s.in_w) copy_run(r + kw * c, in + (std::size_t(ih) * s.in_w + iw) * c, c);
-        else fill_run(r + kw * c, zp, c);
+        if (iw >= 0 && iw < s.in_w)
+          copy_run(r + kw * c, in + (std::size_t(ih) * s.in_w + iw) * c, c);
+        else
+          fill_run(r + kw * c, zp, c);
       }
     }
     r += run;

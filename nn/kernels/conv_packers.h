@@ -11,8 +11,7 @@
 
 namespace sparseface {
 
-void pack_conv_scalar(PackedConv& conv, std::span<const std::int8_t> weights_ohwi,
-                      std::span<const std::int32_t> bias);
+void pack_conv_scalar(PackedConv& conv, std::span<const std::int8_t> weights_ohwi, std::span<const std::int32_t> bias);
 void pack_conv_avx512_vnni(PackedConv& conv, std::span<const std::int8_t> weights_ohwi,
                            std::span<const std::int32_t> bias);
 void pack_conv_avx2_madd(PackedConv& conv, std::span<const std::int8_t> weights_ohwi,
@@ -24,8 +23,7 @@ void pack_conv_neon_dot(PackedConv& conv, std::span<const std::int8_t> weights_o
 
 // Per output channel sum of the weights (OHWI), for folding zp_in * sum(w)
 // into the bias at pack time.
-inline std::int32_t weight_sum(std::span<const std::int8_t> weights_ohwi, std::size_t per_channel,
-                               int out_channel) {
+inline std::int32_t weight_sum(std::span<const std::int8_t> weights_ohwi, std::size_t per_channel, int out_channel) {
   std::int32_t sum = 0;
   const std::int8_t* w = weights_ohwi.data() + std::size_t(out_channel) * per_channel;
   for (std::size_t i = 0; i < per_channel; ++i) sum += w[i];

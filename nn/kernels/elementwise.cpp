@@ -16,9 +16,8 @@ bool valid_zero_point(std::int32_t zp) { return zp >= 0 && zp <= 255; }
 
 }  // namespace
 
-Result<AddParams> make_add_params(double a_scale, std::int32_t a_zero_point, double b_scale,
-                                  std::int32_t b_zero_point, double out_scale,
-                                  std::int32_t out_zero_point, bool relu) {
+Result<AddParams> make_add_params(double a_scale, std::int32_t a_zero_point, double b_scale, std::int32_t b_zero_point,
+                                  double out_scale, std::int32_t out_zero_point, bool relu) {
   if (!positive_finite(a_scale) || !positive_finite(b_scale) || !positive_finite(out_scale)) {
     return invalid("add: scales must be positive and finite");
   }
@@ -36,8 +35,7 @@ Result<AddParams> make_add_params(double a_scale, std::int32_t a_zero_point, dou
   p.output_max = 255;
   Result<QuantizedMultiplier> a = quantize_multiplier(a_scale / twice_max);
   Result<QuantizedMultiplier> b = quantize_multiplier(b_scale / twice_max);
-  Result<QuantizedMultiplier> o =
-      quantize_multiplier(twice_max / (double(1 << AddParams::kLeftShift) * out_scale));
+  Result<QuantizedMultiplier> o = quantize_multiplier(twice_max / (double(1 << AddParams::kLeftShift) * out_scale));
   if (!a) return a.error();
   if (!b) return b.error();
   if (!o) return o.error();
@@ -56,9 +54,8 @@ Status check_pool_shape(const PoolShape& s) {
       s.pad_bottom >= s.kernel_h || s.pad_left >= s.kernel_w || s.pad_right >= s.kernel_w) {
     return invalid("pooling padding must be non-negative and smaller than the kernel");
   }
-  if (s.in_h > (1 << 15) || s.in_w > (1 << 15) || s.channels > (1 << 15) || s.kernel_h > 64 ||
-      s.kernel_w > 64 || s.stride_h > 64 || s.stride_w > 64 ||
-      (long long)s.in_h * s.in_w * s.channels > (1LL << 30)) {
+  if (s.in_h > (1 << 15) || s.in_w > (1 << 15) || s.channels > (1 << 15) || s.kernel_h > 64 || s.kernel_w > 64 ||
+      s.stride_h > 64 || s.stride_w > 64 || (long long)s.in_h * s.in_w * s.channels > (1LL << 30)) {
     return invalid("pooling shape out of the supported range");
   }
   if (s.in_h + s.pad_top + s.pad_bottom < s.kernel_h || s.in_w + s.pad_left + s.pad_right < s.kernel_w) {
@@ -67,9 +64,8 @@ Status check_pool_shape(const PoolShape& s) {
   return ok_status();
 }
 
-Result<AvgPoolParams> make_global_avgpool_params(int pixels, int channels, double in_scale,
-                                                 std::int32_t in_zero_point, double out_scale,
-                                                 std::int32_t out_zero_point) {
+Result<AvgPoolParams> make_global_avgpool_params(int pixels, int channels, double in_scale, std::int32_t in_zero_point,
+                                                 double out_scale, std::int32_t out_zero_point) {
   // 255 * pixels must fit the int32 sum.
   if (pixels < 1 || pixels > (1 << 23) || channels < 1 || channels > (1 << 15)) {
     return invalid("global average pool: pixels must lie in [1, 2^23] and channels in [1, 2^15]");
@@ -91,8 +87,8 @@ Result<AvgPoolParams> make_global_avgpool_params(int pixels, int channels, doubl
   return p;
 }
 
-void add_u8(Isa isa, const AddParams& params, const std::uint8_t* a, const std::uint8_t* b,
-            std::uint8_t* out, std::size_t count) {
+void add_u8(Isa isa, const AddParams& params, const std::uint8_t* a, const std::uint8_t* b, std::uint8_t* out,
+            std::size_t count) {
   switch (isa) {
 #if defined(SPARSEFACE_NN_HAVE_AVX512_VNNI)
     case Isa::avx512_vnni: add_u8_avx512_vnni(params, a, b, out, count); return;
@@ -109,8 +105,8 @@ void add_u8(Isa isa, const AddParams& params, const std::uint8_t* a, const std::
   }
 }
 
-void quantize_u8(Isa isa, float inverse_scale, float zero_point, const float* in, std::uint8_t* out,
-                 std::size_t count, std::uint8_t max_code) {
+void quantize_u8(Isa isa, float inverse_scale, float zero_point, const float* in, std::uint8_t* out, std::size_t count,
+                 std::uint8_t max_code) {
   switch (isa) {
 #if defined(SPARSEFACE_NN_HAVE_AVX2)
     // Float arithmetic only: the AVX2 kernel serves every x86 SIMD path.
@@ -176,8 +172,7 @@ std::uint8_t global_avgpool_round(const AvgPoolParams& p, std::int32_t sum) {
   const std::uint64_t magnitude = num < 0 ? std::uint64_t(-num) : std::uint64_t(num);
   const Uint128 t = Uint128(magnitude) + (Uint128(std::uint64_t(p.pixels)) << (k - 1));
   const std::uint64_t quotient = std::uint64_t(t >> k) / std::uint64_t(p.pixels);
-  const std::int64_t v =
-      p.output_zero_point + (num < 0 ? -std::int64_t(quotient) : std::int64_t(quotient));
+  const std::int64_t v = p.output_zero_point + (num < 0 ? -std::int64_t(quotient) : std::int64_t(quotient));
   return std::uint8_t(std::clamp<std::int64_t>(v, p.output_min, p.output_max));
 }
 

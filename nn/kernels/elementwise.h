@@ -27,9 +27,8 @@ struct AddParams {
   std::int32_t output_min = 0, output_max = 255;
 };
 
-Result<AddParams> make_add_params(double a_scale, std::int32_t a_zero_point, double b_scale,
-                                  std::int32_t b_zero_point, double out_scale,
-                                  std::int32_t out_zero_point, bool relu);
+Result<AddParams> make_add_params(double a_scale, std::int32_t a_zero_point, double b_scale, std::int32_t b_zero_point,
+                                  double out_scale, std::int32_t out_zero_point, bool relu);
 
 // The same add with its inputs exchanged: add_u8(swap_add_inputs(p), b, a)
 // gives add_u8(p, a, b)'s bytes (the two scaled inputs are summed in int32,
@@ -44,8 +43,8 @@ inline AddParams swap_add_inputs(const AddParams& p) {
 }
 
 // out[i] = a[i] (+) b[i] for i < count; out may alias a or b.
-void add_u8(Isa isa, const AddParams& params, const std::uint8_t* a, const std::uint8_t* b,
-            std::uint8_t* out, std::size_t count);
+void add_u8(Isa isa, const AddParams& params, const std::uint8_t* a, const std::uint8_t* b, std::uint8_t* out,
+            std::size_t count);
 
 // Float to uint8 with a tensor's scale: q = round(clamp(x * inverse_scale +
 // zero_point, 0, max_code)), half up, in float exactly in that order (a
@@ -62,8 +61,8 @@ inline std::uint8_t quantize_u8_value(float x, float inverse_scale, float zero_p
 }
 
 // out[i] = quantize_u8_value(in[i], inverse_scale, zero_point, max_code) for i < count.
-void quantize_u8(Isa isa, float inverse_scale, float zero_point, const float* in, std::uint8_t* out,
-                 std::size_t count, std::uint8_t max_code = 255);
+void quantize_u8(Isa isa, float inverse_scale, float zero_point, const float* in, std::uint8_t* out, std::size_t count,
+                 std::uint8_t max_code = 255);
 
 // channels planes of `pixels` bytes each to pixels x channels (HWC), the
 // network input's layout. out must not overlap planar.
@@ -101,11 +100,9 @@ struct AvgPoolParams {
   std::int32_t output_min = 0, output_max = 255;
 };
 
-Result<AvgPoolParams> make_global_avgpool_params(int pixels, int channels, double in_scale,
-                                                 std::int32_t in_zero_point, double out_scale,
-                                                 std::int32_t out_zero_point);
+Result<AvgPoolParams> make_global_avgpool_params(int pixels, int channels, double in_scale, std::int32_t in_zero_point,
+                                                 double out_scale, std::int32_t out_zero_point);
 
-void global_avgpool_u8(Isa isa, const AvgPoolParams& params, const std::uint8_t* in,
-                       std::uint8_t* out);
+void global_avgpool_u8(Isa isa, const AvgPoolParams& params, const std::uint8_t* in, std::uint8_t* out);
 
 }  // namespace sparseface

@@ -14,8 +14,8 @@ namespace sparseface {
 std::uint8_t add_u8_value(const AddParams& p, std::uint8_t a, std::uint8_t b);
 void add_u8_scalar(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b, std::uint8_t* out,
                    std::size_t count);
-void add_u8_avx512_vnni(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b,
-                        std::uint8_t* out, std::size_t count);
+void add_u8_avx512_vnni(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b, std::uint8_t* out,
+                        std::size_t count);
 // avx2/: plain AVX2, shared by Isa::avx2_madd and Isa::avx2_vnni.
 void add_u8_avx2(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b, std::uint8_t* out,
                  std::size_t count);
@@ -27,10 +27,10 @@ void add_input_side_avx2(const AddParams& p, const std::uint8_t* q, std::int32_t
 void add_u8_neon_dot(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b, std::uint8_t* out,
                      std::size_t count);
 
-void quantize_u8_scalar(float inverse_scale, float zero_point, const float* in, std::uint8_t* out,
-                        std::size_t count, std::uint8_t max_code);
-void quantize_u8_avx2(float inverse_scale, float zero_point, const float* in, std::uint8_t* out,
-                      std::size_t count, std::uint8_t max_code);
+void quantize_u8_scalar(float inverse_scale, float zero_point, const float* in, std::uint8_t* out, std::size_t count,
+                        std::uint8_t max_code);
+void quantize_u8_avx2(float inverse_scale, float zero_point, const float* in, std::uint8_t* out, std::size_t count,
+                      std::uint8_t max_code);
 
 void interleave_u8_scalar(const std::uint8_t* planar, std::size_t pixels, std::size_t channels, std::uint8_t* hwc);
 // Six planes (DRNet's input) with SSSE3 byte shuffles; pixels at least 17.

@@ -16,8 +16,8 @@ double thread_seconds() {
 
 namespace {
 
-Result<PeakRate> measure(Isa isa, int bits, std::int64_t macs, double (*loop)(std::int64_t),
-                         std::int64_t instructions, int repeats) {
+Result<PeakRate> measure(Isa isa, int bits, std::int64_t macs, double (*loop)(std::int64_t), std::int64_t instructions,
+                         int repeats) {
   if (instructions < 12 || repeats < 1) {
     return Error{ErrorCode::kInvalidArgument, "peak: need at least 12 instructions and one repeat"};
   }

@@ -13,9 +13,9 @@ namespace sparseface {
 
 struct PeakRate {
   Isa isa = Isa::scalar;
-  int vector_bits = 0;           // 512 (zmm), 256 (ymm), 128 (NEON)
+  int vector_bits = 0;  // 512 (zmm), 256 (ymm), 128 (NEON)
   std::int64_t macs_per_instruction = 0;
-  double gmacs = 0.0;            // best of the repeats, 1e9 MAC/s
+  double gmacs = 0.0;  // best of the repeats, 1e9 MAC/s
 };
 
 // `instructions` dot products per repeat (rounded to a multiple of 12), best

@@ -8,8 +8,7 @@ namespace sparseface {
 Result<QuantizedMultiplier> quantize_multiplier(double real_multiplier) {
   if (!std::isfinite(real_multiplier) || real_multiplier < 0.0) {
     return Error{ErrorCode::kInvalidArgument,
-                 "requantisation multiplier must be finite and non-negative, got " +
-                     std::to_string(real_multiplier)};
+                 "requantisation multiplier must be finite and non-negative, got " + std::to_string(real_multiplier)};
   }
   if (real_multiplier == 0.0) return QuantizedMultiplier{};
   int exponent = 0;
@@ -27,10 +26,9 @@ Result<QuantizedMultiplier> quantize_multiplier(double real_multiplier) {
   return QuantizedMultiplier{static_cast<std::int32_t>(q), exponent};
 }
 
-Result<Requant> make_requant(double input_scale, std::span<const float> weight_scales,
-                             double output_scale, std::int32_t output_zero_point, bool relu) {
-  if (!(input_scale > 0.0) || !(output_scale > 0.0) || !std::isfinite(input_scale) ||
-      !std::isfinite(output_scale)) {
+Result<Requant> make_requant(double input_scale, std::span<const float> weight_scales, double output_scale,
+                             std::int32_t output_zero_point, bool relu) {
+  if (!(input_scale > 0.0) || !(output_scale > 0.0) || !std::isfinite(input_scale) || !std::isfinite(output_scale)) {
     return Error{ErrorCode::kInvalidArgument, "activation scales must be positive and finite"};
   }
   if (output_zero_point < 0 || output_zero_point > 255) {
@@ -56,9 +54,8 @@ Result<Requant> make_requant(double input_scale, std::span<const float> weight_s
 
 Status check_requant(const Requant& requant, int out_channels) {
   if (out_channels >= 0 && requant.channels.size() != std::size_t(out_channels)) {
-    return Error{ErrorCode::kInvalidArgument,
-                 "requantisation has " + std::to_string(requant.channels.size()) +
-                     " channels, the layer has " + std::to_string(out_channels)};
+    return Error{ErrorCode::kInvalidArgument, "requantisation has " + std::to_string(requant.channels.size()) +
+                                                  " channels, the layer has " + std::to_string(out_channels)};
   }
   if (requant.output_zero_point < 0 || requant.output_zero_point > 255 || requant.output_min < 0 ||
       requant.output_max > 255 || requant.output_min > requant.output_max) {

@@ -58,8 +58,8 @@ inline std::int32_t saturating_left_shift(std::int32_t x, int left) {
 inline std::int32_t multiply_by_quantized_multiplier(std::int32_t acc, QuantizedMultiplier m) {
   const int left = m.shift > 0 ? m.shift : 0;
   const int right = m.shift > 0 ? 0 : -m.shift;
-  return rounding_divide_by_pot(
-      saturating_rounding_doubling_high_mul(saturating_left_shift(acc, left), m.multiplier), right);
+  return rounding_divide_by_pot(saturating_rounding_doubling_high_mul(saturating_left_shift(acc, left), m.multiplier),
+                                right);
 }
 
 // The whole requantisation of one accumulator to uint8.
@@ -81,8 +81,8 @@ struct Requant {
 
 // From the scales of the agreed scheme: channel c's real multiplier is
 // input_scale * weight_scales[c] / output_scale.
-Result<Requant> make_requant(double input_scale, std::span<const float> weight_scales,
-                             double output_scale, std::int32_t output_zero_point, bool relu);
+Result<Requant> make_requant(double input_scale, std::span<const float> weight_scales, double output_scale,
+                             std::int32_t output_zero_point, bool relu);
 
 // out_min <= out_max within [0, 255], zero point within [0, 255], and one
 // channel entry per output channel (when out_channels >= 0).

@@ -21,7 +21,6 @@ CommandRun run(const std::string& args) { return testing::run_sparseface(args); 
 
 namespace fs = std::filesystem;
 
-
 std::string slurp(const fs::path& p) {
   std::ifstream f(p, std::ios::binary);
   return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
@@ -89,9 +88,9 @@ TEST(DemoCli, WritesWhatItSays) {
   const fs::path dir = temp_dir("demo");
   const CommandRun r = run("demo --identities 1 -o " + dir.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* name : {"identity_0_dense.ply", "identity_0_frame0.ply", "identity_0_sequence.ply",
-                           "identity_0_frame0_coordinates.png", "identity_0_sequence.sfd",
-                           "identity_0_sequence_drnet_fused.ply"}) {
+  for (const char* name :
+       {"identity_0_dense.ply", "identity_0_frame0.ply", "identity_0_sequence.ply", "identity_0_frame0_coordinates.png",
+        "identity_0_sequence.sfd", "identity_0_sequence_drnet_fused.ply"}) {
     EXPECT_TRUE(fs::exists(dir / name)) << name;
     EXPECT_NE(r.output.find(name), std::string::npos) << name;
   }

@@ -23,11 +23,11 @@ namespace {
 
 using testing::CommandRun;
 CommandRun run_exe(const std::string& args, bool with_stderr = true) {
-  return testing::run_sparseface(args, with_stderr ? testing::Streams::kStdoutAndStderr : testing::Streams::kStdoutOnly);
+  return testing::run_sparseface(args,
+                                 with_stderr ? testing::Streams::kStdoutAndStderr : testing::Streams::kStdoutOnly);
 }
 
 namespace fs = std::filesystem;
-
 
 // The hand-made graph of every layer kind with its windowed average pool
 // made a max pool (windowed average pooling has no int8 kernel).
@@ -58,7 +58,8 @@ class NnQuantizeCli : public ::testing::Test {
 TEST_F(NnQuantizeCli, WritesTheInt8SectionAndReportsEveryLayer) {
   const fs::path out = dir_ / "q.sfnn";
   const CommandRun r = run_exe("nn quantize -m " + model_.string() + " -c " + calibration_.string() + " -o " +
-                               out.string() + " --isa scalar --json", false);
+                                   out.string() + " --isa scalar --json",
+                               false);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const nlohmann::json j = nlohmann::json::parse(r.output);
   const nn::Model m = int8_runnable_model();
@@ -84,7 +85,8 @@ TEST_F(NnQuantizeCli, TableByDefault) {
 // the layers with weights reach it (scale = max |w| / 63).
 TEST_F(NnQuantizeCli, SevenBitWeights) {
   const CommandRun r = run_exe("nn quantize -m " + model_.string() + " -c " + calibration_.string() + " -o " +
-                               (dir_ / "q7.sfnn").string() + " --isa scalar --weight-bits 7 --json", false);
+                                   (dir_ / "q7.sfnn").string() + " --isa scalar --weight-bits 7 --json",
+                               false);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const nlohmann::json j = nlohmann::json::parse(r.output);
   EXPECT_EQ(j["weight_bits"].get<int>(), 7);
@@ -312,8 +314,10 @@ TEST(BenchNnCli, PngChartIsWritten) {
   const std::vector<std::uint8_t> bytes = testing::read_bytes(png);
   ASSERT_GT(bytes.size(), 1000u);
   EXPECT_EQ(bytes[1], 'P');
-  const CommandRun bad = run_exe("bench nn --only drnet_half_6x64 --repeats 1 --weight-bits 8 --activation-bits 8 "
-                                 "--png " + (dir / "missing" / "nn.png").string());
+  const CommandRun bad = run_exe(
+      "bench nn --only drnet_half_6x64 --repeats 1 --weight-bits 8 --activation-bits 8 "
+      "--png " +
+      (dir / "missing" / "nn.png").string());
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_NE(bad.output.find("missing"), std::string::npos) << bad.output;
 }

@@ -56,13 +56,29 @@ void expect_config_eq(const SensorConfig& a, const SensorConfig& b) {
 
 // Every key the format has, as "table.key" ("key" at the top level).
 const std::vector<std::string> kAllKeys = {
-    "frame_rate_hz", "reference_distance_mm", "min_depth_mm", "max_depth_mm",
-    "camera.width", "camera.height", "camera.focal_px", "camera.cx", "camera.cy",
-    "projector.baseline_mm", "projector.focal_px", "projector.dot_count", "projector.pattern_seed",
+    "frame_rate_hz",
+    "reference_distance_mm",
+    "min_depth_mm",
+    "max_depth_mm",
+    "camera.width",
+    "camera.height",
+    "camera.focal_px",
+    "camera.cx",
+    "camera.cy",
+    "projector.baseline_mm",
+    "projector.focal_px",
+    "projector.dot_count",
+    "projector.pattern_seed",
     "projector.min_dot_spacing_px",
-    "photometry.bits_per_pixel", "photometry.spot_sigma_px", "photometry.peak_electrons_300mm",
-    "photometry.ambient_electrons", "photometry.ambient_gradient", "photometry.read_noise_electrons",
-    "photometry.electrons_per_dn", "photometry.albedo", "photometry.noise",
+    "photometry.bits_per_pixel",
+    "photometry.spot_sigma_px",
+    "photometry.peak_electrons_300mm",
+    "photometry.ambient_electrons",
+    "photometry.ambient_gradient",
+    "photometry.read_noise_electrons",
+    "photometry.electrons_per_dn",
+    "photometry.albedo",
+    "photometry.noise",
 };
 
 // A TOML line setting `key` ("table.key" as a dotted key) to `value`.
@@ -114,7 +130,7 @@ TEST(ConfigOverride, ChangesExactlyTheFieldsItSets) {
       "width = 320\n"
       "height = 240\n"
       "cx = 159.5\n"
-      "cy = 120\n"           // an integer where a double is expected
+      "cy = 120\n"  // an integer where a double is expected
       "[projector]\n"
       "baseline_mm = 40\n"
       "pattern_seed = 0x7fffffffffffffff\n"
@@ -211,24 +227,41 @@ TEST(ConfigErrors, OutOfRangeValuesAreNamed) {
     std::string value;
   };
   const Case cases[] = {
-      {"camera.width", "0"},          {"camera.width", "1281"},     {"camera.height", "0"},
-      {"camera.height", "801"},       {"camera.focal_px", "0"},     {"camera.focal_px", "-554.26"},
-      {"camera.cx", "-1"},            {"camera.cy", "480"},         {"projector.baseline_mm", "0"},
-      {"projector.baseline_mm", "-25"}, {"projector.focal_px", "0.0"}, {"projector.dot_count", "0"},
-      {"projector.dot_count", "20001"}, {"projector.min_dot_spacing_px", "-1"},
-      {"photometry.bits_per_pixel", "12"}, {"photometry.bits_per_pixel", "0"},
-      {"photometry.bits_per_pixel", "16"}, {"photometry.spot_sigma_px", "0"},
-      {"photometry.peak_electrons_300mm", "0"}, {"photometry.ambient_electrons", "-1"},
-      {"photometry.ambient_gradient", "1.5"}, {"photometry.read_noise_electrons", "-0.5"},
-      {"photometry.electrons_per_dn", "0"}, {"photometry.albedo", "1.01"},
-      {"frame_rate_hz", "0"},         {"reference_distance_mm", "-400"}, {"min_depth_mm", "0"},
-      {"min_depth_mm", "700"},        {"min_depth_mm", "800"},      {"max_depth_mm", "200"},
+      {"camera.width", "0"},
+      {"camera.width", "1281"},
+      {"camera.height", "0"},
+      {"camera.height", "801"},
+      {"camera.focal_px", "0"},
+      {"camera.focal_px", "-554.26"},
+      {"camera.cx", "-1"},
+      {"camera.cy", "480"},
+      {"projector.baseline_mm", "0"},
+      {"projector.baseline_mm", "-25"},
+      {"projector.focal_px", "0.0"},
+      {"projector.dot_count", "0"},
+      {"projector.dot_count", "20001"},
+      {"projector.min_dot_spacing_px", "-1"},
+      {"photometry.bits_per_pixel", "12"},
+      {"photometry.bits_per_pixel", "0"},
+      {"photometry.bits_per_pixel", "16"},
+      {"photometry.spot_sigma_px", "0"},
+      {"photometry.peak_electrons_300mm", "0"},
+      {"photometry.ambient_electrons", "-1"},
+      {"photometry.ambient_gradient", "1.5"},
+      {"photometry.read_noise_electrons", "-0.5"},
+      {"photometry.electrons_per_dn", "0"},
+      {"photometry.albedo", "1.01"},
+      {"frame_rate_hz", "0"},
+      {"reference_distance_mm", "-400"},
+      {"min_depth_mm", "0"},
+      {"min_depth_mm", "700"},
+      {"min_depth_mm", "800"},
+      {"max_depth_mm", "200"},
       {"max_depth_mm", "100"},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.key + " = " + c.value);
-    expect_refused(load_text(setting(c.key, c.value)), ErrorCode::kOutOfRange,
-                   {"bad.toml:1:", c.key + " = "});
+    expect_refused(load_text(setting(c.key, c.value)), ErrorCode::kOutOfRange, {"bad.toml:1:", c.key + " = "});
   }
   // The limits themselves are fine.
   for (const std::string& text : {setting("camera.width", "1280") + setting("camera.height", "800"),

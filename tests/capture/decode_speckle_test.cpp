@@ -154,8 +154,8 @@ void render(const SensorConfig& cfg, const DotPattern& pattern, const std::vecto
   const double max_dn = static_cast<double>((1u << ph.bits_per_pixel) - 1);
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
-      const double mean = ph.ambient_electrons * (1.0 - ph.ambient_gradient * x / w) +
-                          signal[static_cast<std::size_t>(y) * w + x];
+      const double mean =
+          ph.ambient_electrons * (1.0 - ph.ambient_gradient * x / w) + signal[static_cast<std::size_t>(y) * w + x];
       double e = mean;
       if (opt.noise) e = std::max(0.0, mean + std::sqrt(mean) * normal(rng)) + ph.read_noise_electrons * normal(rng);
       out.pixels[static_cast<std::size_t>(y) * w + x] =
@@ -173,17 +173,17 @@ void render(const SensorConfig& cfg, const DotPattern& pattern, const std::vecto
 // ---------------------------------------------------------------- evaluation
 
 struct Evaluation {
-  std::size_t visible = 0;     // truth dots in the image (2.5 px margin), at most 500 mm away
-  std::size_t decodable = 0;   // ... whose reference position is in the reference image too
-  std::size_t decoded = 0;     // points
-  std::size_t correct = 0;     // decodable dots with a point within 5 mm
-  std::size_t outliers = 0;    // points > 5 mm off, or at no dot
-  double median_error = 0.0;   // |Z - Z_true| over the points that are at a dot at most 575 mm away, mm
+  std::size_t visible = 0;    // truth dots in the image (2.5 px margin), at most 500 mm away
+  std::size_t decodable = 0;  // ... whose reference position is in the reference image too
+  std::size_t decoded = 0;    // points
+  std::size_t correct = 0;    // decodable dots with a point within 5 mm
+  std::size_t outliers = 0;   // points > 5 mm off, or at no dot
+  double median_error = 0.0;  // |Z - Z_true| over the points that are at a dot at most 575 mm away, mm
   double p90_error = 0.0;
   std::size_t far_points = 0;  // points at a dot beyond 575 mm (a far wall): in the outliers, not in the errors
   double far_median_error = 0.0;
   double max_inlier_error = 0.0;
-  std::size_t wrong = 0;       // points at a dot but more than 5 mm off it (outliers that are not strays)
+  std::size_t wrong = 0;  // points at a dot but more than 5 mm off it (outliers that are not strays)
   // (confidence, |Z - Z_true|) of each point at a dot at most 575 mm away.
   std::vector<std::pair<int, double>> confidence_error;
   double decoded_fraction() const { return decodable ? static_cast<double>(correct) / decodable : 0.0; }
@@ -290,9 +290,7 @@ const DotPattern& pattern() {
   return p;
 }
 
-std::vector<Surface> frontal(double z, double albedo = 0.8) {
-  return {plane(Vec3(0, 0, -1), Vec3(0, 0, z), albedo)};
-}
+std::vector<Surface> frontal(double z, double albedo = 0.8) { return {plane(Vec3(0, 0, -1), Vec3(0, 0, z), albedo)}; }
 
 // Calibration from four noisy frames of the frontal plane at Z0 (albedo 1, as the simulator's target).
 const ReferencePattern& reference() {
@@ -331,7 +329,8 @@ Decoded decode_scene(const std::vector<Surface>& scene, std::uint64_t seed, cons
   frame->sequence_number = seed;
   Decoded d;
   const std::uint16_t top = static_cast<std::uint16_t>((1u << frame->bits_per_pixel) - 1);
-  for (std::size_t i = 0; i < std::size_t{frame->width} * frame->height; ++i) d.saturated_pixels += frame->pixels[i] == top;
+  for (std::size_t i = 0; i < std::size_t{frame->width} * frame->height; ++i)
+    d.saturated_pixels += frame->pixels[i] == top;
   const Status s = decoder().decode(*frame, *out, &d.stats);
   EXPECT_TRUE(s.ok()) << (s.ok() ? "" : s.error().message);
   EXPECT_EQ(check(*out), FrameCheck::kOk);
@@ -402,14 +401,15 @@ TEST(DecodeDetector, FindsIsolatedNoiseFreeSpotsWithSubpixelCentres) {
   double worst = 0.0;
   for (const Eigen::Vector2d& p : spots) {
     double best = 1.0;
-    for (std::size_t i = 0; i < n; ++i) best = std::min(best, std::hypot(double{dots[i].u} - p.x(), double{dots[i].v} - p.y()));
+    for (std::size_t i = 0; i < n; ++i)
+      best = std::min(best, std::hypot(double{dots[i].u} - p.x(), double{dots[i].v} - p.y()));
     if (best < 0.5) {
       ++found;
       worst = std::max(worst, best);
     }
   }
-  std::printf("[ decode   ] noise-free spots: %zu of %zu found, %zu detections, worst centroid error %.4f px\n",
-              found, spots.size(), n, worst);
+  std::printf("[ decode   ] noise-free spots: %zu of %zu found, %zu detections, worst centroid error %.4f px\n", found,
+              spots.size(), n, worst);
   EXPECT_GE(found, spots.size() * 99 / 100);
   EXPECT_EQ(n, found);
   EXPECT_LT(worst, 0.05);
@@ -477,15 +477,17 @@ TEST_P(DecodeDetectorSizes, FindsEverySpotUpToTheMargins) {
     const bool on_edge = p.x() < 4.0 || p.y() < 4.0 || p.x() > w - 5.0 || p.y() > h - 5.0;
     edge += on_edge ? 1 : 0;
     double best = 1.0;
-    for (std::size_t i = 0; i < n; ++i) best = std::min(best, std::hypot(double{dots[i].u} - p.x(), double{dots[i].v} - p.y()));
+    for (std::size_t i = 0; i < n; ++i)
+      best = std::min(best, std::hypot(double{dots[i].u} - p.x(), double{dots[i].v} - p.y()));
     if (best < 0.5) {
       ++found;
       found_edge += on_edge ? 1 : 0;
       worst = std::max(worst, best);
     }
   }
-  std::printf("[ decode   ] %u x %u: %zu of %zu spots found (%zu of %zu at the margins), %zu detections, worst %.4f px\n",
-              width, height, found, spots.size(), found_edge, edge, n, worst);
+  std::printf(
+      "[ decode   ] %u x %u: %zu of %zu spots found (%zu of %zu at the margins), %zu detections, worst %.4f px\n",
+      width, height, found, spots.size(), found_edge, edge, n, worst);
   EXPECT_EQ(found, spots.size());
   EXPECT_EQ(n, found);
   EXPECT_LT(worst, 0.05);
@@ -556,16 +558,18 @@ TEST(DecodeReference, CalibrationMatchesTruthFromFourNoisyFrames) {
   std::size_t spurious = 0;
   for (const Eigen::Vector2f& d : ref.dots) {
     bool near = false;
-    for (const TruthDot& t : truth) near = near || (t.visible && std::hypot(double{d.x()} - t.u, double{d.y()} - t.v) < 0.5);
+    for (const TruthDot& t : truth)
+      near = near || (t.visible && std::hypot(double{d.x()} - t.u, double{d.y()} - t.v) < 0.5);
     spurious += near ? 0 : 1;
   }
   ASSERT_FALSE(errors.empty());
   std::sort(errors.begin(), errors.end());
   const double median = errors[errors.size() / 2], p99 = errors[errors.size() * 99 / 100];
   const double rms_axis = std::sqrt(sum_sq / (2.0 * static_cast<double>(errors.size())));
-  std::printf("[ decode   ] reference: %zu dots (%zu spurious), %zu of %zu expected matched, error per axis rms %.4f px; "
-              "radial median %.4f p99 %.4f max %.4f px\n",
-              ref.dots.size(), spurious, errors.size(), expected, rms_axis, median, p99, errors.back());
+  std::printf(
+      "[ decode   ] reference: %zu dots (%zu spurious), %zu of %zu expected matched, error per axis rms %.4f px; "
+      "radial median %.4f p99 %.4f max %.4f px\n",
+      ref.dots.size(), spurious, errors.size(), expected, rms_axis, median, p99, errors.back());
   EXPECT_GE(errors.size(), expected * 995 / 1000);
   EXPECT_LE(spurious, 2u);
   // Four frames of a 400 mm plane give ~1,900 electrons a dot over ~180 e^2
@@ -745,8 +749,8 @@ TEST(DecodeSpeckle, StrongAmbientIr) {
   // The sphere before the wall: measured median 0.305 mm, p90 0.915, 91.5% of
   // the sphere's dots decoded (98.1% at the default ambient), no outlier;
   // the wall's dots at 650 mm drown (none decoded).
-  const Decoded ball = decode_scene({sphere(Vec3(0, 0, 380.0), 80.0), frontal(650.0)[0]}, 45, opt,
-                                    "sphere + wall, 10x ambient");
+  const Decoded ball =
+      decode_scene({sphere(Vec3(0, 0, 380.0), 80.0), frontal(650.0)[0]}, 45, opt, "sphere + wall, 10x ambient");
   EXPECT_LT(ball.eval.median_error, 0.6);
   EXPECT_LT(ball.eval.p90_error, 1.8);
   EXPECT_GE(ball.eval.decoded_fraction(), 0.83);
@@ -805,9 +809,10 @@ TEST(DecodeSpeckle, ConfidenceRanksTheErrors) {
   const std::size_t n = ce.size();
   const double low = median_of(band(0, n / 2)), high = median_of(band(n - n / 2, n));
   const double low_quarter = median_of(band(0, n / 4)), high_quarter = median_of(band(n - n / 4, n));
-  std::printf("[ decode   ] confidence %d..%d (median %d): median |dZ| lower half %.3f mm, upper half %.3f mm; "
-              "lowest quarter %.3f, highest quarter %.3f\n",
-              ce.front().first, ce.back().first, ce[n / 2].first, low, high, low_quarter, high_quarter);
+  std::printf(
+      "[ decode   ] confidence %d..%d (median %d): median |dZ| lower half %.3f mm, upper half %.3f mm; "
+      "lowest quarter %.3f, highest quarter %.3f\n",
+      ce.front().first, ce.back().first, ce[n / 2].first, low, high, low_quarter, high_quarter);
   EXPECT_LT(ce.front().first + 100, ce.back().first);  // the confidence spreads (measured 2..228)
   EXPECT_LT(high, 0.65 * low);
   EXPECT_LT(high_quarter, 0.45 * low_quarter);
@@ -879,4 +884,3 @@ TEST(DecodeSpeckle, DecodeDoesNotAllocate) {
 
 }  // namespace
 }  // namespace sparseface
-

@@ -81,10 +81,11 @@ TEST_P(DecodedPairs, TruthCarriesTheDecodedSourceOntoTheTargetSurface) {
     const double wrong = median_surface_distance(*pair, off, target);
     // Decoded depth is good to a few tenths of a millimetre at 300 mm; 3 degrees
     // about the centroid moves points ~50 mm out by ~2.6 mm.
-    std::printf("[ decoded  ] %s identity %llu: %u / %u points, median distance to the target surface %.3f mm "
-                "(truth), %.3f mm (3 deg off)\n",
-                std::string(to_string(GetParam())).c_str(), static_cast<unsigned long long>(s), pair->source.count,
-                pair->target.count, truth, wrong);
+    std::printf(
+        "[ decoded  ] %s identity %llu: %u / %u points, median distance to the target surface %.3f mm "
+        "(truth), %.3f mm (3 deg off)\n",
+        std::string(to_string(GetParam())).c_str(), static_cast<unsigned long long>(s), pair->source.count,
+        pair->target.count, truth, wrong);
     EXPECT_LT(truth, 0.5) << s;
     EXPECT_GT(wrong, 1.0) << s;
   }

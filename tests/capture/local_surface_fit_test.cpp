@@ -36,7 +36,9 @@ std::vector<Neighbour> neighbourhood(std::mt19937& rng) {
 float taper(const Neighbour& n) { return 1.0f / (1.0f + (n.du * n.du + n.dv * n.dv) / 36.0f); }
 
 // A smooth surface of disparity offsets (px) at (du, dv) px.
-float quadratic(float du, float dv) { return 0.3f + 0.02f * du - 0.01f * dv + 4e-4f * du * du - 2e-4f * du * dv + 3e-4f * dv * dv; }
+float quadratic(float du, float dv) {
+  return 0.3f + 0.02f * du - 0.01f * dv + 4e-4f * du * du - 2e-4f * du * dv + 3e-4f * dv * dv;
+}
 
 TEST(LocalSurfaceFit, ReproducesAnExactQuadratic) {
   std::mt19937 rng(1);
@@ -59,7 +61,8 @@ TEST(LocalSurfaceFit, ClaimedVarianceMatchesTheScatterOfItsPredictions) {
   const int trials = 4000;
   for (int t = 0; t < trials; ++t) {
     LocalSurfaceFit fit(6.0f);
-    for (const Neighbour& k : n) fit.add(k.du, k.dv, quadratic(k.du, k.dv) + sigma * noise(rng), 1.0f / (sigma * sigma), taper(k));
+    for (const Neighbour& k : n)
+      fit.add(k.du, k.dv, quadratic(k.du, k.dv) + sigma * noise(rng), 1.0f / (sigma * sigma), taper(k));
     const auto p = fit.predict();
     ASSERT_TRUE(p.ok);
     const double e = static_cast<double>(p.value) - static_cast<double>(quadratic(0, 0));
@@ -98,7 +101,7 @@ LocalSurfaceFit::Prediction reference_fit(const std::vector<double>& du, const s
                                           const std::vector<double>& taper, double scale) {
   constexpr int n = LocalSurfaceFit::kTerms;
   double a[n][n + 1] = {}, sdd = 0, taper_sum = 0;
-  const auto phi = [](double x, double y, double (&out)[n]) {
+  const auto phi = [](double x, double y, double(&out)[n]) {
     const double v[n] = {1, x, y, x * x, x * y, y * y};
     for (int r = 0; r < n; ++r) out[r] = v[r];
   };
@@ -183,7 +186,8 @@ TEST(LocalSurfaceFit, AgreesWithTheTextbookFitAtEveryNeighbourCount) {
 
 TEST(LocalSurfaceFit, RefusesTooFewNeighboursAndDegenerateLayouts) {
   LocalSurfaceFit few(6.0f);
-  for (int i = 0; i < LocalSurfaceFit::kTerms + 1; ++i) few.add(static_cast<float>(i), static_cast<float>(i * i % 5), 0.0f, 100.0f, 1.0f);
+  for (int i = 0; i < LocalSurfaceFit::kTerms + 1; ++i)
+    few.add(static_cast<float>(i), static_cast<float>(i * i % 5), 0.0f, 100.0f, 1.0f);
   EXPECT_FALSE(few.predict().ok);  // needs kTerms + 2
   LocalSurfaceFit line(6.0f);
   for (int i = -6; i <= 6; ++i) line.add(static_cast<float>(i), 0.0f, 0.1f * i, 100.0f, 1.0f);  // all on v = 0

@@ -23,8 +23,7 @@ std::filesystem::path scratch_dir() { return testing::scratch_dir("capture"); }
 
 // Value-initialised on the heap (the struct is about 2 MB), so the unused
 // capacity is zero as the reader leaves it; random pixels below 2^bits.
-std::unique_ptr<IrFrame> make_frame(std::uint32_t seed, std::uint32_t width, std::uint32_t height,
-                                    std::uint32_t bits) {
+std::unique_ptr<IrFrame> make_frame(std::uint32_t seed, std::uint32_t width, std::uint32_t height, std::uint32_t bits) {
   auto frame = std::make_unique<IrFrame>();
   frame->width = width;
   frame->height = height;
@@ -216,7 +215,10 @@ TEST(RecordingCodec, WriterAgreesWithCheck) {
       [](IrFrame& f) { f.height = 0; },
       [](IrFrame& f) { f.width = kIrFrameMaxWidth + 1; },
       [](IrFrame& f) { f.height = kIrFrameMaxHeight + 1; },
-      [](IrFrame& f) { f.width = kIrFrameMaxWidth; f.height = kIrFrameMaxHeight; },
+      [](IrFrame& f) {
+        f.width = kIrFrameMaxWidth;
+        f.height = kIrFrameMaxHeight;
+      },
       [](IrFrame& f) { f.bits_per_pixel = 9; },
       [](IrFrame& f) { f.bits_per_pixel = 16; },
       [](IrFrame& f) { f.bits_per_pixel = 8; },  // pixels up to 1023 now overflow

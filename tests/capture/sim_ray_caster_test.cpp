@@ -82,8 +82,7 @@ void bounds(const RenderMesh& mesh, Eigen::Vector3d& lo, Eigen::Vector3d& hi) {
 
 // Random rays from `origin`: most aimed at points in the mesh's bounding
 // box (hits, misses at the silhouette, grazing), the rest in any direction.
-void expect_matches_brute_force(const RenderMesh& mesh, const Eigen::Vector3d& origin, std::uint64_t seed,
-                                int rays) {
+void expect_matches_brute_force(const RenderMesh& mesh, const Eigen::Vector3d& origin, std::uint64_t seed, int rays) {
   rays = std::max(50, rays / kRayDivisor);
   const RayCaster caster(mesh, origin);
   Eigen::Vector3d lo, hi;
@@ -93,7 +92,8 @@ void expect_matches_brute_force(const RenderMesh& mesh, const Eigen::Vector3d& o
   for (int i = 0; i < rays; ++i) {
     Eigen::Vector3d dir;
     if (i % 10 != 0) {
-      const Eigen::Vector3d target(rng.uniform(lo.x(), hi.x()), rng.uniform(lo.y(), hi.y()), rng.uniform(lo.z(), hi.z()));
+      const Eigen::Vector3d target(rng.uniform(lo.x(), hi.x()), rng.uniform(lo.y(), hi.y()),
+                                   rng.uniform(lo.z(), hi.z()));
       dir = target - origin;
     } else {
       dir = Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal());
@@ -162,7 +162,7 @@ TEST(RayCaster, NearestOfStackedTrianglesAndHugeTriangles) {
   // triangle: the small one wins where it covers, the plane elsewhere.
   RenderMesh mesh;
   mesh.vertices = {{-5000.f, -5000.f, 500.f}, {5000.f, -5000.f, 500.f}, {5000.f, 5000.f, 500.f},
-                   {-5000.f, 5000.f, 500.f},  {-10.f, -10.f, 200.f},  {10.f, -10.f, 200.f},
+                   {-5000.f, 5000.f, 500.f},  {-10.f, -10.f, 200.f},    {10.f, -10.f, 200.f},
                    {0.f, 10.f, 200.f}};
   mesh.triangles = {{0, 1, 2}, {0, 2, 3}, {4, 5, 6}};
   mesh.surface.assign(3, Surface::kFace);

@@ -47,7 +47,8 @@ RenderMesh face_mesh(std::uint64_t identity_seed, double yaw_deg = 0.0, double d
 // A square facing the camera (outward normal towards the origin), centred at
 // `centre`, rotated about y by yaw_deg, split into two triangles.
 void add_quad(RenderMesh& mesh, const Eigen::Vector3d& centre, double half, double yaw_deg = 0.0) {
-  const Eigen::Matrix3d r = Eigen::AngleAxisd(yaw_deg * std::numbers::pi / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Matrix3d r =
+      Eigen::AngleAxisd(yaw_deg * std::numbers::pi / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
   const auto base = static_cast<std::uint32_t>(mesh.vertices.size());
   for (const auto& [x, y] : {std::pair{-half, -half}, {half, -half}, {half, half}, {-half, half}}) {
     mesh.vertices.push_back((centre + r * Eigen::Vector3d(x, y, 0.0)).cast<float>());
@@ -123,8 +124,10 @@ TEST(SimPlane, EveryDotLiesOnThePlaneAndObeysTheDisparityFormula) {
       // half a float ulp.
       const double u = f * d.x() + config.camera.cx + f * b / z;
       const double v = f * d.y() + config.camera.cy;
-      EXPECT_LE(std::abs(double{dot.pixel.x()} - u), 1e-6 + 0.5 * std::abs(u) * double{std::numeric_limits<float>::epsilon()});
-      EXPECT_LE(std::abs(double{dot.pixel.y()} - v), 1e-6 + 0.5 * std::abs(v) * double{std::numeric_limits<float>::epsilon()});
+      EXPECT_LE(std::abs(double{dot.pixel.x()} - u),
+                1e-6 + 0.5 * std::abs(u) * double{std::numeric_limits<float>::epsilon()});
+      EXPECT_LE(std::abs(double{dot.pixel.y()} - v),
+                1e-6 + 0.5 * std::abs(v) * double{std::numeric_limits<float>::epsilon()});
       const bool inside = u >= -0.5 && u < config.camera.width - 0.5 && v >= -0.5 && v < config.camera.height - 0.5;
       EXPECT_EQ(dot.visible, inside);
       visible += dot.visible;
@@ -177,7 +180,8 @@ CentroidStats spot_centroids(const SensorConfig& config, const IrFrame& frame, c
     if (d.visible) visible.push_back(&d);
   }
   // Sorted by u, so that a dot's neighbours within 8 px are a short run.
-  std::sort(visible.begin(), visible.end(), [](const DotTruth* a, const DotTruth* b) { return a->pixel.x() < b->pixel.x(); });
+  std::sort(visible.begin(), visible.end(),
+            [](const DotTruth* a, const DotTruth* b) { return a->pixel.x() < b->pixel.x(); });
   CentroidStats s;
   for (std::size_t i = 0; i < visible.size(); ++i) {
     const DotTruth* d = visible[i];
@@ -190,7 +194,8 @@ CentroidStats spot_centroids(const SensorConfig& config, const IrFrame& frame, c
     }
     if (!isolated) continue;
     const int i0 = static_cast<int>(std::lround(d->pixel.x())), j0 = static_cast<int>(std::lround(d->pixel.y()));
-    if (i0 < 3 || j0 < 3 || i0 + 3 >= static_cast<int>(frame.width) || j0 + 3 >= static_cast<int>(frame.height)) continue;
+    if (i0 < 3 || j0 < 3 || i0 + 3 >= static_cast<int>(frame.width) || j0 + 3 >= static_cast<int>(frame.height))
+      continue;
     double sum = 0.0, sx = 0.0, sy = 0.0;
     for (int y = j0 - 3; y <= j0 + 3; ++y) {
       for (int x = i0 - 3; x <= i0 + 3; ++x) {
@@ -236,8 +241,8 @@ TEST(SimPlane, IsolatedSpotCentroidsMatchTruthPixels) {
       SimTruth truth;
       ASSERT_TRUE(sim.render_plane(z, rng, *frame, &truth).ok());
       const CentroidStats s = spot_centroids(config, *frame, truth);
-      std::printf("[ SimPlane ] fine DN, z = %.0f mm: %d isolated spots, centroid error mean %.4f px, max %.4f px\n",
-                  z, s.spots, s.mean_error, s.max_error);
+      std::printf("[ SimPlane ] fine DN, z = %.0f mm: %d isolated spots, centroid error mean %.4f px, max %.4f px\n", z,
+                  s.spots, s.mean_error, s.max_error);
       EXPECT_GT(s.spots, 200);
       EXPECT_LT(s.max_error, 0.05);
       EXPECT_NEAR(s.mean_flux_ratio, 1.0, 0.01);  // the 7 x 7 footprint holds essentially the whole spot
@@ -291,12 +296,14 @@ void expect_face_dot_count(const SensorConfig& config, std::vector<double>& visi
       EXPECT_LT(d.point.z(), 420.0f);
       EXPECT_GT(d.signal_electrons, 0.0f);
     }
-    const double face_pixels = static_cast<double>(render_dense_scan(mesh, PinholeCamera{config.camera.focal_px}).size());
+    const double face_pixels =
+        static_cast<double>(render_dense_scan(mesh, PinholeCamera{config.camera.focal_px}).size());
     const double expected = image_dots * face_pixels / image_pixels;
-    std::printf("[ SimFace ] dot_count %u, identity %llu: %zu triangles, %d lit, %d visible dots (%.0f expected from "
-                "the face's %.0f pixels)\n",
-                config.projector.dot_count, static_cast<unsigned long long>(1'000'000 + s), mesh.triangles.size(), c.lit,
-                c.visible, expected, face_pixels);
+    std::printf(
+        "[ SimFace ] dot_count %u, identity %llu: %zu triangles, %d lit, %d visible dots (%.0f expected from "
+        "the face's %.0f pixels)\n",
+        config.projector.dot_count, static_cast<unsigned long long>(1'000'000 + s), mesh.triangles.size(), c.lit,
+        c.visible, expected, face_pixels);
     EXPECT_NEAR(c.visible, expected, 0.1 * expected);
   }
 }
@@ -427,7 +434,9 @@ TEST(SimOcclusion, OccluderCastsAShadowAndHidesLitDotsExactly) {
   SimTruth truth;
   ASSERT_TRUE(sim.render(scene, rng, *frame, &truth).ok());
   const double b = config.projector.baseline_mm, s = 298.0 / 400.0;
-  const auto camera_blocked = [&](const Eigen::Vector3d& p) { return std::abs(p.x() * s) < 20 && std::abs(p.y() * s) < 20; };
+  const auto camera_blocked = [&](const Eigen::Vector3d& p) {
+    return std::abs(p.x() * s) < 20 && std::abs(p.y() * s) < 20;
+  };
   const auto projector_blocked = [&](const Eigen::Vector3d& p) {
     return std::abs(b + (p.x() - b) * s) < 20 && std::abs(p.y() * s) < 20;
   };
@@ -449,8 +458,8 @@ TEST(SimOcclusion, OccluderCastsAShadowAndHidesLitDotsExactly) {
     EXPECT_FALSE(projector_blocked(p)) << p.transpose();
     const Eigen::Vector2d uv(config.camera.focal_px * p.x() / p.z() + config.camera.cx,
                              config.camera.focal_px * p.y() / p.z() + config.camera.cy);
-    const bool inside = uv.x() >= -0.5 && uv.x() < config.camera.width - 0.5 && uv.y() >= -0.5 &&
-                        uv.y() < config.camera.height - 0.5;
+    const bool inside =
+        uv.x() >= -0.5 && uv.x() < config.camera.width - 0.5 && uv.y() >= -0.5 && uv.y() < config.camera.height - 0.5;
     EXPECT_EQ(d.visible, inside && !camera_blocked(p)) << p.transpose();
     if (inside && camera_blocked(p)) ++hidden;
   }
@@ -498,7 +507,8 @@ TEST(SimPhotometry, SignalFallsWithTheSquareOfDistance) {
   SimTruth near, far;
   ASSERT_TRUE(sim.render_plane(300.0, rng, *frame, &near).ok());
   ASSERT_TRUE(sim.render_plane(500.0, rng, *frame, &far).ok());
-  const double plane_ratio = mean_central_signal(far, sim.pattern(), 0.1) / mean_central_signal(near, sim.pattern(), 0.1);
+  const double plane_ratio =
+      mean_central_signal(far, sim.pattern(), 0.1) / mean_central_signal(near, sim.pattern(), 0.1);
   // A frontal target at 300 mm on the axis: the configured peak signal.
   EXPECT_NEAR(mean_central_signal(near, sim.pattern(), 0.1), config.photometry.peak_electrons_300mm, 0.03 * 6000.0);
   EXPECT_NEAR(plane_ratio, std::pow(0.6, 2), 0.02 * std::pow(0.6, 2));
@@ -536,7 +546,8 @@ TEST(SimPhotometry, SignalFollowsTheCosineTowardsTheCamera) {
     RenderMesh scene;
     add_quad(scene, Eigen::Vector3d(0.0, 0.0, 400.0), 100.0, yaw);
     const Eigen::Vector3d normal =
-        Eigen::AngleAxisd(yaw * std::numbers::pi / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix() * Eigen::Vector3d(0, 0, -1);
+        Eigen::AngleAxisd(yaw * std::numbers::pi / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix() *
+        Eigen::Vector3d(0, 0, -1);
     ProtocolRng rng(1);
     SimTruth truth;
     ASSERT_TRUE(sim.render(scene, rng, *frame, &truth).ok());
@@ -592,13 +603,14 @@ TEST(SimPhotometry, AmbientAloneHasTheExpectedMeanGradientAndNoise) {
     // Shot noise of the ambient mean (taken at mid-image) and read noise.
     const double mid = ambient * (1.0 - ph.ambient_gradient * 0.5);
     const double expected = std::sqrt(mid + ph.read_noise_electrons * ph.read_noise_electrons) / ph.electrons_per_dn;
-    std::printf("[ SimPhotometry ] ambient %.0f e-: pixel std %.3f DN, expected %.3f DN, bias %.3f DN\n", ambient, stddev,
-                expected, bias);
+    std::printf("[ SimPhotometry ] ambient %.0f e-: pixel std %.3f DN, expected %.3f DN, bias %.3f DN\n", ambient,
+                stddev, expected, bias);
     EXPECT_NEAR(stddev, expected, 0.1 * expected);
     EXPECT_NEAR(bias, 0.0, 0.05);
     // The left-to-right falloff: right edge / left edge = 1 - gradient.
     const double w = frame->width;
-    EXPECT_NEAR(right / left, (1.0 - ph.ambient_gradient * (w - 5.5) / w) / (1.0 - ph.ambient_gradient * 4.5 / w), 0.005);
+    EXPECT_NEAR(right / left, (1.0 - ph.ambient_gradient * (w - 5.5) / w) / (1.0 - ph.ambient_gradient * 4.5 / w),
+                0.005);
   }
 }
 

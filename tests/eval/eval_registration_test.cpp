@@ -20,13 +20,10 @@ namespace sparseface {
 namespace {
 
 using testing::CommandRun;
-CommandRun run_stdout(const std::string& args) {
-  return testing::run_sparseface(args, testing::Streams::kStdoutOnly);
-}
+CommandRun run_stdout(const std::string& args) { return testing::run_sparseface(args, testing::Streams::kStdoutOnly); }
 
 namespace fs = std::filesystem;
 using eval::RegistrationMethod;
-
 
 // Always answers the same transform (the identity: "no motion").
 class FixedMethod final : public RegistrationMethod {
@@ -65,7 +62,8 @@ TEST(EvalRegistration, FiguresAreTheProtocolsErrorsOfTheAnswers) {
     auto pair = make_registration_pair(synth, RegistrationSet::kStandard, kStandardSetFirstIdentity + 2 + k);
     ASSERT_TRUE(pair.ok());
     rotation.push_back(angle_between(pair->truth.rotation, Quaternion::identity()) * 180.0 / M_PI);
-    translation.push_back((pair->truth.translation - RigidTransform::identity().translation_about(pair->centroid)).norm());
+    translation.push_back(
+        (pair->truth.translation - RigidTransform::identity().translation_about(pair->centroid)).norm());
   }
   const eval::RegistrationFigures& fixed = report->methods[0];
   ASSERT_EQ(fixed.rotation_errors_deg.size(), 4u);
@@ -137,7 +135,8 @@ TEST(EvalRegistrationCli, DecodedFramesComeFromTheSpeckleDecoder) {
   EXPECT_LT(j["points_per_frame"].get<double>(), 1400.0);
   EXPECT_LT(j["methods"][0]["rotation_deg"]["mean"].get<double>(), 1.0);
   EXPECT_EQ(j["methods"][0]["failures"], 0);
-  const CommandRun bad = run_stdout("eval registration --pairs 1 --frame-source decoded --sensor-config /nonexistent -q");
+  const CommandRun bad =
+      run_stdout("eval registration --pairs 1 --frame-source decoded --sensor-config /nonexistent -q");
   EXPECT_EQ(bad.exit_code, 1) << bad.output;
   EXPECT_EQ(run_stdout("eval registration --pairs 1 --frame-source painted").exit_code, 2);
 }
@@ -145,8 +144,8 @@ TEST(EvalRegistrationCli, DecodedFramesComeFromTheSpeckleDecoder) {
 TEST(EvalRegistrationCli, TableAndPng) {
   const fs::path dir = fs::path(SPARSEFACE_TEST_TMP) / "eval_registration_png";
   fs::remove_all(dir);
-  const CommandRun r =
-      run_stdout("eval registration --set difficult --pairs 2 --first-pair 5 --methods icp-plane -q --png " + dir.string());
+  const CommandRun r = run_stdout(
+      "eval registration --set difficult --pairs 2 --first-pair 5 --methods icp-plane -q --png " + dir.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("difficult set, 2 pairs (identities 1010005..1010006)"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("icp-plane"), std::string::npos);
@@ -170,8 +169,9 @@ TEST(EvalRegistrationCli, ShippedDrnetMethodRegistersValidationPairs) {
     double rotation_mean, rotation_p95, translation_mean;
   };
   for (const Bound& b : {Bound{"standard", 0.2, 0.35, 0.25}, Bound{"difficult", 0.32, 1.1, 0.66}}) {
-    const CommandRun r = run_stdout(std::string("eval registration --set ") + b.set +
-                                    " --methods drnet2+icp-int8,drnet-int8 --first-identity 100000 --pairs 5 --json -q");
+    const CommandRun r =
+        run_stdout(std::string("eval registration --set ") + b.set +
+                   " --methods drnet2+icp-int8,drnet-int8 --first-identity 100000 --pairs 5 --json -q");
     ASSERT_EQ(r.exit_code, 0) << r.output;
     const auto j = nlohmann::json::parse(r.output);
     EXPECT_EQ(j["pairs"], 5);
@@ -179,12 +179,14 @@ TEST(EvalRegistrationCli, ShippedDrnetMethodRegistersValidationPairs) {
     const auto& shipped = j["methods"][0];
     EXPECT_EQ(shipped["method"], "drnet2+icp-int8");
     EXPECT_EQ(shipped["failures"], 0) << b.set;
-    const double rot = shipped["rotation_deg"]["mean"].get<double>(), rot95 = shipped["rotation_deg"]["p95"].get<double>();
+    const double rot = shipped["rotation_deg"]["mean"].get<double>(),
+                 rot95 = shipped["rotation_deg"]["p95"].get<double>();
     const double mm = shipped["translation_mm"]["mean"].get<double>();
     const double one_pass = j["methods"][1]["rotation_deg"]["mean"].get<double>();
-    std::printf("[ eval     ] %s, 5 validation pairs: drnet2+icp-int8 rotation mean %.4f deg, p95 %.4f deg, translation "
-                "mean %.4f mm; drnet-int8 rotation mean %.4f deg\n",
-                b.set, rot, rot95, mm, one_pass);
+    std::printf(
+        "[ eval     ] %s, 5 validation pairs: drnet2+icp-int8 rotation mean %.4f deg, p95 %.4f deg, translation "
+        "mean %.4f mm; drnet-int8 rotation mean %.4f deg\n",
+        b.set, rot, rot95, mm, one_pass);
     EXPECT_GT(rot, 0.0) << b.set;  // a real estimate, not the truth echoed
     EXPECT_LT(rot, b.rotation_mean) << b.set;
     EXPECT_LT(rot95, b.rotation_p95) << b.set;
@@ -200,8 +202,8 @@ TEST(EvalRegistrationCli, MissingOrDamagedDrnetModelFailsNamingTheFile) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   const fs::path missing = dir / "no_such_drnet.sfnn";
-  const CommandRun a = testing::run_sparseface("eval registration --pairs 1 --methods drnet2+icp-int8 -q --drnet-model " +
-                                               missing.string());
+  const CommandRun a = testing::run_sparseface(
+      "eval registration --pairs 1 --methods drnet2+icp-int8 -q --drnet-model " + missing.string());
   EXPECT_EQ(a.exit_code, 1) << a.output;
   EXPECT_NE(a.output.find(missing.string()), std::string::npos) << a.output;
 

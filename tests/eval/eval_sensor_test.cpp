@@ -43,8 +43,7 @@ TEST(EvalSensorCli, RefusesABadDistance) {
   // A distance outside [10, 10000] mm is a bad command line: exit code 2
   // exactly (README), which a crash (-1 from run_sparseface) never equals.
   for (const char* distances : {"5", "20000", "300,-5"}) {
-    const CommandRun r =
-        testing::run_sparseface(std::string("eval sensor --frames 1 -q --distances ") + distances);
+    const CommandRun r = testing::run_sparseface(std::string("eval sensor --frames 1 -q --distances ") + distances);
     EXPECT_EQ(r.exit_code, 2) << distances << ": " << r.output;
     EXPECT_NE(r.output.find("--distances"), std::string::npos) << distances << ": " << r.output;
   }

@@ -90,8 +90,8 @@ TEST(Plot, BarChartDrawsTitleAxisBarLabelsAndLegend) {
   c.title = "bench nn (test)";
   c.axis = "time relative to the reference (ratio)";
   c.kind_names = {"ours", "theirs", "other"};
-  c.groups.push_back({"network", {{"ours int8", 0.8, "0.8 ms", BarKind::kOurs},
-                                  {"theirs int8", 1.0, "1.0 ms", BarKind::kTheirs}}});
+  c.groups.push_back(
+      {"network", {{"ours int8", 0.8, "0.8 ms", BarKind::kOurs}, {"theirs int8", 1.0, "1.0 ms", BarKind::kTheirs}}});
   PlotLayout layout;
   Result<RgbImage> image = render(c, &layout);
   ASSERT_TRUE(image) << image.error().message;

@@ -18,7 +18,8 @@ std::vector<Eigen::Vector3f> sparse_surface(std::mt19937& rng) {
   std::vector<Eigen::Vector3f> points;
   for (int r = -20; r < 20; ++r) {
     for (int c = -16; c < 16; ++c) {
-      const float x = (static_cast<float>(c) + u(rng)) * kSparseCellSize, y = (static_cast<float>(r) + u(rng)) * kSparseCellSize;
+      const float x = (static_cast<float>(c) + u(rng)) * kSparseCellSize,
+                  y = (static_cast<float>(r) + u(rng)) * kSparseCellSize;
       const float z = 300.0f + 10.0f * std::sin(20.0f * x) * std::cos(15.0f * y);
       points.push_back({x * z, y * z, z});
     }
@@ -42,7 +43,8 @@ TEST(CellGrid, NearestIsTheBruteForceNearestOfTheWindow) {
       for (const Eigen::Vector3f& p : points) {
         const int pc = static_cast<int>(std::floor(p.x() / p.z() / kSparseCellSize));
         const int pr = static_cast<int>(std::floor(p.y() / p.z() / kSparseCellSize));
-        if (std::abs(pc - qc) <= radius && std::abs(pr - qr) <= radius) best = std::min(best, (p - query).squaredNorm());
+        if (std::abs(pc - qc) <= radius && std::abs(pr - qr) <= radius)
+          best = std::min(best, (p - query).squaredNorm());
       }
       const std::optional<Neighbor> n = grid.nearest(query, radius);
       if (best == std::numeric_limits<float>::infinity()) {

@@ -35,7 +35,8 @@ float plane_z(float x, float y) { return 300.0f + 0.2f * x - 0.15f * y; }
 constexpr float kSphereRadius = 80.0f;
 const Eigen::Vector3f kSphereCenter{0.0f, 0.0f, 380.0f};
 float sphere_z(float x, float y) {
-  const float r2 = (x - kSphereCenter.x()) * (x - kSphereCenter.x()) + (y - kSphereCenter.y()) * (y - kSphereCenter.y());
+  const float r2 =
+      (x - kSphereCenter.x()) * (x - kSphereCenter.x()) + (y - kSphereCenter.y()) * (y - kSphereCenter.y());
   return kSphereCenter.z() - std::sqrt(kSphereRadius * kSphereRadius - r2);
 }
 
@@ -115,13 +116,13 @@ FillStats fill_stats(const CoordinateMap& map, const MapGeometry& g, const Surfa
 }
 
 void print_stats(const char* name, const FillStats& s) {
-  std::printf("[ measured ] %s: interior valid %d/%d (%.2f%%), valid > 2 spacings outside %d, "
-              "max |z - surface(x, y)| (all filled) %.4f mm, max |z - surface(pixel centre)| (interior) %.4f mm, "
-              "filled (x, y) offset from pixel centre max %.3f mm (interior %.3f mm)\n",
-              name, s.interior_valid, s.interior, 100.0 * s.interior_valid / std::max(s.interior, 1),
-              s.valid_far_outside, static_cast<double>(s.max_surface_error),
-              static_cast<double>(s.max_center_depth_error), static_cast<double>(s.max_center_offset),
-              static_cast<double>(s.max_interior_offset));
+  std::printf(
+      "[ measured ] %s: interior valid %d/%d (%.2f%%), valid > 2 spacings outside %d, "
+      "max |z - surface(x, y)| (all filled) %.4f mm, max |z - surface(pixel centre)| (interior) %.4f mm, "
+      "filled (x, y) offset from pixel centre max %.3f mm (interior %.3f mm)\n",
+      name, s.interior_valid, s.interior, 100.0 * s.interior_valid / std::max(s.interior, 1), s.valid_far_outside,
+      static_cast<double>(s.max_surface_error), static_cast<double>(s.max_center_depth_error),
+      static_cast<double>(s.max_center_offset), static_cast<double>(s.max_interior_offset));
 }
 
 TEST(MapGeometry, ProjectionFollowsTheFormula) {
@@ -237,8 +238,7 @@ TEST(CoordinateMap, SparseSphereFillIsCloseToTheSphere) {
   // surface than across the map (by 1 / cos, 1.5 at 60 mm); 0.3 mm allowed
   // (the worst over ten seeds: bench/README.md, "Margins of the tests").
   const float radial = max_radial_error(map, g, 60.0f);
-  std::printf("[ measured ] sphere r<60: max | |p - c| - R | of filled points %.4f mm\n",
-              static_cast<double>(radial));
+  std::printf("[ measured ] sphere r<60: max | |p - c| - R | of filled points %.4f mm\n", static_cast<double>(radial));
   EXPECT_LT(radial, 0.3f);
 
   // Read at the pixel centre: slope times the centroid offset (< 1 mm this
@@ -269,8 +269,8 @@ struct LatticeHole {
     return {(static_cast<float>(i0) + half) * kSpacing, (static_cast<float>(j0) + half) * kSpacing};
   }
 };
-constexpr LatticeHole kDropout{4, 4, 1};     // one sample, at (15, 15)
-constexpr LatticeHole kPairHole{-6, 3, 2};   // 2 x 2 samples, centred at (-20.6, 13.1)
+constexpr LatticeHole kDropout{4, 4, 1};      // one sample, at (15, 15)
+constexpr LatticeHole kPairHole{-6, 3, 2};    // 2 x 2 samples, centred at (-20.6, 13.1)
 constexpr LatticeHole kTripleHole{7, -5, 3};  // 3 x 3 samples, centred at (30, -15)
 
 bool outside_lattice_holes(float x, float y) {
@@ -304,8 +304,7 @@ TEST(CoordinateMap, SupportMarginsOfTheDefaultThreshold) {
       }
     }
 
-    make_coordinate_map(sample_disk(plane_z, 0.0f, 0.0f, 60.0f, seed, outside_lattice_holes), g, options, map,
-                        scratch);
+    make_coordinate_map(sample_disk(plane_z, 0.0f, 0.0f, 60.0f, seed, outside_lattice_holes), g, options, map, scratch);
     const auto support_at = [&](const LatticeHole& hole) {
       const Pixel p = *project_to_pixel({hole.centre().x(), hole.centre().y(), 0.0f}, g);
       return scratch.weight[map.index(p.row, p.col)] / full;
@@ -314,11 +313,12 @@ TEST(CoordinateMap, SupportMarginsOfTheDefaultThreshold) {
     pair_hole = std::min(pair_hole, support_at(kPairHole));
     triple_hole = std::max(triple_hole, support_at(kTripleHole));
   }
-  std::printf("[ measured ] support: interior %.3f..%.3f, at the centre of a hole of 1 sample >= %.3f, "
-              "2 x 2 >= %.3f, 3 x 3 <= %.3f, beyond 1.5 spacings outside <= %.3f (threshold %.2f)\n",
-              static_cast<double>(interior_min), static_cast<double>(interior_max), static_cast<double>(dropout),
-              static_cast<double>(pair_hole), static_cast<double>(triple_hole), static_cast<double>(outside_max),
-              static_cast<double>(options.min_support));
+  std::printf(
+      "[ measured ] support: interior %.3f..%.3f, at the centre of a hole of 1 sample >= %.3f, "
+      "2 x 2 >= %.3f, 3 x 3 <= %.3f, beyond 1.5 spacings outside <= %.3f (threshold %.2f)\n",
+      static_cast<double>(interior_min), static_cast<double>(interior_max), static_cast<double>(dropout),
+      static_cast<double>(pair_hole), static_cast<double>(triple_hole), static_cast<double>(outside_max),
+      static_cast<double>(options.min_support));
   // The face's interior is far above the threshold, so the sparser patches of
   // a real frame (one point at random per cell) still fill.
   EXPECT_GT(interior_min, 2.0f * options.min_support);
@@ -403,9 +403,8 @@ TEST(CoordinateMap, NearestPointWinsACollision) {
 TEST(CoordinateMap, PointsOutsideTheMapAndNonFinitePointsAreDropped) {
   const MapGeometry g = test_geometry();
   const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
-  const std::vector<Eigen::Vector3f> points{{500.0f, 0.0f, 300.0f}, {0.0f, -500.0f, 300.0f},
-                                            {nan, 0.0f, 300.0f},    {0.0f, 0.0f, nan},
-                                            {0.0f, 0.0f, inf},      {0.0f, 0.0f, 300.0f}};
+  const std::vector<Eigen::Vector3f> points{{500.0f, 0.0f, 300.0f}, {0.0f, -500.0f, 300.0f}, {nan, 0.0f, 300.0f},
+                                            {0.0f, 0.0f, nan},      {0.0f, 0.0f, inf},       {0.0f, 0.0f, 300.0f}};
   const CoordinateMap map = make_coordinate_map(points, g);
   EXPECT_EQ(std::count(map.measured.begin(), map.measured.end(), 1), 1);
   const Pixel p = *project_to_pixel(points.back(), g);

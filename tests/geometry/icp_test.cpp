@@ -44,8 +44,8 @@ KnownMotion known_motion_cloud() {
   // which alone would keep the recovery from 1e-6.
   const Eigen::Vector3f c = pair->centroid.cast<float>();
   for (const Eigen::Vector3f& p : frame_points(pair->target)) k.target.push_back(p - c);
-  k.motion = RigidTransform::about_pivot(Quaternion::from_euler({4.0, -3.0, 5.0}), Eigen::Vector3d::Zero(),
-                                         {2.0, -1.5, 3.0});
+  k.motion =
+      RigidTransform::about_pivot(Quaternion::from_euler({4.0, -3.0, 5.0}), Eigen::Vector3d::Zero(), {2.0, -1.5, 3.0});
   const RigidTransform back = k.motion.inverse();
   for (const Eigen::Vector3f& q : k.target) k.source.push_back(back.apply(q.cast<double>()).cast<float>());
   return k;
@@ -58,8 +58,8 @@ TEST(Icp, KnownMotionOfOneCloudIsRecoveredExactly) {
   IcpAligner aligner;
   const PointToPointEstimator point;
   const PointToPlaneEstimator plane;
-  for (const TransformationEstimator* e : {static_cast<const TransformationEstimator*>(&point),
-                                           static_cast<const TransformationEstimator*>(&plane)}) {
+  for (const TransformationEstimator* e :
+       {static_cast<const TransformationEstimator*>(&point), static_cast<const TransformationEstimator*>(&plane)}) {
     auto r = aligner.align(k.source, target, *e, {}, centroid_initial_guess(k.source, target));
     ASSERT_TRUE(r.ok()) << r.error().message;
     EXPECT_TRUE(r->converged) << e->name();
@@ -102,7 +102,8 @@ TEST(Icp, ProjectiveGridRefinementFromACloseStartMatchesTheKdTree) {
     auto pair = make_registration_pair(synth, RegistrationSet::kStandard, kStandardSetFirstIdentity + 100 + i);
     ASSERT_TRUE(pair.ok());
     ASSERT_TRUE(target.prepare(pair->target).ok());
-    const RigidTransform truth = RigidTransform::about_pivot(pair->truth.rotation, pair->centroid, pair->truth.translation);
+    const RigidTransform truth =
+        RigidTransform::about_pivot(pair->truth.rotation, pair->centroid, pair->truth.translation);
     const RigidTransform start =
         RigidTransform::about_pivot(Quaternion::from_euler({0.7, -0.6, 0.5}), pair->centroid, {0.8, -0.6, 0.5}) * truth;
     IcpOptions grid, tree;

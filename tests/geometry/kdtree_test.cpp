@@ -60,8 +60,7 @@ TEST_P(KdTreeVsBruteForce, KnnMatches) {
   for (const Eigen::Vector3f& q : random_queries(n > 10000 ? 60 : 150, rng)) {
     const std::vector<Neighbor> truth = brute_force_sorted(points, q);
     for (const std::size_t k : {std::size_t{1}, std::size_t{2}, std::size_t{7}, std::size_t{40}}) {
-      const std::size_t found =
-          tree.knn(q, std::span(indices).first(k), std::span(distances).first(k));
+      const std::size_t found = tree.knn(q, std::span(indices).first(k), std::span(distances).first(k));
       ASSERT_EQ(found, std::min(k, n));
       for (std::size_t j = 0; j < found; ++j) {
         // Same arithmetic, so the distances agree exactly; the indices agree

@@ -205,7 +205,8 @@ TEST(Quaternion, EulerRoundTrips) {
     EXPECT_NEAR(back.yaw, e.yaw, 1e-9);
   }
   // And from a random rotation: euler() then euler_to_matrix gives it back.
-  for (const Quaternion& q : random_quaternions(300, 17)) expect_matrix_near(euler_to_matrix(q.euler()), q.matrix(), 1e-9);
+  for (const Quaternion& q : random_quaternions(300, 17))
+    expect_matrix_near(euler_to_matrix(q.euler()), q.matrix(), 1e-9);
 }
 
 TEST(Quaternion, EulerAtGimbalLockKeepsTheRotation) {

@@ -93,8 +93,8 @@ TEST(RigidTransform, AboutPivotAndTranslationAboutAreInverse) {
   }
   // A rotation about the pivot leaves the pivot where it is.
   const Eigen::Vector3d nose(3.0, -5.0, 290.0);
-  const RigidTransform turn =
-      RigidTransform::about_pivot(Quaternion::from_axis_angle(Eigen::Vector3d::UnitY(), 0.3), nose, Eigen::Vector3d::Zero());
+  const RigidTransform turn = RigidTransform::about_pivot(Quaternion::from_axis_angle(Eigen::Vector3d::UnitY(), 0.3),
+                                                          nose, Eigen::Vector3d::Zero());
   expect_near(turn.apply(nose), nose);
 }
 

@@ -38,7 +38,7 @@ TEST(ColorizeDepth, NearIsWarmFarIsDarkMaskedIsBlack) {
   ASSERT_EQ(rgb.size(), 18u);
   EXPECT_EQ(pixel(rgb, 0), viridis(1.0f));  // nearest valid: warm end
   EXPECT_EQ(pixel(rgb, 1), viridis(0.5f));
-  EXPECT_EQ(pixel(rgb, 2), viridis(0.0f));  // farthest valid: dark end
+  EXPECT_EQ(pixel(rgb, 2), viridis(0.0f));   // farthest valid: dark end
   EXPECT_EQ(pixel(rgb, 3), (Rgb{0, 0, 0}));  // masked out, and its depth ignored for the range
   EXPECT_EQ(pixel(rgb, 4), (Rgb{0, 0, 0}));  // non-finite
   EXPECT_EQ(pixel(rgb, 5), viridis(0.75f));

@@ -130,8 +130,7 @@ TEST_F(DatasetDamage, AnyFlippedBitAfterTheHeaderIsCorrupt) {
         bytes[at] ^= static_cast<std::uint8_t>(1u << bit);
         const Status s = read_damaged(bytes);
         ASSERT_FALSE(s) << path << " byte " << at << " bit " << bit;
-        ASSERT_EQ(s.error().code, ErrorCode::kCorrupt) << "byte " << at << " bit " << bit << ": "
-                                                       << s.error().message;
+        ASSERT_EQ(s.error().code, ErrorCode::kCorrupt) << "byte " << at << " bit " << bit << ": " << s.error().message;
       }
     }
   }
@@ -139,7 +138,8 @@ TEST_F(DatasetDamage, AnyFlippedBitAfterTheHeaderIsCorrupt) {
 
 TEST_F(DatasetDamage, FlippedHeaderBitsAreRejected) {
   const std::vector<std::uint8_t> whole = read_bytes(pairs_);
-  test::expect_flipped_header_bits_rejected(whole, [this](const std::vector<std::uint8_t>& bytes) { return read_damaged(bytes); });
+  test::expect_flipped_header_bits_rejected(
+      whole, [this](const std::vector<std::uint8_t>& bytes) { return read_damaged(bytes); });
 }
 
 TEST_F(DatasetDamage, WrongMagicIsCorrupt) {
@@ -191,8 +191,7 @@ TEST_F(DatasetDamage, ADroppedRecordIsCaughtByTheTrailerCount) {
   const Status s = read_damaged(bytes);
   ASSERT_FALSE(s);
   EXPECT_EQ(s.error().code, ErrorCode::kCorrupt);
-  EXPECT_NE(s.error().message.find("trailer says 2 records, the file has 1"), std::string::npos)
-      << s.error().message;
+  EXPECT_NE(s.error().message.find("trailer says 2 records, the file has 1"), std::string::npos) << s.error().message;
 }
 
 // A payload with a valid checksum but impossible contents, as a buggy or

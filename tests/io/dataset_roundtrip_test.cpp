@@ -197,8 +197,7 @@ TEST(DatasetReader, OtherKindIsAClearError) {
   Result<std::vector<PairRecord>> as_pairs = read_all_pairs(dir / "seqs.spf");
   ASSERT_FALSE(as_pairs);
   EXPECT_EQ(as_pairs.error().code, ErrorCode::kInvalidArgument);
-  EXPECT_NE(as_pairs.error().message.find("holds sequences, not pairs"), std::string::npos)
-      << as_pairs.error().message;
+  EXPECT_NE(as_pairs.error().message.find("holds sequences, not pairs"), std::string::npos) << as_pairs.error().message;
 
   // Asking wrongly does not spoil the reader.
   Result<DatasetReader> opened = DatasetReader::open(dir / "pairs.spf");

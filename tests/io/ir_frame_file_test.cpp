@@ -22,7 +22,7 @@ using test::write_bytes;
 
 constexpr std::size_t kHeaderBytes = 20;
 constexpr std::size_t kTrailerBytes = 28;
-constexpr std::size_t kFramingBytes = 8;   // length + crc(length) before each payload
+constexpr std::size_t kFramingBytes = 8;    // length + crc(length) before each payload
 constexpr std::size_t kIrHeaderBytes = 32;  // the IR frame payload's fixed fields
 
 std::uint32_t get_u32(const std::vector<std::uint8_t>& bytes, std::size_t at) {
@@ -179,7 +179,12 @@ TEST(IrFrameFile, WriterRefusesFramesItCannotGiveBackAndStaysUsable) {
   };
   const Case cases[] = {
       {"10-bit pixel at 1024", [](IrFrame& f) { f.pixels[f.width + 2] = 1024; }, "pixel (2, 1) is 1024"},
-      {"8-bit pixel at 256", [](IrFrame& f) { f.bits_per_pixel = 8; f.pixels[3] = 256; }, "over the 8-bit depth"},
+      {"8-bit pixel at 256",
+       [](IrFrame& f) {
+         f.bits_per_pixel = 8;
+         f.pixels[3] = 256;
+       },
+       "over the 8-bit depth"},
       {"width 0", [](IrFrame& f) { f.width = 0; }, "out of range"},
       {"height over capacity", [](IrFrame& f) { f.height = kIrFrameMaxHeight + 1; }, "out of range"},
       {"12 bits", [](IrFrame& f) { f.bits_per_pixel = 12; }, "8 or 10"},
@@ -305,15 +310,15 @@ TEST_F(IrFrameDamage, EveryFlippedBitAfterTheHeaderIsCorrupt) {
       bytes[at] ^= static_cast<std::uint8_t>(1u << bit);
       const Status s = read_damaged(bytes);
       ASSERT_FALSE(s) << "byte " << at << " bit " << bit;
-      ASSERT_EQ(s.error().code, ErrorCode::kCorrupt) << "byte " << at << " bit " << bit << ": "
-                                                     << s.error().message;
+      ASSERT_EQ(s.error().code, ErrorCode::kCorrupt) << "byte " << at << " bit " << bit << ": " << s.error().message;
       ASSERT_NE(s.error().message.find("damaged.spf"), std::string::npos) << s.error().message;
     }
   }
 }
 
 TEST_F(IrFrameDamage, FlippedHeaderBitsAreRejected) {
-  test::expect_flipped_header_bits_rejected(whole_, [this](const std::vector<std::uint8_t>& bytes) { return read_damaged(bytes); });
+  test::expect_flipped_header_bits_rejected(
+      whole_, [this](const std::vector<std::uint8_t>& bytes) { return read_damaged(bytes); });
 }
 
 // Payload offsets (FORMAT.md): width at 20, height at 24, bits at 28, the

@@ -108,8 +108,9 @@ TEST(Ply, ForeignFilesAreRefused) {
   ASSERT_FALSE(read);
   EXPECT_EQ(read.error().code, ErrorCode::kCorrupt);
 
-  const std::string ascii = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
-                            "property float z\nend_header\n1 2 3\n";
+  const std::string ascii =
+      "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+      "property float z\nend_header\n1 2 3\n";
   test::write_bytes(dir / "ascii.ply", {ascii.begin(), ascii.end()});
   read = read_ply_points(dir / "ascii.ply");
   ASSERT_FALSE(read);

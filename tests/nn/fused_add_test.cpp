@@ -28,8 +28,10 @@ constexpr Width kWidths[] = {{"8-bit", 8, 8}, {"7-bit weights", 7, 8}, {"7-bit w
 
 Result<Int8Network> make(const Model& m, Isa isa, const Width& w, bool fuse) {
   return Int8Network::create(m, isa,
-                             NetworkOptions{.keep_every_tensor = true, .weight_bits = w.weight_bits,
-                                            .activation_bits = w.activation_bits, .fuse_residual_add = fuse});
+                             NetworkOptions{.keep_every_tensor = true,
+                                            .weight_bits = w.weight_bits,
+                                            .activation_bits = w.activation_bits,
+                                            .fuse_residual_add = fuse});
 }
 
 void expect_fused_equals_unfused(const ResNetSpec& spec) {

@@ -35,8 +35,8 @@ std::vector<std::uint8_t> with_graph_u32(std::vector<std::uint8_t> bytes, std::s
   constexpr std::size_t kPayload = kHeaderBytes + 12;
   const std::size_t length = u32_at(bytes, kHeaderBytes + 4);
   for (int i = 0; i < 4; ++i) bytes[kPayload + payload_at + i] = static_cast<std::uint8_t>(v >> (8 * i));
-  const auto crc = static_cast<std::uint32_t>(
-      crc32(crc32(0L, Z_NULL, 0), bytes.data() + kPayload, static_cast<uInt>(length)));
+  const auto crc =
+      static_cast<std::uint32_t>(crc32(crc32(0L, Z_NULL, 0), bytes.data() + kPayload, static_cast<uInt>(length)));
   for (int i = 0; i < 4; ++i) bytes[kPayload + length + i] = static_cast<std::uint8_t>(crc >> (8 * i));
   return bytes;
 }
@@ -99,33 +99,33 @@ TEST(ModelFile, SameModelSameBytes) {
 
 TEST(ModelFile, EveryCutIsTruncation) {
   for (const std::int32_t max_code : {255, 127}) {
-  Model m = every_layer_model();
-  m.quant = test::some_quant(m, max_code);
-  const std::vector<std::uint8_t> whole = encoded(m);
-  for (std::size_t cut = 0; cut < whole.size(); ++cut) {
-    Result<Model> r = decode_model(std::span(whole).first(cut), "cut.sfnn");
-    ASSERT_FALSE(r) << "cut at " << cut;
-    ASSERT_EQ(r.error().code, ErrorCode::kTruncated) << "cut at " << cut << ": " << r.error().message;
-    ASSERT_NE(r.error().message.find("cut.sfnn"), std::string::npos);
-  }
+    Model m = every_layer_model();
+    m.quant = test::some_quant(m, max_code);
+    const std::vector<std::uint8_t> whole = encoded(m);
+    for (std::size_t cut = 0; cut < whole.size(); ++cut) {
+      Result<Model> r = decode_model(std::span(whole).first(cut), "cut.sfnn");
+      ASSERT_FALSE(r) << "cut at " << cut;
+      ASSERT_EQ(r.error().code, ErrorCode::kTruncated) << "cut at " << cut << ": " << r.error().message;
+      ASSERT_NE(r.error().message.find("cut.sfnn"), std::string::npos);
+    }
   }
 }
 
 TEST(ModelFile, EveryFlippedBitIsCorruptOrWrongVersion) {
   for (const std::int32_t max_code : {255, 127}) {
-  Model m = every_layer_model();
-  m.quant = test::some_quant(m, max_code);
-  const std::vector<std::uint8_t> whole = encoded(m);
-  for (std::size_t at = 0; at < whole.size(); ++at) {
-    for (int bit = 0; bit < 8; ++bit) {
-      std::vector<std::uint8_t> bytes = whole;
-      bytes[at] ^= static_cast<std::uint8_t>(1u << bit);
-      Result<Model> r = decode_model(bytes, "flip.sfnn");
-      ASSERT_FALSE(r) << "byte " << at << " bit " << bit;
-      const ErrorCode want = at >= 8 && at < 12 ? ErrorCode::kVersion : ErrorCode::kCorrupt;
-      ASSERT_EQ(r.error().code, want) << "byte " << at << " bit " << bit << ": " << r.error().message;
+    Model m = every_layer_model();
+    m.quant = test::some_quant(m, max_code);
+    const std::vector<std::uint8_t> whole = encoded(m);
+    for (std::size_t at = 0; at < whole.size(); ++at) {
+      for (int bit = 0; bit < 8; ++bit) {
+        std::vector<std::uint8_t> bytes = whole;
+        bytes[at] ^= static_cast<std::uint8_t>(1u << bit);
+        Result<Model> r = decode_model(bytes, "flip.sfnn");
+        ASSERT_FALSE(r) << "byte " << at << " bit " << bit;
+        const ErrorCode want = at >= 8 && at < 12 ? ErrorCode::kVersion : ErrorCode::kCorrupt;
+        ASSERT_EQ(r.error().code, want) << "byte " << at << " bit " << bit << ": " << r.error().message;
+      }
     }
-  }
   }
 }
 

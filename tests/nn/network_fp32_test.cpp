@@ -89,7 +89,8 @@ std::vector<double> reference_run(const Model& m, const std::vector<float>& inpu
       for (std::size_t oy = 0; oy < out.h; ++oy)
         for (std::size_t ox = 0; ox < out.w; ++ox) {
           double v = 0.0;
-          const long y0 = static_cast<long>(oy * w.stride_h) - w.pad_top, x0 = static_cast<long>(ox * w.stride_w) - w.pad_left;
+          const long y0 = static_cast<long>(oy * w.stride_h) - w.pad_top,
+                     x0 = static_cast<long>(ox * w.stride_w) - w.pad_left;
           auto inside = [&](long iy, long ix) { return iy >= 0 && ix >= 0 && iy < long(in.h) && ix < long(in.w); };
           switch (l.kind) {
             case LayerKind::kConv2d:
@@ -104,7 +105,9 @@ std::vector<double> reference_run(const Model& m, const std::vector<float>& inpu
                            at(l.inputs[0], ic, iy, ix);
                   }
               break;
-            case LayerKind::kAdd: v = at(l.inputs[0], c, long(oy), long(ox)) + at(l.inputs[1], c, long(oy), long(ox)); break;
+            case LayerKind::kAdd:
+              v = at(l.inputs[0], c, long(oy), long(ox)) + at(l.inputs[1], c, long(oy), long(ox));
+              break;
             case LayerKind::kMaxPool:
               v = -1e300;
               for (long iy = y0; iy < y0 + long(w.kernel_h); ++iy)
@@ -156,7 +159,8 @@ TEST(NetworkFp32, EveryLayerKindMatchesTheDefinitions) {
     ASSERT_TRUE(out);
     const std::vector<double> want = reference_run(m, input);
     ASSERT_EQ(out->size(), want.size());
-    for (std::size_t i = 0; i < want.size(); ++i) EXPECT_NEAR((*out)[i], want[i], 1e-5) << "seed " << seed << " at " << i;
+    for (std::size_t i = 0; i < want.size(); ++i)
+      EXPECT_NEAR((*out)[i], want[i], 1e-5) << "seed " << seed << " at " << i;
   }
 }
 

@@ -204,9 +204,9 @@ TEST(Calibration, ErrorReportShowsTheWeightLevels) {
     ASSERT_TRUE(r) << r.error().message;
     for (const LayerError& e : r->layers) {
       const Layer& l = q.model.layers[e.layer];
-      const bool float_head = l.kind == LayerKind::kFullyConnected &&
-                              std::find(q.model.outputs.begin(), q.model.outputs.end(), l.output) !=
-                                  q.model.outputs.end();
+      const bool float_head =
+          l.kind == LayerKind::kFullyConnected &&
+          std::find(q.model.outputs.begin(), q.model.outputs.end(), l.output) != q.model.outputs.end();
       EXPECT_EQ(e.weight_max, l.weight_count > 0 && !float_head ? weight_levels(bits) : 0) << "layer " << e.layer;
     }
   }
@@ -264,7 +264,7 @@ TEST(NetworkInt8, SevenBitActivationsStayWithin127OnEveryPath) {
     ASSERT_EQ(reference->tensor_quant(t).max_code, seven_bit[t] ? 127 : 255) << t;
     eight_bit_tensors += !seven_bit[t];
   }
-  EXPECT_TRUE(seven_bit[0]);        // the stem reads the input
+  EXPECT_TRUE(seven_bit[0]);         // the stem reads the input
   EXPECT_GT(eight_bit_tensors, 8u);  // each block's second convolution's output, the head's tensors
   std::size_t conv2d_layers = 0;
   for (const Layer& l : q.model.layers) conv2d_layers += l.kind == LayerKind::kConv2d;
@@ -309,8 +309,8 @@ TEST(NetworkInt8, SevenBitActivationsStayWithin127OnEveryPath) {
 // The 7-bit parameters keep the 8-bit range within half a 7-bit step at
 // each end, and 8 (or 0) keeps the file's parameters: the same bytes.
 TEST(NetworkInt8, ActivationBitsKeepTheRangeAndEightChangesNothing) {
-  for (const TensorQuant q8 : {TensorQuant{0.02f, 0}, TensorQuant{0.5f, 128}, TensorQuant{1e-3f, 255},
-                               TensorQuant{0.1f, 77}}) {
+  for (const TensorQuant q8 :
+       {TensorQuant{0.02f, 0}, TensorQuant{0.5f, 128}, TensorQuant{1e-3f, 255}, TensorQuant{0.1f, 77}}) {
     const TensorQuant q7 = activation_quant_7bit(q8);
     const double lo8 = -q8.zero_point * double{q8.scale}, hi8 = (255 - q8.zero_point) * double{q8.scale};
     const double lo7 = -q7.zero_point * double{q7.scale}, hi7 = (127 - q7.zero_point) * double{q7.scale};
@@ -377,7 +377,8 @@ TEST(NetworkInt8, SevenBitActivationsInTheFileRunAsTheOptionDoes) {
       ASSERT_TRUE(net) << to_string(isa) << ": " << net.error().message;
       ASSERT_TRUE(net->run(x));
       for (std::size_t t = 0; t < m.tensors.size(); ++t) {
-        ASSERT_EQ(net->tensor_quant(t), reference->tensor_quant(t)) << to_string(isa) << " bits " << bits << " tensor " << t;
+        ASSERT_EQ(net->tensor_quant(t), reference->tensor_quant(t))
+            << to_string(isa) << " bits " << bits << " tensor " << t;
         const std::span<const std::uint8_t> a = reference->tensor(t), b = net->tensor(t);
         ASSERT_TRUE(std::equal(a.begin(), a.end(), b.begin())) << to_string(isa) << " differs at tensor " << t;
       }
@@ -390,7 +391,8 @@ TEST(NetworkInt8, SevenBitActivationsInTheFileRunAsTheOptionDoes) {
     }
   }
   const std::vector<float> calibration = random_inputs(m.tensors[0], 2, q8.input_range, 100);
-  for (int bits : {6, 9}) EXPECT_FALSE(calibrate(m, calibration, CalibrationOptions{RangeMethod::kMinMax, 99.99, 7, bits}));
+  for (int bits : {6, 9})
+    EXPECT_FALSE(calibrate(m, calibration, CalibrationOptions{RangeMethod::kMinMax, 99.99, 7, bits}));
 }
 
 // SPARSEFACE_NN_ACTIVATION_BITS as SPARSEFACE_NN_WEIGHT_BITS.

@@ -49,8 +49,8 @@ inline Layer conv_layer(Model& m, std::uint32_t in, std::uint32_t out, Window w,
 inline Model every_layer_model(std::uint32_t seed = 1) {
   std::mt19937 rng(seed);
   Model m;
-  m.tensors = {{3, 17, 15}, {8, 9, 8}, {8, 5, 4}, {8, 5, 4}, {8, 5, 4}, {8, 3, 2}, {8, 1, 1}, {8, 1, 1},
-               {12, 1, 1}, {5, 1, 1}, {5, 1, 1}};
+  m.tensors = {{3, 17, 15}, {8, 9, 8}, {8, 5, 4},  {8, 5, 4}, {8, 5, 4}, {8, 3, 2},
+               {8, 1, 1},   {8, 1, 1}, {12, 1, 1}, {5, 1, 1}, {5, 1, 1}};
   Window c3{3, 3, 2, 2, 1, 1, 1, 1, 1, 1};
   m.layers.push_back(conv_layer(m, 0, 1, c3, true, rng));
   Layer pool;

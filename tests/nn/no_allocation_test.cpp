@@ -52,7 +52,8 @@ TEST(NoAllocation, Int8FusedResidualAddRunAllocatesNothing) {
   for (Isa isa : available_isas()) {
     for (const auto& [name, weight_bits, activation_bits] : kWidths) {
       Result<Int8Network> net = Int8Network::create(
-          *m, isa, NetworkOptions{.weight_bits = weight_bits, .activation_bits = activation_bits, .fuse_residual_add = true});
+          *m, isa,
+          NetworkOptions{.weight_bits = weight_bits, .activation_bits = activation_bits, .fuse_residual_add = true});
       ASSERT_TRUE(net) << net.error().message;
       EXPECT_EQ(net->fused_adds(), 8u);
       ASSERT_TRUE(net->run(input));

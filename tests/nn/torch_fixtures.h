@@ -39,8 +39,9 @@ inline TorchFixture torch_fixture(const std::string& name) {
   TorchFixture f{dir / (name + ".sfnn"), dir / (name + ".in"), dir / (name + ".out")};
   for (const std::filesystem::path& p : {f.model, f.input, f.expected}) {
     EXPECT_TRUE(std::filesystem::exists(p))
-        << p << " is missing: the build's torch_fixtures target makes it (train/export_nn.py, needs /usr/bin/python3 "
-                "with torch)";
+        << p
+        << " is missing: the build's torch_fixtures target makes it (train/export_nn.py, needs /usr/bin/python3 "
+           "with torch)";
   }
   return f;
 }

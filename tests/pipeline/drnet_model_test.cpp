@@ -97,10 +97,11 @@ TEST(DrnetModel, TwoPassesAndIcpRegisterStandardAndDifficultPairs) {
       EXPECT_TRUE(b->quality.trusted) << to_string(set) << " identity " << pair->identity_seed;
       EXPECT_TRUE(c->quality.trusted) << to_string(set) << " identity " << pair->identity_seed;
     }
-    std::printf("[ drnet    ] %s, %d pairs: one pass mean %.3f deg; 2 passes + ICP mean %.3f deg (fp32), %.3f deg "
-                "(int8, shipped); worst pair %.3f deg, %.3f mm\n",
-                std::string(to_string(set)).c_str(), kPairs, one_pass / kPairs, refined / kPairs, refined_int8 / kPairs,
-                worst_deg, worst_mm);
+    std::printf(
+        "[ drnet    ] %s, %d pairs: one pass mean %.3f deg; 2 passes + ICP mean %.3f deg (fp32), %.3f deg "
+        "(int8, shipped); worst pair %.3f deg, %.3f mm\n",
+        std::string(to_string(set)).c_str(), kPairs, one_pass / kPairs, refined / kPairs, refined_int8 / kPairs,
+        worst_deg, worst_mm);
     // DRNet alone gets near (a degree or two); the refinement gets close.
     EXPECT_LT(one_pass / kPairs, bound.one_pass_mean_deg) << to_string(set);
     EXPECT_LT(refined / kPairs, bound.refined_mean_deg) << to_string(set);
@@ -141,9 +142,10 @@ TEST(DrnetModel, Int8AgreesWithFp32) {
     EXPECT_LT(angle, kInt8AnglePairDeg) << "identity " << pair->identity_seed;
   }
   const double gap = (error_int8 - error_fp32) / kPairs;
-  std::printf("[ drnet    ] int8 vs fp32, 2 passes, %d standard pairs: angle between them mean %.4f deg, worst %.4f deg; "
-              "mean error fp32 %.4f deg, int8 %.4f deg (gap %+.4f deg)\n",
-              kPairs, diff / kPairs, worst, error_fp32 / kPairs, error_int8 / kPairs, gap);
+  std::printf(
+      "[ drnet    ] int8 vs fp32, 2 passes, %d standard pairs: angle between them mean %.4f deg, worst %.4f deg; "
+      "mean error fp32 %.4f deg, int8 %.4f deg (gap %+.4f deg)\n",
+      kPairs, diff / kPairs, worst, error_fp32 / kPairs, error_int8 / kPairs, gap);
   EXPECT_LT(diff / kPairs, kInt8AngleMeanDeg);
   EXPECT_LT(std::abs(gap), kInt8GapDeg);
 }
@@ -169,7 +171,8 @@ TEST(DrnetModel, BurstOfASequenceIsRegisteredAndFused) {
     double worst = 0.0;
     for (std::size_t k = 1; k < seq->frames.size(); ++k) {
       const RigidTransform truth = reference * seq->poses[k].transform().inverse();
-      const double deg = angle_between(truth.rotation, r->registration[k].transform.rotation) * 180.0 / 3.14159265358979323846;
+      const double deg =
+          angle_between(truth.rotation, r->registration[k].transform.rotation) * 180.0 / 3.14159265358979323846;
       worst = std::max(worst, deg);
       EXPECT_LT(deg, kBurstFrameDeg) << "identity " << identity << " frame " << k;
     }

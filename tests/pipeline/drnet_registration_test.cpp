@@ -43,7 +43,7 @@ class ScriptedNetwork : public PoseNetwork {
 std::vector<float> truth_output(const RigidTransform& truth_about_c) {
   const Quaternion& q = truth_about_c.rotation;
   const Eigen::Vector3d& t = truth_about_c.translation;
-  return {static_cast<float>(q.w), static_cast<float>(q.x), static_cast<float>(q.y), static_cast<float>(q.z),
+  return {static_cast<float>(q.w),   static_cast<float>(q.x),   static_cast<float>(q.y),  static_cast<float>(q.z),
           static_cast<float>(t.x()), static_cast<float>(t.y()), static_cast<float>(t.z())};
 }
 
@@ -107,7 +107,8 @@ TEST(DrnetRegistration, SecondPassSeesTheMovedSourceAndComposes) {
   // Pass 1 answers the truth; pass 2 then sees a source already on the
   // target and answers identity: the composition stays the truth.
   const std::vector<float> identity = {1, 0, 0, 0, 0, 0, 0};
-  auto net = std::make_unique<ScriptedNetwork>(6 * kPlane, std::vector<std::vector<float>>{truth_output(pair->truth), identity});
+  auto net = std::make_unique<ScriptedNetwork>(6 * kPlane,
+                                               std::vector<std::vector<float>>{truth_output(pair->truth), identity});
   ScriptedNetwork* seen = net.get();
   auto reg = DrnetRegistration::create(std::move(net));
   ASSERT_TRUE(reg.ok());
@@ -136,9 +137,9 @@ TEST(DrnetRegistration, SecondPassSeesTheMovedSourceAndComposes) {
 
 TEST(DrnetRegistration, RejectsMismatchedNetworksAndEmptyFrames) {
   EXPECT_FALSE(DrnetRegistration::create(nullptr).ok());
-  EXPECT_FALSE(DrnetRegistration::create(std::make_unique<ScriptedNetwork>(5 * kPlane,
-                                                                           std::vector<std::vector<float>>{{1}}))
-                   .ok());
+  EXPECT_FALSE(
+      DrnetRegistration::create(std::make_unique<ScriptedNetwork>(5 * kPlane, std::vector<std::vector<float>>{{1}}))
+          .ok());
   auto reg = DrnetRegistration::create(
       std::make_unique<ScriptedNetwork>(6 * kPlane, std::vector<std::vector<float>>{{1, 0, 0, 0, 0, 0, 0}}));
   ASSERT_TRUE(reg.ok());

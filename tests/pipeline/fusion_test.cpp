@@ -160,8 +160,8 @@ TEST(Fuse, WrongTransformsDoNotLandOnTheSurface) {
   std::vector<const SparseFrame*> frames;
   std::vector<RigidTransform> to_reference;
   const RigidTransform reference = seq->poses[0].transform();
-  const RigidTransform error = RigidTransform::about_pivot(Quaternion::from_euler({5.0, 0.0, 0.0}),
-                                                           kPosePivot, Eigen::Vector3d::Zero());
+  const RigidTransform error =
+      RigidTransform::about_pivot(Quaternion::from_euler({5.0, 0.0, 0.0}), kPosePivot, Eigen::Vector3d::Zero());
   for (std::size_t k = 1; k < seq->frames.size(); ++k) {
     frames.push_back(&seq->frames[k]);
     to_reference.push_back(error * reference * seq->poses[k].transform().inverse());

@@ -27,11 +27,10 @@ TEST(RegistrationQuality, TrueTransformScoresHighAndWrongOnesLow) {
       const auto source = frame_points(pair->source);
       const RigidTransform truth = truth_in_camera(*pair);
       const RegistrationQuality good = assess_registration(target, source, truth);
-      const RigidTransform turned =
-          RigidTransform::about_pivot(Quaternion::from_euler({0.0, 0.0, 5.0}), pair->centroid,
-                                      Eigen::Vector3d::Zero()) * truth;
-      const RigidTransform shifted =
-          RigidTransform{Quaternion{}, Eigen::Vector3d(0.0, 0.0, 4.0)} * truth;
+      const RigidTransform turned = RigidTransform::about_pivot(Quaternion::from_euler({0.0, 0.0, 5.0}), pair->centroid,
+                                                                Eigen::Vector3d::Zero()) *
+                                    truth;
+      const RigidTransform shifted = RigidTransform{Quaternion{}, Eigen::Vector3d(0.0, 0.0, 4.0)} * truth;
       const RegistrationQuality bad_r = assess_registration(target, source, turned);
       const RegistrationQuality bad_t = assess_registration(target, source, shifted);
       // The true transform scores well above the wrong ones (the scores on

@@ -16,7 +16,8 @@ class DamagedModel : public ::testing::Test {
  protected:
   void SetUp() override {
     source_ = resolve_facemodel_dir(std::nullopt);
-    dir_ = fs::path(SPARSEFACE_TEST_TMP) / ("model_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    dir_ = fs::path(SPARSEFACE_TEST_TMP) /
+           ("model_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     fs::copy_file(source_ / "ict_face_light.json", dir_ / "ict_face_light.json");

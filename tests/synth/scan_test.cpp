@@ -69,11 +69,11 @@ TEST(DenseScan, FrontalScanHasAbout35000PointsAtMostOneMillimetreApart) {
     ASSERT_GT(spacing.size(), dense.size());  // nearly two neighbours a point
     const double n = static_cast<double>(spacing.size());
     const double m = median(spacing);
-    std::printf("[ scan     ] identity %llu: %zu points; grid neighbours: median %.3f mm apart, %.2f%% within 1 mm; "
-                "on one surface %.1f%% of them, at most %.3f mm apart\n",
-                static_cast<unsigned long long>(spec.identity_seed), dense.size(), m,
-                100.0 * static_cast<double>(within) / n, 100.0 * static_cast<double>(same_surface) / n,
-                same_surface_max);
+    std::printf(
+        "[ scan     ] identity %llu: %zu points; grid neighbours: median %.3f mm apart, %.2f%% within 1 mm; "
+        "on one surface %.1f%% of them, at most %.3f mm apart\n",
+        static_cast<unsigned long long>(spec.identity_seed), dense.size(), m, 100.0 * static_cast<double>(within) / n,
+        100.0 * static_cast<double>(same_surface) / n, same_surface_max);
     EXPECT_LE(same_surface_max, 1.0) << spec.identity_seed;
     EXPECT_GT(static_cast<double>(same_surface) / n, 0.78) << spec.identity_seed;
     EXPECT_GT(static_cast<double>(within) / n, 0.965) << spec.identity_seed;

@@ -15,8 +15,8 @@ namespace {
 constexpr std::size_t kStep = 32;
 
 using avx2::AddLanes;
-using avx2::InputLanes;
 using avx2::input_side;
+using avx2::InputLanes;
 using avx2::make_input_lanes;
 
 // make_add_params keeps the input multipliers at or below 1/2, so their left
@@ -34,8 +34,7 @@ inline __m256i add32(const std::uint8_t* pa, const std::uint8_t* pb, const AddLa
 }
 
 template <bool kInLeftShift, bool kOutLeftShift>
-void add_lanes(const AddLanes& l, const std::uint8_t* a, const std::uint8_t* b, std::uint8_t* out,
-               std::size_t count) {
+void add_lanes(const AddLanes& l, const std::uint8_t* a, const std::uint8_t* b, std::uint8_t* out, std::size_t count) {
   std::size_t i = 0;
   for (; i + kStep <= count; i += kStep) {
     const __m256i bytes = add32<kInLeftShift, kOutLeftShift>(a + i, b + i, l);
@@ -65,8 +64,10 @@ void add_u8_avx2(const AddParams& p, const std::uint8_t* a, const std::uint8_t* 
   const AddLanes l = avx2::make_add_lanes(p);
   const bool in_left = l.in_left_shift, out_left = l.out_left_shift;
   if (in_left) {
-    if (out_left) add_lanes<true, true>(l, a, b, out, count);
-    else add_lanes<true, false>(l, a, b, out, count);
+    if (out_left)
+      add_lanes<true, true>(l, a, b, out, count);
+    else
+      add_lanes<true, false>(l, a, b, out, count);
   } else if (out_left) {
     add_lanes<false, true>(l, a, b, out, count);
   } else {

@@ -21,8 +21,8 @@ struct InputLanes {
 };
 
 inline InputLanes make_input_lanes(std::int32_t zero_point, QuantizedMultiplier m) {
-  return {_mm256_set1_epi32(zero_point), _mm256_set1_epi32(m.multiplier >> 11),
-          _mm256_set1_epi32(m.multiplier & 0x7ff), broadcast_lanes(m.multiplier, m.shift)};
+  return {_mm256_set1_epi32(zero_point), _mm256_set1_epi32(m.multiplier >> 11), _mm256_set1_epi32(m.multiplier & 0x7ff),
+          broadcast_lanes(m.multiplier, m.shift)};
 }
 
 struct AddLanes {

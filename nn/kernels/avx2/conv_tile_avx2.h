@@ -56,8 +56,10 @@ struct Avx2ConvTile {
     template <bool kLeftShifts>
     void store(const Vec (&acc)[M], std::uint8_t* out) const {
       const __m256i bytes = requantize_bytes<M, kLeftShifts>(acc, lanes, qout);
-      if (out_bytes == kFullBytes) std::memcpy(out, &bytes, kFullBytes);
-      else std::memcpy(out, &bytes, std::size_t(out_bytes));
+      if (out_bytes == kFullBytes)
+        std::memcpy(out, &bytes, kFullBytes);
+      else
+        std::memcpy(out, &bytes, std::size_t(out_bytes));
     }
   };
 
@@ -88,7 +90,8 @@ struct Avx2ConvTile {
     // Out of line, as avx512_vnni's: inlined, its constants crowd the tile's
     // registers.
     template <bool kLeftShifts, bool kInLeftShift, bool kOutLeftShift>
-    [[gnu::noinline]] void store_add(const Vec (&acc)[M], const AddLanes& add, const std::uint8_t* skip, std::uint8_t* out) const {
+    [[gnu::noinline]] void store_add(const Vec (&acc)[M], const AddLanes& add, const std::uint8_t* skip,
+                                     std::uint8_t* out) const {
       constexpr int kBytes = Epilogue<M>::kFullBytes;
       alignas(32) std::uint8_t partial[kBytes];
       const std::uint8_t* b = skip;
@@ -114,8 +117,10 @@ struct Avx2ConvTile {
       } else {
         bytes = pack_bytes(sum[0], sum[1], sum[2], M == 4 ? sum[3] : sum[2], add.o);
       }
-      if (this->out_bytes == kBytes) std::memcpy(out, &bytes, kBytes);
-      else std::memcpy(out, &bytes, std::size_t(this->out_bytes));
+      if (this->out_bytes == kBytes)
+        std::memcpy(out, &bytes, kBytes);
+      else
+        std::memcpy(out, &bytes, std::size_t(this->out_bytes));
     }
   };
 

@@ -24,8 +24,7 @@ void interleave6_u8_avx2(const std::uint8_t* planar, std::size_t pixels, std::ui
   // Each 16-byte store writes 4 bytes past its 12, which the next store
   // overwrites: the loop stops while a pixel (6 bytes) is still to come.
   for (; p + 16 < pixels; p += 16) {
-    const __m128i c0 = load(0, p), c1 = load(1, p), c2 = load(2, p), c3 = load(3, p), c4 = load(4, p),
-                  c5 = load(5, p);
+    const __m128i c0 = load(0, p), c1 = load(1, p), c2 = load(2, p), c3 = load(3, p), c4 = load(4, p), c5 = load(5, p);
     const __m128i a_lo = _mm_unpacklo_epi8(c0, c1), a_hi = _mm_unpackhi_epi8(c0, c1);  // (c0 c1) pairs
     const __m128i b_lo = _mm_unpacklo_epi8(c2, c3), b_hi = _mm_unpackhi_epi8(c2, c3);
     const __m128i d_lo = _mm_unpacklo_epi8(c4, c5), d_hi = _mm_unpackhi_epi8(c4, c5);

@@ -18,8 +18,8 @@ namespace {
 
 // The maximum over a window's taps of `channels` bytes from `first`, the
 // taps `rows` x `cols` apart by `row_stride` and `channels` bytes.
-inline void window_max(const std::uint8_t* first, int rows, int cols, std::size_t row_stride,
-                       std::size_t channels, std::uint8_t* out) {
+inline void window_max(const std::uint8_t* first, int rows, int cols, std::size_t row_stride, std::size_t channels,
+                       std::uint8_t* out) {
   std::size_t ch = 0;
   for (; ch + 32 <= channels; ch += 32) {
     __m256i m = _mm256_setzero_si256();
@@ -44,22 +44,22 @@ inline void window_max(const std::uint8_t* first, int rows, int cols, std::size_
   for (; ch < channels; ++ch) {
     std::uint8_t m = 0;
     for (int r = 0; r < rows; ++r)
-      for (int c = 0; c < cols; ++c) m = std::max(m, first[std::size_t(r) * row_stride + std::size_t(c) * channels + ch]);
+      for (int c = 0; c < cols; ++c)
+        m = std::max(m, first[std::size_t(r) * row_stride + std::size_t(c) * channels + ch]);
     out[ch] = m;
   }
 }
 
 // Channel sums over all pixels, `kVectors` x 8 channels from `ch`, into sums.
 template <int kVectors>
-inline void column_sums(const std::uint8_t* in, int pixels, std::size_t channels, std::size_t ch,
-                        std::int32_t* sums) {
+inline void column_sums(const std::uint8_t* in, int pixels, std::size_t channels, std::size_t ch, std::int32_t* sums) {
   __m256i acc[kVectors];
   for (int v = 0; v < kVectors; ++v) acc[v] = _mm256_setzero_si256();
   const std::uint8_t* x = in + ch;
   for (int i = 0; i < pixels; ++i, x += channels) {
     for (int v = 0; v < kVectors; ++v) {
-      acc[v] = _mm256_add_epi32(
-          acc[v], _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(x + 8 * v))));
+      acc[v] =
+          _mm256_add_epi32(acc[v], _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(x + 8 * v))));
     }
   }
   for (int v = 0; v < kVectors; ++v) _mm256_storeu_si256(reinterpret_cast<__m256i*>(sums + 8 * v), acc[v]);

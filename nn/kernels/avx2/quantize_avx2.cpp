@@ -18,8 +18,8 @@ inline __m256i quantize8(const float* in, __m256 inverse_scale, __m256 zero_poin
 
 }  // namespace
 
-void quantize_u8_avx2(float inverse_scale, float zero_point, const float* in, std::uint8_t* out,
-                      std::size_t count, std::uint8_t max_code) {
+void quantize_u8_avx2(float inverse_scale, float zero_point, const float* in, std::uint8_t* out, std::size_t count,
+                      std::uint8_t max_code) {
   const __m256 scale = _mm256_set1_ps(inverse_scale), zp = _mm256_set1_ps(zero_point);
   const __m256 top = _mm256_set1_ps(static_cast<float>(max_code));
   std::size_t i = 0;
@@ -28,9 +28,9 @@ void quantize_u8_avx2(float inverse_scale, float zero_point, const float* in, st
     const __m256i c = quantize8(in + i + 16, scale, zp, top), d = quantize8(in + i + 24, scale, zp, top);
     // Lanes in [0, max_code]: the packs change nothing; the permute undoes their
     // per-half order.
-    const __m256i bytes = _mm256_permutevar8x32_epi32(
-        _mm256_packus_epi16(_mm256_packs_epi32(a, b), _mm256_packs_epi32(c, d)),
-        _mm256_setr_epi32(0, 4, 1, 5, 2, 6, 3, 7));
+    const __m256i bytes =
+        _mm256_permutevar8x32_epi32(_mm256_packus_epi16(_mm256_packs_epi32(a, b), _mm256_packs_epi32(c, d)),
+                                    _mm256_setr_epi32(0, 4, 1, 5, 2, 6, 3, 7));
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + i), bytes);
   }
   for (; i < count; ++i) out[i] = quantize_u8_value(in[i], inverse_scale, zero_point, max_code);

@@ -112,8 +112,8 @@ inline __m256i pack_bytes(__m256i v0, __m256i v1, __m256i v2, __m256i v3, const 
   const __m256i s01 = _mm256_adds_epi16(_mm256_packs_epi32(v0, v1), o.zero_point);
   const __m256i s23 = _mm256_adds_epi16(_mm256_packs_epi32(v2, v3), o.zero_point);
   // Per 128-bit half: dwords v0 v1 v2 v3 (lanes 0..3 low, 4..7 high).
-  const __m256i b = _mm256_permutevar8x32_epi32(_mm256_packus_epi16(s01, s23),
-                                                _mm256_setr_epi32(0, 4, 1, 5, 2, 6, 3, 7));
+  const __m256i b =
+      _mm256_permutevar8x32_epi32(_mm256_packus_epi16(s01, s23), _mm256_setr_epi32(0, 4, 1, 5, 2, 6, 3, 7));
   return _mm256_min_epu8(_mm256_max_epu8(b, o.min), o.max);
 }
 

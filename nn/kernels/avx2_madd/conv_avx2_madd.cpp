@@ -89,8 +89,7 @@ struct QU8ConvTile4x16c4Avx2Madd : avx2::Avx2ConvTile {
       const __m256i x_odd = _mm256_srli_epi16(xb, 8);
 #pragma GCC unroll 4
       for (int m = 0; m < M; ++m) {
-        const __m256i dot = _mm256_add_epi32(_mm256_madd_epi16(x_even, w_even[m]),
-                                             _mm256_madd_epi16(x_odd, w_odd[m]));
+        const __m256i dot = _mm256_add_epi32(_mm256_madd_epi16(x_even, w_even[m]), _mm256_madd_epi16(x_odd, w_odd[m]));
         a[n][m] = _mm256_add_epi32(a[n][m], dot);
       }
     }
@@ -200,8 +199,7 @@ void pack_with(PackedConv& c, std::span<const std::int8_t> weights_ohwi, std::sp
 
 }  // namespace
 
-void pack_conv_avx2_madd(PackedConv& c, std::span<const std::int8_t> weights_ohwi,
-                         std::span<const std::int32_t> bias) {
+void pack_conv_avx2_madd(PackedConv& c, std::span<const std::int8_t> weights_ohwi, std::span<const std::int32_t> bias) {
   using Madd = QU8ConvTile4x16c4Avx2Madd;
   using Ubsw = QU8ConvTile2x32c4Avx2Ubsw;
   using UbswS16 = QU8ConvTile2x32c8Avx2UbswS16;

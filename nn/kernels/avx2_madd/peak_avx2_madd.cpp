@@ -33,8 +33,8 @@ double peak_loop_avx2_madd(std::int64_t iterations) {
         "dec %[n]\n\tjnz 1b"
         : [n] "+r"(n)
         : [a] "x"(a), [b] "x"(b)
-        : "xmm0", "xmm1", "xmm2", "xmm3", "xmm4", "xmm5", "xmm6", "xmm7", "xmm8", "xmm9", "xmm10", "xmm11",
-          "xmm12", "xmm13", "cc");
+        : "xmm0", "xmm1", "xmm2", "xmm3", "xmm4", "xmm5", "xmm6", "xmm7", "xmm8", "xmm9", "xmm10", "xmm11", "xmm12",
+          "xmm13", "cc");
   }
   return thread_seconds() - t0;
 }

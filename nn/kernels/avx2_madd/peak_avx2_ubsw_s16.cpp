@@ -14,26 +14,24 @@ namespace sparseface {
 
 double peak_loop_avx2_ubsw_s16(std::int64_t iterations) {
   // Bytes 3 and 4, weights 64 and -63: pair sums 3 * 64 + 4 * -63 = -60, two of them -120.
-  const __m256i a = _mm256_set1_epi16(0x0403), b = _mm256_set1_epi16(std::int16_t(0xc140)),
-                ones = _mm256_set1_epi16(1);
+  const __m256i a = _mm256_set1_epi16(0x0403), b = _mm256_set1_epi16(std::int16_t(0xc140)), ones = _mm256_set1_epi16(1);
   std::int64_t n = iterations;
   const double t0 = thread_seconds();
   if (n > 0) {
-#define SPARSEFACE_UBSW_S16_CHAIN(acc)                                                             \
-  "vpmaddubsw %[b], %[a], %%ymm12\n\tvpmaddubsw %[b], %[a], %%ymm13\n\t"                          \
-  "vpaddw %%ymm13, %%ymm12, %%ymm12\n\tvpmaddwd %[ones], %%ymm12, %%ymm12\n\t"                    \
+#define SPARSEFACE_UBSW_S16_CHAIN(acc)                                         \
+  "vpmaddubsw %[b], %[a], %%ymm12\n\tvpmaddubsw %[b], %[a], %%ymm13\n\t"       \
+  "vpaddw %%ymm13, %%ymm12, %%ymm12\n\tvpmaddwd %[ones], %%ymm12, %%ymm12\n\t" \
   "vpaddd %%ymm12, %%" acc ", %%" acc "\n\t"
     __asm__ volatile(
-        "1:\n\t"
-        SPARSEFACE_UBSW_S16_CHAIN("ymm0") SPARSEFACE_UBSW_S16_CHAIN("ymm1") SPARSEFACE_UBSW_S16_CHAIN("ymm2")
-        SPARSEFACE_UBSW_S16_CHAIN("ymm3") SPARSEFACE_UBSW_S16_CHAIN("ymm4") SPARSEFACE_UBSW_S16_CHAIN("ymm5")
-        SPARSEFACE_UBSW_S16_CHAIN("ymm6") SPARSEFACE_UBSW_S16_CHAIN("ymm7") SPARSEFACE_UBSW_S16_CHAIN("ymm8")
-        SPARSEFACE_UBSW_S16_CHAIN("ymm9") SPARSEFACE_UBSW_S16_CHAIN("ymm10") SPARSEFACE_UBSW_S16_CHAIN("ymm11")
-        "dec %[n]\n\tjnz 1b"
+        "1:\n\t" SPARSEFACE_UBSW_S16_CHAIN("ymm0") SPARSEFACE_UBSW_S16_CHAIN("ymm1") SPARSEFACE_UBSW_S16_CHAIN("ymm2")
+            SPARSEFACE_UBSW_S16_CHAIN("ymm3") SPARSEFACE_UBSW_S16_CHAIN("ymm4") SPARSEFACE_UBSW_S16_CHAIN("ymm5")
+                SPARSEFACE_UBSW_S16_CHAIN("ymm6") SPARSEFACE_UBSW_S16_CHAIN("ymm7") SPARSEFACE_UBSW_S16_CHAIN("ymm8")
+                    SPARSEFACE_UBSW_S16_CHAIN("ymm9") SPARSEFACE_UBSW_S16_CHAIN("ymm10")
+                        SPARSEFACE_UBSW_S16_CHAIN("ymm11") "dec %[n]\n\tjnz 1b"
         : [n] "+r"(n)
         : [a] "x"(a), [b] "m"(b), [ones] "x"(ones)
-        : "xmm0", "xmm1", "xmm2", "xmm3", "xmm4", "xmm5", "xmm6", "xmm7", "xmm8", "xmm9", "xmm10", "xmm11",
-          "xmm12", "xmm13", "cc");
+        : "xmm0", "xmm1", "xmm2", "xmm3", "xmm4", "xmm5", "xmm6", "xmm7", "xmm8", "xmm9", "xmm10", "xmm11", "xmm12",
+          "xmm13", "cc");
 #undef SPARSEFACE_UBSW_S16_CHAIN
   }
   return thread_seconds() - t0;

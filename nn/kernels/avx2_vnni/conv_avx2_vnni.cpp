@@ -48,8 +48,7 @@ struct QU8ConvTile6x16c4Avx2Vnni : avx2::Avx2ConvTile {
 
 }  // namespace
 
-void pack_conv_avx2_vnni(PackedConv& c, std::span<const std::int8_t> weights_ohwi,
-                         std::span<const std::int32_t> bias) {
+void pack_conv_avx2_vnni(PackedConv& c, std::span<const std::int8_t> weights_ohwi, std::span<const std::int32_t> bias) {
   using K = QU8ConvTile6x16c4Avx2Vnni;
   // im2col for the stems, as before row taps came to the driver: the choice
   // has not been measured on an AVX-VNNI CPU (avx512_vnni reads rows).

@@ -33,11 +33,13 @@ void add_lanes(const avx512::AddLanes& l, const std::uint8_t* a, const std::uint
 
 }  // namespace
 
-void add_u8_avx512_vnni(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b,
-                        std::uint8_t* out, std::size_t count) {
+void add_u8_avx512_vnni(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b, std::uint8_t* out,
+                        std::size_t count) {
   const avx512::AddLanes l = avx512::make_add_lanes(p);
-  if (l.in_left_shift) add_lanes<true>(l, a, b, out, count);
-  else add_lanes<false>(l, a, b, out, count);
+  if (l.in_left_shift)
+    add_lanes<true>(l, a, b, out, count);
+  else
+    add_lanes<false>(l, a, b, out, count);
 }
 
 }  // namespace sparseface

@@ -37,7 +37,7 @@ struct QU8ConvTile6x64c4Avx512Vnni {
   static constexpr int kGroupK = 4;
   static constexpr int kGroupVecBytes = 64;  // 16 channels x 4 bytes
   static constexpr int kGatherPixels = 24;
-  static constexpr int kInputOffset = 0;  // u8 x s8 products
+  static constexpr int kInputOffset = 0;             // u8 x s8 products
   static constexpr bool kWholeTileAtBorders = true;  // vpdpbusd accumulates in place
   // About 24 accumulators, leaving registers for M weights and a broadcast.
   static constexpr int tile_pixels(int m) { return m == 4 ? 6 : m == 3 ? 8 : 12; }
@@ -100,7 +100,8 @@ struct QU8ConvTile6x64c4Avx512Vnni {
     // Out of line: inlined, its constants' registers made GCC 12 allocate the
     // tile's reduction worse (the 3 x 3 layers on 8 x 8 maps 20% slower).
     template <bool kLeftShifts>
-    [[gnu::noinline]] void store_add(const Vec (&acc)[M], const AddLanes& add, const std::uint8_t* skip, std::uint8_t* out) const {
+    [[gnu::noinline]] void store_add(const Vec (&acc)[M], const AddLanes& add, const std::uint8_t* skip,
+                                     std::uint8_t* out) const {
 #pragma GCC unroll 4
       for (int m = 0; m < M; ++m) {
         const __m512i v = avx512::requantize_fused<kLeftShifts>(acc[m], this->lanes[m], this->qout);

@@ -8,11 +8,11 @@
 
 namespace sparseface {
 
-#define SPARSEFACE_DP12(op, reg)                                                                   \
-  op " %[b], %[a], %%" reg "0\n\t" op " %[b], %[a], %%" reg "1\n\t" op " %[b], %[a], %%" reg "2\n\t"   \
-  op " %[b], %[a], %%" reg "3\n\t" op " %[b], %[a], %%" reg "4\n\t" op " %[b], %[a], %%" reg "5\n\t"   \
-  op " %[b], %[a], %%" reg "6\n\t" op " %[b], %[a], %%" reg "7\n\t" op " %[b], %[a], %%" reg "8\n\t"   \
-  op " %[b], %[a], %%" reg "9\n\t" op " %[b], %[a], %%" reg "10\n\t" op " %[b], %[a], %%" reg "11\n\t"
+#define SPARSEFACE_DP12(op, reg)                                                                        \
+  op " %[b], %[a], %%" reg "0\n\t" op " %[b], %[a], %%" reg "1\n\t" op " %[b], %[a], %%" reg "2\n\t" op \
+     " %[b], %[a], %%" reg "3\n\t" op " %[b], %[a], %%" reg "4\n\t" op " %[b], %[a], %%" reg "5\n\t" op \
+     " %[b], %[a], %%" reg "6\n\t" op " %[b], %[a], %%" reg "7\n\t" op " %[b], %[a], %%" reg "8\n\t" op \
+     " %[b], %[a], %%" reg "9\n\t" op " %[b], %[a], %%" reg "10\n\t" op " %[b], %[a], %%" reg "11\n\t"
 
 double peak_loop_avx512_zmm(std::int64_t iterations) {
   const __m512i a = _mm512_set1_epi32(0x01020304), b = _mm512_set1_epi32(0x01fe01fe);
@@ -22,8 +22,8 @@ double peak_loop_avx512_zmm(std::int64_t iterations) {
     __asm__ volatile("1:\n\t" SPARSEFACE_DP12("vpdpbusd", "zmm") "dec %[n]\n\tjnz 1b"
                      : [n] "+r"(n)
                      : [a] "v"(a), [b] "v"(b)
-                     : "xmm0", "xmm1", "xmm2", "xmm3", "xmm4", "xmm5", "xmm6", "xmm7", "xmm8", "xmm9", "xmm10",
-                       "xmm11", "cc");
+                     : "xmm0", "xmm1", "xmm2", "xmm3", "xmm4", "xmm5", "xmm6", "xmm7", "xmm8", "xmm9", "xmm10", "xmm11",
+                       "cc");
   }
   return thread_seconds() - t0;
 }
@@ -36,8 +36,8 @@ double peak_loop_avx512_ymm(std::int64_t iterations) {
     __asm__ volatile("1:\n\t" SPARSEFACE_DP12("%{evex%} vpdpbusd", "ymm") "dec %[n]\n\tjnz 1b"
                      : [n] "+r"(n)
                      : [a] "v"(a), [b] "v"(b)
-                     : "xmm0", "xmm1", "xmm2", "xmm3", "xmm4", "xmm5", "xmm6", "xmm7", "xmm8", "xmm9", "xmm10",
-                       "xmm11", "cc");
+                     : "xmm0", "xmm1", "xmm2", "xmm3", "xmm4", "xmm5", "xmm6", "xmm7", "xmm8", "xmm9", "xmm10", "xmm11",
+                       "cc");
   }
   return thread_seconds() - t0;
 }

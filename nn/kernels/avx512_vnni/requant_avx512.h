@@ -27,8 +27,7 @@ struct RequantOutput {
 inline __m512i srdhm(__m512i a, __m512i b) {
   const __m512i nudge = _mm512_set1_epi64(std::int64_t{1} << 30);
   const __m512i even = _mm512_add_epi64(_mm512_mul_epi32(a, b), nudge);
-  const __m512i odd =
-      _mm512_add_epi64(_mm512_mul_epi32(_mm512_srli_epi64(a, 32), _mm512_srli_epi64(b, 32)), nudge);
+  const __m512i odd = _mm512_add_epi64(_mm512_mul_epi32(_mm512_srli_epi64(a, 32), _mm512_srli_epi64(b, 32)), nudge);
   return _mm512_mask_blend_epi32(__mmask16(0xAAAA), _mm512_srli_epi64(even, 31), _mm512_slli_epi64(odd, 1));
 }
 
@@ -83,8 +82,8 @@ inline __m512i requantize(__m512i acc, const RequantLanes& q, const RequantOutpu
 // 0 there). |a*M| < 2^62 and C < 2^62, so nothing overflows; the result fits
 // int32. Per 16 channels the packer stores the vectors below.
 struct FusedRequantLanes {
-  __m512i multiplier;      // M, even lanes used by mul_epi32
-  __m512i multiplier_odd;  // M of the odd lanes, moved to the even halves
+  __m512i multiplier;                 // M, even lanes used by mul_epi32
+  __m512i multiplier_odd;             // M of the odd lanes, moved to the even halves
   __m512i add_even, add_odd;          // C, as 8 int64
   __m512i add_neg_even, add_neg_odd;  // C - S
   __m512i shift_even, shift_odd;      // 31 + r, as 8 int64
@@ -121,9 +120,9 @@ inline void fill_fused_lanes(const std::int32_t* multiplier, const std::int32_t*
       const int r = shift[lane] < 0 ? -shift[lane] : 0;
       const std::int64_t c = (std::int64_t{1} << 30) + (r >= 1 ? std::int64_t{1} << (30 + r) : 0);
       const std::int64_t sgn = r >= 1 ? std::int64_t{1} << 31 : 0;
-      t64[(2 + half) * 8 + i] = c;            // add_even / add_odd at vectors 2, 3
-      t64[(4 + half) * 8 + i] = c - sgn;      // add_neg_even / add_neg_odd at 4, 5
-      t64[(6 + half) * 8 + i] = 31 + r;       // shift_even / shift_odd at 6, 7
+      t64[(2 + half) * 8 + i] = c;        // add_even / add_odd at vectors 2, 3
+      t64[(4 + half) * 8 + i] = c - sgn;  // add_neg_even / add_neg_odd at 4, 5
+      t64[(6 + half) * 8 + i] = 31 + r;   // shift_even / shift_odd at 6, 7
     }
   }
   for (int lane = 0; lane < 16; ++lane) table[8 * 16 + lane] = shift[lane] > 0 ? shift[lane] : 0;

@@ -17,10 +17,10 @@ inline int32x4_t add4(int32x4_t qa, int32x4_t qb, const AddLanes& l) { return ne
 
 inline void add8(const std::uint8_t* pa, const std::uint8_t* pb, std::uint8_t* po, const AddLanes& l) {
   const uint16x8_t a = vmovl_u8(vld1_u8(pa)), b = vmovl_u8(vld1_u8(pb));
-  const int32x4_t lo = add4(vreinterpretq_s32_u32(vmovl_u16(vget_low_u16(a))),
-                            vreinterpretq_s32_u32(vmovl_u16(vget_low_u16(b))), l);
-  const int32x4_t hi = add4(vreinterpretq_s32_u32(vmovl_u16(vget_high_u16(a))),
-                            vreinterpretq_s32_u32(vmovl_u16(vget_high_u16(b))), l);
+  const int32x4_t lo =
+      add4(vreinterpretq_s32_u32(vmovl_u16(vget_low_u16(a))), vreinterpretq_s32_u32(vmovl_u16(vget_low_u16(b))), l);
+  const int32x4_t hi =
+      add4(vreinterpretq_s32_u32(vmovl_u16(vget_high_u16(a))), vreinterpretq_s32_u32(vmovl_u16(vget_high_u16(b))), l);
   vst1_u8(po, vqmovun_s16(vcombine_s16(vqmovn_s32(lo), vqmovn_s32(hi))));
 }
 

@@ -36,7 +36,7 @@ struct QU8ConvTile6x16c4NeonDot {
   static constexpr int kGroupK = 4;
   static constexpr int kGroupVecBytes = 16;  // 4 channels x 4 bytes
   static constexpr int kGatherPixels = 24;
-  static constexpr int kInputOffset = 128;  // s8 x s8 products of q - 128
+  static constexpr int kInputOffset = 128;           // s8 x s8 products of q - 128
   static constexpr bool kWholeTileAtBorders = true;  // sdot accumulates in place
   // About 24 accumulators, leaving registers for M weights and a broadcast
   // (32 in all).
@@ -128,8 +128,7 @@ struct QU8ConvTile6x16c4NeonDot {
 
 }  // namespace
 
-void pack_conv_neon_dot(PackedConv& c, std::span<const std::int8_t> weights_ohwi,
-                        std::span<const std::int32_t> bias) {
+void pack_conv_neon_dot(PackedConv& c, std::span<const std::int8_t> weights_ohwi, std::span<const std::int32_t> bias) {
   using K = QU8ConvTile6x16c4NeonDot;
   conv::set_layout<K>(c, /*row_taps=*/false);
   conv::pack_s8_groups<K>(c, weights_ohwi);

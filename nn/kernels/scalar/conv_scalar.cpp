@@ -29,13 +29,12 @@ void conv_scalar(const PackedConv& conv, const AddParams* add, const std::uint8_
             const int iw = ow * s.stride_w - s.pad_left + kw * s.dilation_w;
             if (iw < 0 || iw >= s.in_w) continue;
             const std::uint8_t* x = in + (std::size_t(ih) * s.in_w + iw) * s.in_c;
-            const std::int8_t* w =
-                weights + ((std::size_t(oc) * s.kernel_h + kh) * s.kernel_w + kw) * s.in_c;
+            const std::int8_t* w = weights + ((std::size_t(oc) * s.kernel_h + kh) * s.kernel_w + kw) * s.in_c;
             for (int ic = 0; ic < s.in_c; ++ic) acc += (std::int32_t(x[ic]) - zp) * w[ic];
           }
         }
-        const std::uint8_t q = requantize_u8(acc, rq.channels[std::size_t(oc)], rq.output_zero_point,
-                                             rq.output_min, rq.output_max);
+        const std::uint8_t q =
+            requantize_u8(acc, rq.channels[std::size_t(oc)], rq.output_zero_point, rq.output_min, rq.output_max);
         o[oc] = add == nullptr ? q : add_u8_value(*add, q, skip[std::size_t(o - out) + std::size_t(oc)]);
       }
     }
@@ -53,8 +52,7 @@ void conv_add_u8_scalar(const PackedConv& conv, const AddParams& add, const std:
 
 }  // namespace
 
-void pack_conv_scalar(PackedConv& conv, std::span<const std::int8_t> weights_ohwi,
-                      std::span<const std::int32_t> bias) {
+void pack_conv_scalar(PackedConv& conv, std::span<const std::int8_t> weights_ohwi, std::span<const std::int32_t> bias) {
   conv.weights = AlignedBuffer<std::int8_t>(weights_ohwi.size());
   std::memcpy(conv.weights.data(), weights_ohwi.data(), weights_ohwi.size());
   conv.bias = AlignedBuffer<std::int32_t>(bias.size());

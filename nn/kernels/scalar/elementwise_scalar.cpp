@@ -21,8 +21,8 @@ void add_u8_scalar(const AddParams& p, const std::uint8_t* a, const std::uint8_t
   for (std::size_t i = 0; i < count; ++i) out[i] = add_u8_value(p, a[i], b[i]);
 }
 
-void quantize_u8_scalar(float inverse_scale, float zero_point, const float* in, std::uint8_t* out,
-                        std::size_t count, std::uint8_t max_code) {
+void quantize_u8_scalar(float inverse_scale, float zero_point, const float* in, std::uint8_t* out, std::size_t count,
+                        std::uint8_t max_code) {
   for (std::size_t i = 0; i < count; ++i) out[i] = quantize_u8_value(in[i], inverse_scale, zero_point, max_code);
 }
 

@@ -60,8 +60,8 @@ std::vector<float> inputs_in_range(const nn::Model& m, std::size_t n, std::uint3
 
 nn::Model calibrated_resnet(const nn::ResNetSpec& spec) {
   nn::Model m = nn::resnet18(spec);
-  const std::vector<float> calibration = nn::random_input(nn::TensorShape{m.tensors[0].c * 4, m.tensors[0].h,
-                                                                          m.tensors[0].w}, 3);
+  const std::vector<float> calibration =
+      nn::random_input(nn::TensorShape{m.tensors[0].c * 4, m.tensors[0].h, m.tensors[0].w}, 3);
   Result<nn::QuantParams> q = nn::calibrate(m, calibration, nn::CalibrationOptions{});
   EXPECT_TRUE(q) << q.error().message;
   m.quant = *q;
@@ -115,8 +115,10 @@ void expect_agreement(const nn::Model& model, OnednnOptions options, std::uint32
       const Agreement f = compare(ours->output(o), fp32->output(o), quantum);
       EXPECT_LE(a.max_quanta, std::max(3.0, 2.0 * f.max_quanta)) << "input " << k << " output " << o;
       EXPECT_GE(a.cosine, 0.999) << "input " << k << " output " << o;
-      std::printf("input %zu output %zu: |ours - oneDNN| up to %.2f quanta, cosine %.6f; |ours - fp32| up to %.2f, "
-                  "cosine %.6f\n", k, o, a.max_quanta, a.cosine, f.max_quanta, f.cosine);
+      std::printf(
+          "input %zu output %zu: |ours - oneDNN| up to %.2f quanta, cosine %.6f; |ours - fp32| up to %.2f, "
+          "cosine %.6f\n",
+          k, o, a.max_quanta, a.cosine, f.max_quanta, f.cosine);
     }
   }
 }
@@ -188,9 +190,7 @@ void expect_each_layer_agrees(const nn::Model& model, std::uint32_t seed) {
 const nn::ResNetSpec kHead{"resnet18_half_6x64", 6, 32, 64, 512, 7, false};
 const nn::ResNetSpec kEmbedding{"resnet18_half_1x64_l2", 1, 32, 64, 512, 7, true};
 
-TEST(OnednnNetwork, MatchesInt8NetworkOnRandomResNetWithHead) {
-  expect_agreement(calibrated_resnet(kHead), {}, 11);
-}
+TEST(OnednnNetwork, MatchesInt8NetworkOnRandomResNetWithHead) { expect_agreement(calibrated_resnet(kHead), {}, 11); }
 
 TEST(OnednnNetwork, MatchesInt8NetworkOnRandomResNetWithEmbedding) {
   expect_agreement(calibrated_resnet(kEmbedding), {}, 12);
@@ -267,8 +267,8 @@ TEST(OnednnNetwork, FusesEveryResidualAddIntoJitConvolutions) {
   const nn::Model m = calibrated_resnet(kHead);
   Result<OnednnNetwork> net = OnednnNetwork::create(m);
   ASSERT_TRUE(net) << net.error().message;
-  const auto adds = std::count_if(m.layers.begin(), m.layers.end(),
-                                  [](const nn::Layer& l) { return l.kind == nn::LayerKind::kAdd; });
+  const auto adds =
+      std::count_if(m.layers.begin(), m.layers.end(), [](const nn::Layer& l) { return l.kind == nn::LayerKind::kAdd; });
   std::size_t fused = 0;
   for (const OnednnStep& s : net->steps()) {
     if (s.primitive == "convolution+sum") ++fused;

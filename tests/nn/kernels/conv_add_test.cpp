@@ -34,7 +34,8 @@ AddCase make_add_case(const ConvCase& c, std::uint64_t seed) {
   const double a_scale = std::exp2(log_scale(rng)), b_scale = std::exp2(log_scale(rng));
   // Output scales from a quarter of the inputs' (output multiplier >= 1:
   // left shifts) to four times.
-  const double out_scale = std::max(a_scale, b_scale) * std::exp2(std::uniform_real_distribution<double>(-2.0, 2.0)(rng));
+  const double out_scale =
+      std::max(a_scale, b_scale) * std::exp2(std::uniform_real_distribution<double>(-2.0, 2.0)(rng));
   const bool relu = (rng() % 2) == 0;
   AddCase a;
   a.params = make_add_params(a_scale, zp(rng), b_scale, zp(rng), out_scale, zp(rng), relu).value();
@@ -68,8 +69,10 @@ std::vector<std::uint8_t> reference(const ConvCase& c, const AddParams& p, const
                                     bool swapped) {
   const std::vector<std::uint8_t> conv = testing::run_conv_case(Isa::scalar, c);
   std::vector<std::uint8_t> out(conv.size());
-  if (swapped) add_u8(Isa::scalar, p, skip.data(), conv.data(), out.data(), out.size());
-  else add_u8(Isa::scalar, p, conv.data(), skip.data(), out.data(), out.size());
+  if (swapped)
+    add_u8(Isa::scalar, p, skip.data(), conv.data(), out.data(), out.size());
+  else
+    add_u8(Isa::scalar, p, conv.data(), skip.data(), out.data(), out.size());
   return out;
 }
 

@@ -20,7 +20,7 @@ struct ConvCase {
   ConvShape shape;
   std::vector<std::int8_t> weights;  // OHWI
   std::vector<std::int32_t> bias;
-  std::vector<std::uint8_t> input;   // NHWC
+  std::vector<std::uint8_t> input;  // NHWC
   std::int32_t input_zero_point = 0;
   Requant requant;
   std::string name;
@@ -29,11 +29,10 @@ struct ConvCase {
 
 inline std::string describe(const ConvShape& s) {
   return std::to_string(s.in_h) + "x" + std::to_string(s.in_w) + "x" + std::to_string(s.in_c) + "->" +
-         std::to_string(s.out_c) + " k" + std::to_string(s.kernel_h) + "x" + std::to_string(s.kernel_w) +
-         " s" + std::to_string(s.stride_h) + "," + std::to_string(s.stride_w) + " p" +
-         std::to_string(s.pad_top) + "," + std::to_string(s.pad_left) + "," + std::to_string(s.pad_bottom) +
-         "," + std::to_string(s.pad_right) + " d" + std::to_string(s.dilation_h) + "," +
-         std::to_string(s.dilation_w);
+         std::to_string(s.out_c) + " k" + std::to_string(s.kernel_h) + "x" + std::to_string(s.kernel_w) + " s" +
+         std::to_string(s.stride_h) + "," + std::to_string(s.stride_w) + " p" + std::to_string(s.pad_top) + "," +
+         std::to_string(s.pad_left) + "," + std::to_string(s.pad_bottom) + "," + std::to_string(s.pad_right) + " d" +
+         std::to_string(s.dilation_h) + "," + std::to_string(s.dilation_w);
 }
 
 // Fills tensors and parameters for `shape` from `seed`.
@@ -67,8 +66,8 @@ inline ConvCase make_conv_case(const ConvShape& shape, std::uint64_t seed) {
   c.requant.output_max = (rng() % 5 == 0) ? std::max(c.requant.output_min, 200) : 255;
   for (int oc = 0; oc < shape.out_c; ++oc) {
     double m = base * std::exp2(factor(rng));
-    if (oc % 11 == 5) m *= 4096.0;                // multiplier >= 1 for small K: left shift
-    if (oc % 13 == 7) m = 1e-11;                  // flushes to zero
+    if (oc % 11 == 5) m *= 4096.0;  // multiplier >= 1 for small K: left shift
+    if (oc % 13 == 7) m = 1e-11;    // flushes to zero
     c.requant.channels.push_back(quantize_multiplier(m).value());
   }
   return c;
@@ -85,7 +84,10 @@ inline void redraw_weights(ConvCase& c, int limit, std::uint64_t seed, bool extr
 
 inline ConvShape conv_shape(int h, int w, int ic, int oc, int k, int stride, int pad, int dilation = 1) {
   ConvShape s;
-  s.in_h = h; s.in_w = w; s.in_c = ic; s.out_c = oc;
+  s.in_h = h;
+  s.in_w = w;
+  s.in_c = ic;
+  s.out_c = oc;
   s.kernel_h = s.kernel_w = k;
   s.stride_h = s.stride_w = stride;
   s.pad_top = s.pad_left = s.pad_bottom = s.pad_right = pad;

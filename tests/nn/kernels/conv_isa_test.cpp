@@ -41,13 +41,11 @@ TEST_P(ConvIsa, BitExactOnNetworkLayers) {
   if (!isa_built(isa)) GTEST_SKIP() << to_string(isa) << " is not built into this binary";
   if (!isa_available(isa)) GTEST_SKIP() << "this CPU lacks " << to_string(isa);
   const ConvShape shapes[] = {
-      testing::conv_shape(24, 24, 6, 64, 7, 2, 3),    // DRNet stem at 48 x 48
-      testing::conv_shape(24, 24, 1, 64, 7, 2, 3),    // FRNet stem
-      testing::conv_shape(96, 96, 6, 64, 7, 2, 3),    // the shipped DRNet's stem
-      testing::conv_shape(96, 96, 1, 64, 7, 2, 3),
-      testing::conv_shape(12, 12, 64, 64, 3, 1, 1),
-      testing::conv_shape(12, 12, 64, 128, 3, 2, 1),
-      testing::conv_shape(12, 12, 64, 128, 1, 2, 0),  // downsample
+      testing::conv_shape(24, 24, 6, 64, 7, 2, 3),  // DRNet stem at 48 x 48
+      testing::conv_shape(24, 24, 1, 64, 7, 2, 3),  // FRNet stem
+      testing::conv_shape(96, 96, 6, 64, 7, 2, 3),  // the shipped DRNet's stem
+      testing::conv_shape(96, 96, 1, 64, 7, 2, 3),   testing::conv_shape(12, 12, 64, 64, 3, 1, 1),
+      testing::conv_shape(12, 12, 64, 128, 3, 2, 1), testing::conv_shape(12, 12, 64, 128, 1, 2, 0),  // downsample
       testing::conv_shape(3, 3, 512, 512, 3, 1, 1),
   };
   std::uint64_t seed = 77;
@@ -108,8 +106,10 @@ TEST(ConvDispatch, EachForcedPathEqualsScalar) {
     ASSERT_EQ(*chosen, isa);
     EXPECT_EQ(run(*chosen, c), expected) << to_string(isa);
   }
-  if (old) setenv("SPARSEFACE_NN_ISA", saved.c_str(), 1);
-  else unsetenv("SPARSEFACE_NN_ISA");
+  if (old)
+    setenv("SPARSEFACE_NN_ISA", saved.c_str(), 1);
+  else
+    unsetenv("SPARSEFACE_NN_ISA");
 }
 
 // Packing for a path this CPU or build lacks is an error, not a fallback.

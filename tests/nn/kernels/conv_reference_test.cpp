@@ -123,8 +123,8 @@ TEST(ConvReference, AgreesWithRealArithmetic) {
 TEST(ConvReference, PackRejectsBadArguments) {
   const ConvShape s = testing::conv_shape(5, 5, 4, 8, 3, 1, 1);
   const ConvCase c = testing::make_conv_case(s, 5);
-  auto run = [&](const ConvShape& shape, std::span<const std::int8_t> w, std::span<const std::int32_t> b,
-                 int zp, const Requant& r) { return pack_conv(Isa::scalar, shape, w, b, zp, r).ok(); };
+  auto run = [&](const ConvShape& shape, std::span<const std::int8_t> w, std::span<const std::int32_t> b, int zp,
+                 const Requant& r) { return pack_conv(Isa::scalar, shape, w, b, zp, r).ok(); };
   EXPECT_TRUE(run(s, c.weights, c.bias, c.input_zero_point, c.requant));
   EXPECT_FALSE(run(s, std::span(c.weights).first(c.weights.size() - 1), c.bias, 0, c.requant));
   EXPECT_FALSE(run(s, c.weights, std::span(c.bias).first(7), 0, c.requant));

@@ -27,7 +27,6 @@ PackedConv pack(Isa isa, const ConvCase& c) {
   return std::move(packed).value();
 }
 
-
 // The case with its input codes and zero point redrawn within [0, input_max].
 void limit_inputs(ConvCase& c, int input_max, std::uint64_t seed) {
   std::mt19937_64 rng(seed);

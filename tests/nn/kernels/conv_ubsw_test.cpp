@@ -47,7 +47,6 @@ PackedConv pack(Isa isa, const ConvCase& c) {
   return std::move(packed).value();
 }
 
-
 class ConvUbsw : public ::testing::Test {
  protected:
   void SetUp() override {

@@ -45,8 +45,7 @@ TEST(AddU8, ReferenceMatchesIndependentFormulaAndRealArithmetic) {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> log_scale(-6.0, 0.0);
   for (int trial = 0; trial < 200; ++trial) {
-    const double sa = std::exp2(log_scale(rng)), sb = std::exp2(log_scale(rng)),
-                 so = std::exp2(log_scale(rng) + 1.0);
+    const double sa = std::exp2(log_scale(rng)), sb = std::exp2(log_scale(rng)), so = std::exp2(log_scale(rng) + 1.0);
     const int za = int(rng() % 256), zb = int(rng() % 256), zo = int(rng() % 256);
     const bool relu = trial % 2 == 1;
     auto p = make_add_params(sa, za, sb, zb, so, zo, relu);
@@ -69,9 +68,8 @@ TEST(AddU8, ReferenceMatchesIndependentFormulaAndRealArithmetic) {
 TEST(AddU8, EveryIsaEqualsScalar) {
   std::mt19937_64 rng(12);
   for (int trial = 0; trial < 100; ++trial) {
-    auto p = make_add_params(0.01 + 0.1 * (rng() % 100) / 100.0, int(rng() % 256),
-                             0.01 + 0.1 * (rng() % 100) / 100.0, int(rng() % 256),
-                             0.02 + 0.2 * (rng() % 100) / 100.0, int(rng() % 256), trial % 3 == 0)
+    auto p = make_add_params(0.01 + 0.1 * (rng() % 100) / 100.0, int(rng() % 256), 0.01 + 0.1 * (rng() % 100) / 100.0,
+                             int(rng() % 256), 0.02 + 0.2 * (rng() % 100) / 100.0, int(rng() % 256), trial % 3 == 0)
                  .value();
     // Every left-shift variant of the SIMD paths: an output multiplier >= 1
     // (a tiny output scale) and, as no make_add_params result has them,
@@ -137,8 +135,8 @@ TEST(AddU8, Avx2InputTermEqualsTheReferenceForEveryByte) {
   int checked = 0;
   for (std::int32_t low : {0, 1, 512, 1023, 1024, 1025, 2047}) {
     for (int trial = 0; trial < 20; ++trial) {
-      AddParams p = make_add_params(0.01 + 0.3 * double(rng() % 1000) / 1000.0, int(rng() % 256), 0.3, 0, 0.1, 0, false)
-                        .value();
+      AddParams p =
+          make_add_params(0.01 + 0.3 * double(rng() % 1000) / 1000.0, int(rng() % 256), 0.3, 0, 0.1, 0, false).value();
       ASSERT_LE(p.a_multiplier.shift, 0);
       p.a_multiplier.multiplier = (p.a_multiplier.multiplier & ~0x7ff) | low;
       std::vector<std::int32_t> got(256);
@@ -157,8 +155,8 @@ TEST(AddU8, Avx2InputTermEqualsTheReferenceForEveryByte) {
 
 TEST(QuantizeU8, RoundsHalfUpClampsAndEveryIsaEqualsScalar) {
   // The definition against the real value: nearest, ties up, clamped; NaN 0.
-  EXPECT_EQ(quantize_u8_value(0.25f, 10.0f, 3.0f), 6);   // 5.5 rounds up
-  EXPECT_EQ(quantize_u8_value(0.24f, 10.0f, 3.0f), 5);   // 5.4
+  EXPECT_EQ(quantize_u8_value(0.25f, 10.0f, 3.0f), 6);  // 5.5 rounds up
+  EXPECT_EQ(quantize_u8_value(0.24f, 10.0f, 3.0f), 5);  // 5.4
   EXPECT_EQ(quantize_u8_value(-1.0f, 10.0f, 3.0f), 0);
   EXPECT_EQ(quantize_u8_value(30.0f, 10.0f, 3.0f), 255);
   EXPECT_EQ(quantize_u8_value(std::nanf(""), 10.0f, 3.0f), 0);
@@ -197,8 +195,8 @@ TEST(QuantizeU8, RoundsHalfUpClampsAndEveryIsaEqualsScalar) {
       std::vector<std::uint8_t> out(n, 0x5A);
       quantize_u8(isa, inverse_scale, zero_point, x.data(), out.data(), n, max_code);
       for (std::size_t i = 0; i < n; ++i) {
-        ASSERT_EQ(out[i], expected[i]) << "n = " << n << ", i = " << i << ", x = " << x[i]
-                                       << ", max code " << int(max_code);
+        ASSERT_EQ(out[i], expected[i]) << "n = " << n << ", i = " << i << ", x = " << x[i] << ", max code "
+                                       << int(max_code);
       }
     }
   }

@@ -18,8 +18,10 @@ class IsaEnvironment : public ::testing::Test {
     if (had_) old_ = old;
   }
   void TearDown() override {
-    if (had_) setenv("SPARSEFACE_NN_ISA", old_.c_str(), 1);
-    else unsetenv("SPARSEFACE_NN_ISA");
+    if (had_)
+      setenv("SPARSEFACE_NN_ISA", old_.c_str(), 1);
+    else
+      unsetenv("SPARSEFACE_NN_ISA");
   }
   bool had_ = false;
   std::string old_;
@@ -53,10 +55,9 @@ TEST(Isa, ScalarIsAlwaysAvailableAndDetectPicksTheLast) {
   } else if (isa_available(Isa::avx2_madd)) {
     EXPECT_EQ(detect_isa(), Isa::avx2_madd);
   }
-  EXPECT_EQ(isa_available(Isa::avx512_vnni), isa_built(Isa::avx512_vnni) &&
-                                                 __builtin_cpu_supports("avx512vnni") &&
-                                                   __builtin_cpu_supports("avx512bw") &&
-                                                   __builtin_cpu_supports("avx512vl"));
+  EXPECT_EQ(isa_available(Isa::avx512_vnni), isa_built(Isa::avx512_vnni) && __builtin_cpu_supports("avx512vnni") &&
+                                                 __builtin_cpu_supports("avx512bw") &&
+                                                 __builtin_cpu_supports("avx512vl"));
 #elif defined(__aarch64__)
   EXPECT_FALSE(isa_available(Isa::avx512_vnni));
   EXPECT_FALSE(isa_available(Isa::avx2_vnni));

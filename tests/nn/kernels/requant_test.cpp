@@ -55,9 +55,9 @@ TEST(Requant, SaturatingRoundingDoublingHighMulMatchesDefinition) {
   }
   EXPECT_EQ(saturating_rounding_doubling_high_mul(kMin, kMin), kMax);
   EXPECT_EQ(saturating_rounding_doubling_high_mul(1 << 30, 1 << 30), 1 << 29);
-  EXPECT_EQ(saturating_rounding_doubling_high_mul(1, 1 << 30), 1);   // 0.5 rounds up
-  EXPECT_EQ(saturating_rounding_doubling_high_mul(-1, 1 << 30), 0);  // -0.5 rounds up too
-  EXPECT_EQ(saturating_rounding_doubling_high_mul(-3, 1 << 30), -1); // -1.5 rounds up
+  EXPECT_EQ(saturating_rounding_doubling_high_mul(1, 1 << 30), 1);    // 0.5 rounds up
+  EXPECT_EQ(saturating_rounding_doubling_high_mul(-1, 1 << 30), 0);   // -0.5 rounds up too
+  EXPECT_EQ(saturating_rounding_doubling_high_mul(-3, 1 << 30), -1);  // -1.5 rounds up
 }
 
 TEST(Requant, RoundingDivideByPotRoundsHalfAwayFromZero) {
@@ -96,7 +96,7 @@ TEST(Requant, RequantizeIsCloseToRealArithmetic) {
   const QuantizedMultiplier half = quantize_multiplier(0.5).value();
   EXPECT_EQ(requantize_u8(10, half, 100, 0, 255), 105);
   EXPECT_EQ(requantize_u8(-1000, half, 100, 0, 255), 0);
-  EXPECT_EQ(requantize_u8(-1000, half, 100, 100, 255), 100);  // fused ReLU
+  EXPECT_EQ(requantize_u8(-1000, half, 100, 100, 255), 100);                              // fused ReLU
   EXPECT_EQ(requantize_u8(kMax, quantize_multiplier(1000.0).value(), 250, 0, 255), 255);  // saturating
   EXPECT_EQ(requantize_u8(kMin, quantize_multiplier(1000.0).value(), 250, 0, 255), 0);
 }
