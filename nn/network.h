@@ -42,11 +42,10 @@ struct NetworkOptions {
   // writes the add's output (conv_add_u8 in nn/kernels/conv.h): the same
   // bytes as the two layers run apart, one pass over the tensor fewer. The
   // convolution's own output tensor is then never written
-  // (Int8Network::tensor_written). Off by default: on an AMD EPYC Zen 5 the
-  // fused layers took as long as the convolution and the add apart (the
-  // add's cost is its integer arithmetic, not the pass over the tensor, which
-  // stays in L2), and the ymm paths were 2-4% slower fused (nn/README.md,
-  // "Residual add fused into the convolution").
+  // (Int8Network::tensor_written). Off by default: measured, the fused
+  // layers were no faster than the two apart, since the add's cost is its
+  // integer arithmetic rather than the pass over a tensor that stays in L2
+  // (nn/README.md, "Residual add fused into the convolution").
   bool fuse_residual_add = false;
 };
 

@@ -98,7 +98,8 @@ struct QU8ConvTile6x64c4Avx512Vnni {
 
     // add_supported(add): no input multiplier >= 1 (conv_add_u8's precondition).
     // Out of line: inlined, its constants' registers made GCC 12 allocate the
-    // tile's reduction worse (the 3 x 3 layers on 8 x 8 maps 20% slower).
+    // tile's reduction worse (figures: nn/README.md, "Residual add fused into
+    // the convolution").
     template <bool kLeftShifts>
     [[gnu::noinline]] void store_add(const Vec (&acc)[M], const AddLanes& add, const std::uint8_t* skip,
                                      std::uint8_t* out) const {
