@@ -51,6 +51,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <span>
 #include <type_traits>
 
 #include "nn/kernels/conv.h"
@@ -351,6 +352,16 @@ void conv_add_u8(const PackedConv& c, const AddParams& add, const std::uint8_t* 
     run<K, true, true>(c, &lanes, in, skip, out, scratch);
   else
     run<K, false, true>(c, &lanes, in, skip, out, scratch);
+}
+
+// What every packer does once the weights are in K's layout: the bias with
+// its padding corrections, the requantisation lanes, and K's kernels.
+template <class K>
+void finish_pack(PackedConv& c, std::span<const std::int8_t> weights_ohwi, std::span<const std::int32_t> bias) {
+  pack_bias<K>(c, weights_ohwi, bias);
+  K::pack_requant_lanes(c);
+  c.kernel = &conv_u8<K>;
+  c.kernel_add = &conv_add_u8<K>;
 }
 
 }  // namespace conv

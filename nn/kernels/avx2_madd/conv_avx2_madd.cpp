@@ -191,10 +191,7 @@ void pack_with(PackedConv& c, std::span<const std::int8_t> weights_ohwi, std::sp
                DotKernel dot, Pack&& pack_weights) {
   c.dot_kernel_ = dot;
   pack_weights();
-  conv::pack_bias<K>(c, weights_ohwi, bias);
-  K::pack_requant_lanes(c);
-  c.kernel = &conv::conv_u8<K>;
-  c.kernel_add = &conv::conv_add_u8<K>;
+  conv::finish_pack<K>(c, weights_ohwi, bias);
 }
 
 }  // namespace

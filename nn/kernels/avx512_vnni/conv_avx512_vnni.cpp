@@ -138,10 +138,7 @@ void pack_conv_avx512_vnni(PackedConv& c, std::span<const std::int8_t> weights_o
   // The stems read kernel rows in place (im2col only with dilation).
   conv::set_layout<K>(c, /*row_taps=*/true);
   conv::pack_s8_groups<K>(c, weights_ohwi);
-  conv::pack_bias<K>(c, weights_ohwi, bias);
-  K::pack_requant_lanes(c);
-  c.kernel = &conv::conv_u8<K>;
-  c.kernel_add = &conv::conv_add_u8<K>;
+  conv::finish_pack<K>(c, weights_ohwi, bias);
 }
 
 }  // namespace sparseface

@@ -132,10 +132,7 @@ void pack_conv_neon_dot(PackedConv& c, std::span<const std::int8_t> weights_ohwi
   using K = QU8ConvTile6x16c4NeonDot;
   conv::set_layout<K>(c, /*row_taps=*/false);
   conv::pack_s8_groups<K>(c, weights_ohwi);
-  conv::pack_bias<K>(c, weights_ohwi, bias);
-  K::pack_requant_lanes(c);
-  c.kernel = &conv::conv_u8<K>;
-  c.kernel_add = &conv::conv_add_u8<K>;
+  conv::finish_pack<K>(c, weights_ohwi, bias);
 }
 
 }  // namespace sparseface
