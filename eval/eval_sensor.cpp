@@ -25,7 +25,6 @@
 #include "geometry/coordinate_map.h"
 #include "geometry/frame_points.h"
 #include "io/dataset_format.h"
-#include "io/png.h"
 #include "synth/registration_sets.h"
 
 namespace sparseface::eval {

@@ -69,6 +69,28 @@ std::string tick_label(double v, double tick) {
   return s;
 }
 
+// The multiples of the tick within the axis's range.
+std::vector<double> tick_values(const Axis& a) {
+  std::vector<double> values;
+  const auto first = static_cast<long>(std::ceil(a.min / a.tick - 1e-9));
+  const auto last = static_cast<long>(std::floor(a.max / a.tick + 1e-9));
+  for (long k = first; k <= last; ++k) values.push_back(static_cast<double>(k) * a.tick);
+  return values;
+}
+
+// A tick below the x axis at column x, and one left of the y axis at row y,
+// each with its value.
+void x_tick(cv::Mat& image, int x, int bottom, double v, double tick) {
+  cv::line(image, {x, bottom}, {x, bottom + 5}, kBlack, 1);
+  const std::string s = tick_label(v, tick);
+  text(image, s, x - text_width(s) / 2, bottom + 20);
+}
+void y_tick(cv::Mat& image, int y, int left, double v, double tick) {
+  cv::line(image, {left - 5, y}, {left, y}, kBlack, 1);
+  const std::string s = tick_label(v, tick);
+  text(image, s, left - 9 - text_width(s), y + 5);
+}
+
 Status check_axis(const Axis& a, const std::string& where) {
   if (a.label.empty()) return invalid(where + ": an axis without a label");
   if (!(a.max > a.min) || !(a.tick > 0.0)) return invalid(where + ": an axis needs max > min and a positive tick");
@@ -169,23 +191,13 @@ Result<RgbImage> render(const LineFigure& f, PlotLayout* layout) {
                                                    kPanelHeight));
     };
     // Grid and ticks with their values.
-    const int x_ticks = static_cast<int>(std::floor((p.x.max - p.x.min) / p.x.tick + 1e-9));
-    for (int i = 0; i <= x_ticks; ++i) {
-      const double v = p.x.min + i * p.x.tick;
-      const int x = px(v);
-      cv::line(image, {x, top}, {x, bottom}, kLight, 1);
-      cv::line(image, {x, bottom}, {x, bottom + 5}, kBlack, 1);
-      const std::string s = tick_label(v, p.x.tick);
-      text(image, s, x - text_width(s) / 2, bottom + 20);
+    for (double v : tick_values(p.x)) {
+      cv::line(image, {px(v), top}, {px(v), bottom}, kLight, 1);
+      x_tick(image, px(v), bottom, v, p.x.tick);
     }
-    const int y_ticks = static_cast<int>(std::floor((p.y.max - p.y.min) / p.y.tick + 1e-9));
-    for (int i = 0; i <= y_ticks; ++i) {
-      const double v = p.y.min + i * p.y.tick;
-      const int y = py(v);
-      cv::line(image, {left, y}, {right, y}, kLight, 1);
-      cv::line(image, {left - 5, y}, {left, y}, kBlack, 1);
-      const std::string s = tick_label(v, p.y.tick);
-      text(image, s, left - 9 - text_width(s), y + 5);
+    for (double v : tick_values(p.y)) {
+      cv::line(image, {left, py(v)}, {right, py(v)}, kLight, 1);
+      y_tick(image, py(v), left, v, p.y.tick);
     }
     cv::rectangle(image, cv::Point(left, top), cv::Point(right, bottom), kBlack, 1);
     for (const Series& s : p.series) {
@@ -311,19 +323,10 @@ Result<RgbImage> render(const ImageFigure& f, PlotLayout* layout) {
   shown.copyTo(image(cv::Rect(left, top, w, h)));
   cv::rectangle(image, cv::Point(left - 1, top - 1), cv::Point(left + w, bottom), kBlack, 1);
   // Ticks along the bottom (x, left to right) and the left (y, top to bottom).
-  // Ticks at the multiples of the tick within the extent.
-  for (double v = std::ceil(f.x.min / f.x.tick - 1e-9) * f.x.tick; v <= f.x.max + 1e-9; v += f.x.tick) {
-    const int x = left + static_cast<int>(std::lround((v - f.x.min) / (f.x.max - f.x.min) * w));
-    cv::line(image, {x, bottom}, {x, bottom + 5}, kBlack, 1);
-    const std::string t = tick_label(v, f.x.tick);
-    text(image, t, x - text_width(t) / 2, bottom + 20);
-  }
-  for (double v = std::ceil(f.y.min / f.y.tick - 1e-9) * f.y.tick; v <= f.y.max + 1e-9; v += f.y.tick) {
-    const int y = top + static_cast<int>(std::lround((v - f.y.min) / (f.y.max - f.y.min) * h));
-    cv::line(image, {left - 5, y}, {left, y}, kBlack, 1);
-    const std::string t = tick_label(v, f.y.tick);
-    text(image, t, left - 9 - text_width(t), y + 5);
-  }
+  for (double v : tick_values(f.x))
+    x_tick(image, left + static_cast<int>(std::lround((v - f.x.min) / (f.x.max - f.x.min) * w)), bottom, v, f.x.tick);
+  for (double v : tick_values(f.y))
+    y_tick(image, top + static_cast<int>(std::lround((v - f.y.min) / (f.y.max - f.y.min) * h)), left, v, f.y.tick);
   l.x_labels.push_back(text(image, f.x.label, left + (w - text_width(f.x.label)) / 2, bottom + 44));
   l.y_labels.push_back(vertical_text(image, f.y.label, left - 62, top + h / 2));
   int y = bottom + kBelow;

@@ -4,7 +4,6 @@
 #include "io/colorize.h"
 #include "io/ply.h"
 #include "eval/plot.h"
-#include "io/png.h"
 
 #include <algorithm>
 #include <cmath>
