@@ -68,6 +68,9 @@ void add_bench_command(CLI::App& app, int& exit_code) {
                 "<network>_w7a7; oneDNN gets the same 7-bit parameters)")
       ->capture_default_str()
       ->check(CLI::IsMember({7, 8}));
+  n->add_flag("--fuse-residual-add", args->nn.fuse_residual_add,
+              "Run our int8 networks with each residual add fused into its convolution's output stage "
+              "(NetworkOptions::fuse_residual_add; off by default, nn/README.md)");
   n->add_flag("--json", args->json, "Print the figures as JSON");
   n->add_option("--png", args->png,
                 "Also draw the times as a bar chart (PNG) here: per network, each row relative to oneDNN's int8 "

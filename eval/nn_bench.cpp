@@ -183,6 +183,7 @@ Result<NnBenchReport> run_nn_bench(const NnBenchOptions& a) {
   report.repeats = a.repeats;
   report.cpu = cpu_model();
   report.with_layers = a.layers;
+  report.fuse_residual_add = a.fuse_residual_add;
   std::vector<Row>& rows = report.rows;
 #if !defined(SPARSEFACE_HAVE_ONEDNN)
   if (a.layers) report.notes.push_back("--layers compares with oneDNN, and this build has no libdnnl");
@@ -255,7 +256,8 @@ Result<NnBenchReport> run_nn_bench(const NnBenchOptions& a) {
       }
       for (Isa isa : available_isas()) {
         if (isa == Isa::scalar && bits != 8) continue;
-        Result<nn::Int8Network> net = nn::Int8Network::create(v.model, isa, nn::NetworkOptions{.activation_bits = act});
+        Result<nn::Int8Network> net = nn::Int8Network::create(
+            v.model, isa, nn::NetworkOptions{.activation_bits = act, .fuse_residual_add = a.fuse_residual_add});
         if (!net) return net.error();
         const std::string path = std::string("ours_int8_") + to_string(isa);
         if (isa == Isa::scalar) {
@@ -376,6 +378,7 @@ nlohmann::json to_json(const NnBenchReport& report) {
   j["threads"] = 1;
   j["batch"] = 1;
   j["repeats"] = report.repeats;
+  j["fuse_residual_add"] = report.fuse_residual_add;
   j["cpu"] = report.cpu;
   std::vector<std::string> isas;
   for (Isa isa : available_isas()) isas.emplace_back(to_string(isa));

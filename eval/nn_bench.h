@@ -22,6 +22,7 @@ struct NnBenchOptions {
   std::string torch_script;  // empty: no PyTorch rows
   std::vector<int> weight_bits = {8, 7};
   std::vector<int> activation_bits = {8, 7};
+  bool fuse_residual_add = false;  // our int8 rows with NetworkOptions::fuse_residual_add
 };
 
 struct NnBenchRow {
@@ -41,6 +42,7 @@ struct NnBenchLayers {
 struct NnBenchReport {
   std::string cpu;
   int repeats = 0;
+  bool fuse_residual_add = false;
   nlohmann::json peaks;  // GMAC/s per kernel path
   std::vector<NnBenchRow> rows;
   bool with_layers = false;
