@@ -26,9 +26,9 @@ struct Width {
 
 constexpr Width kWidths[] = {{"8-bit", 8, 8}, {"7-bit weights", 7, 8}, {"7-bit weights+activations", 7, 7}};
 
-Result<Int8Network> make(const Model& m, Isa isa, const Width& w, bool fuse) {
+Result<Int8Network> make(const Model& m, Isa isa, const Width& w, bool fuse, bool keep_every_tensor = true) {
   return Int8Network::create(m, isa,
-                             NetworkOptions{.keep_every_tensor = true,
+                             NetworkOptions{.keep_every_tensor = keep_every_tensor,
                                             .weight_bits = w.weight_bits,
                                             .activation_bits = w.activation_bits,
                                             .fuse_residual_add = fuse});
@@ -71,6 +71,15 @@ void expect_fused_equals_unfused(const ResNetSpec& spec) {
       for (std::size_t o = 0; o < m->outputs.size(); ++o) {
         const std::span<const float> a = reference->output(o), b = fused->output(o);
         EXPECT_TRUE(std::equal(a.begin(), a.end(), b.begin())) << "output " << o;
+      }
+      // And with the arena shared as in production (plan_arena's written_at
+      // keeps the add's output clear of the convolution's input and the skip).
+      Result<Int8Network> shared = make(*m, isa, w, true, /*keep_every_tensor=*/false);
+      ASSERT_TRUE(shared);
+      ASSERT_TRUE(shared->run(input));
+      for (std::size_t o = 0; o < m->outputs.size(); ++o) {
+        const std::span<const float> a = reference->output(o), b = shared->output(o);
+        EXPECT_TRUE(std::equal(a.begin(), a.end(), b.begin())) << "shared arena, output " << o;
       }
       ++compared;
     }

@@ -32,14 +32,17 @@ AddCase make_add_case(const ConvCase& c, std::uint64_t seed) {
   std::uniform_real_distribution<double> log_scale(-3.0, 3.0);
   std::uniform_int_distribution<int> zp(0, 255), byte(0, 255);
   const double a_scale = std::exp2(log_scale(rng)), b_scale = std::exp2(log_scale(rng));
-  // Output scales from a quarter of the inputs' (output multiplier >= 1:
-  // left shifts) to four times.
+  // Output scales from a quarter of the inputs' to four times.
   const double out_scale =
       std::max(a_scale, b_scale) * std::exp2(std::uniform_real_distribution<double>(-2.0, 2.0)(rng));
   const bool relu = (rng() % 2) == 0;
   AddCase a;
   a.params = make_add_params(a_scale, zp(rng), b_scale, zp(rng), out_scale, zp(rng), relu).value();
   if (rng() % 4 == 0) a.params.output_max = std::max(a.params.output_min, 127);  // 7-bit activations
+  // make_add_params never gives an output multiplier >= 1 (its inputs are
+  // scaled up by 2^20 first), so the epilogues' left shift is forced here,
+  // as elementwise_test does for the standalone add.
+  if (seed % 3 == 1) a.params.out_multiplier = quantize_multiplier(1.0 + 40.0 * double(rng() % 100) / 100.0).value();
   a.skip.resize(c.shape.output_size());
   for (auto& x : a.skip) x = std::uint8_t(byte(rng));
   return a;
