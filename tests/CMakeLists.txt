@@ -80,7 +80,8 @@ endif()
 # Python, which has torch): made once per build into
 # <build>/tests/torch_fixtures, remade when the exporter or the network
 # definitions change (tests/nn/torch_fixtures.h reads them). Without torch
-# the fixtures are not made and the tests that need them say so.
+# the fixtures are not made and the tests that need them fail, naming the
+# missing file (reconfigure with -USPARSEFACE_HAVE_TORCH once torch is in).
 if(TARGET nn_tests)
   set(SPARSEFACE_TORCH_PYTHON /usr/bin/python3)
   set(torch_fixture_dir ${CMAKE_CURRENT_BINARY_DIR}/torch_fixtures)

@@ -575,7 +575,7 @@ SPARSEFACE_DECODE_STEP void SpeckleDecoder::refine_disparities() {
   }
   const float refine_var_z = options_.refine_sigma_z_mm * options_.refine_sigma_z_mm;
   const float max_var_z = options_.max_sigma_z_mm * options_.max_sigma_z_mm;
-  const float max_own_var_z = options_.max_own_sigma_z_mm * options_.max_own_sigma_z_mm;  // steps 5 and 6
+  const float max_own_var_z = options_.max_own_sigma_z_mm * options_.max_own_sigma_z_mm;
   std::uint32_t wide_tries = 0;
   const float agree_px = 2.0f * bin_width_;
   const float inv_taper2 = 1.0f / (options_.refine_radius_px * options_.refine_radius_px);

@@ -19,12 +19,8 @@
 namespace sparseface::nn {
 namespace {
 
-struct Width {
-  const char* name;
-  int weight_bits, activation_bits;
-};
-
-constexpr Width kWidths[] = {{"8-bit", 8, 8}, {"7-bit weights", 7, 8}, {"7-bit weights+activations", 7, 7}};
+using test::kWidths;
+using test::Width;
 
 Result<Int8Network> make(const Model& m, Isa isa, const Width& w, bool fuse, bool keep_every_tensor = true) {
   return Int8Network::create(m, isa,

@@ -55,11 +55,9 @@ Quantized quantized_fixture(const std::string& name, RangeMethod method = RangeM
 
 // Tolerance of the int8 path: output cosine against fp32 on inputs it was
 // not calibrated on (random-weight networks, random inputs), with 8-bit and
-// with 7-bit weights (and activations) alike. Measured, worst of 8 inputs:
-// drnet 0.99992 (min/max and 7-bit weights), 0.99993 (percentile); frnet
-// 0.99994, 0.99991 (7-bit weights); 7-bit weights and activations 0.99990.
-// The bound is twice the worst distance from 1 (1 - 2 x 1e-4), so that a
-// regression fails (it was 0.99, a hundred times the measured distance).
+// with 7-bit weights (and activations) alike. The bound is about twice the
+// worst measured distance from 1, so that a regression fails (the measured
+// cosines: bench/README.md, "Margins of the tests").
 constexpr double kMinCosine = 0.9998;
 
 void expect_close_to_fp32(const std::string& name, RangeMethod method, int weight_bits = 8) {

@@ -115,4 +115,11 @@ inline QuantParams some_quant(const Model& m, std::int32_t max_code = 255) {
   return q;
 }
 
+// The weight and activation widths the int8 tests sweep.
+struct Width {
+  const char* name;
+  int weight_bits, activation_bits;
+};
+inline constexpr Width kWidths[] = {{"8-bit", 8, 8}, {"7-bit weights", 7, 8}, {"7-bit weights+activations", 7, 7}};
+
 }  // namespace sparseface::nn::test

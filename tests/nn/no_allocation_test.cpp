@@ -10,6 +10,7 @@
 #include "nn/quantize.h"
 #include "nn/random_resnet.h"
 #include "tests/common/allocation_counter.h"
+#include "nn_test_support.h"
 #include "torch_fixtures.h"
 
 namespace sparseface::nn {
@@ -36,11 +37,8 @@ TEST(NoAllocation, Fp32RunAllocatesNothing) {
   EXPECT_EQ(sparseface::testing::heap_allocations(), before);
 }
 
-struct Width {
-  const char* name;
-  int weight_bits, activation_bits;
-};
-constexpr Width kWidths[] = {{"8-bit", 8, 8}, {"7-bit weights", 7, 8}, {"7-bit weights+activations", 7, 7}};
+using test::kWidths;
+using test::Width;
 
 // The residual adds fused into their convolutions (fuse_residual_add) on
 // the benchmark's ResNet-18 (drnet_half_6x64), every width.
