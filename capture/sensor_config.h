@@ -19,9 +19,10 @@ struct CameraIntrinsics {
 };
 
 struct ProjectorConfig {
-  double baseline_mm = 25.0;            // projector centre at (+baseline, 0, 0) in the camera frame, axes parallel
-  double focal_px = 554.26;             // the pattern's angular scale, in camera pixels at equal focal length
-  std::uint32_t dot_count = 7500;       // dots over the camera's view (on a face: bench/README.md, "Accuracy, the sensor protocol")
+  double baseline_mm = 25.0;  // projector centre at (+baseline, 0, 0) in the camera frame, axes parallel
+  double focal_px = 554.26;   // the pattern's angular scale, in camera pixels at equal focal length
+  // Dots over the camera's view (on a face: bench/README.md, "Accuracy, the sensor protocol").
+  std::uint32_t dot_count = 7500;
   std::uint64_t pattern_seed = 0x5eed;  // the DoE's pseudo-random layout
   double min_dot_spacing_px = 5.0;      // the DoE never puts two dots closer (at equal focal length)
 };
