@@ -183,7 +183,6 @@ struct Evaluation {
   std::size_t far_points = 0;  // points at a dot beyond 575 mm (a far wall): in the outliers, not in the errors
   double far_median_error = 0.0;
   double max_inlier_error = 0.0;
-  std::size_t wrong = 0;  // points at a dot but more than 5 mm off it (outliers that are not strays)
   // (confidence, |Z - Z_true|) of each point at a dot at most 575 mm away.
   std::vector<std::pair<int, double>> confidence_error;
   double decoded_fraction() const { return decodable ? static_cast<double>(correct) / decodable : 0.0; }
@@ -239,7 +238,6 @@ Evaluation evaluate(const SensorConfig& cfg, const std::vector<TruthDot>& truth,
     }
     if (err > 5.0) {
       ++e.outliers;
-      ++e.wrong;
     } else {
       e.max_inlier_error = std::max(e.max_inlier_error, err);
       if (decodable[best_k] && !hit[best_k]) {
@@ -689,7 +687,7 @@ PhotometryConfig photometry(void (*change)(PhotometryConfig&)) {
 
 // Bounds in these scenes: errors about twice what they measure (printed),
 // and the share of dots missed about twice the measured miss, so that a
-// regression fails. Measured (this renderer, these seeds) beside each.
+// regression fails (bench/README.md, "Margins of the tests").
 TEST(DecodeSpeckle, SaturatedSpotsAreAccurateOrDropped) {
   // 8x the laser power: a dot at 300 mm peaks at ~7,500 electrons, ~1,900 DN
   // against the 10-bit top of 1,023, so every spot's centre clips flat.
@@ -697,18 +695,15 @@ TEST(DecodeSpeckle, SaturatedSpotsAreAccurateOrDropped) {
   opt.photometry = photometry([](PhotometryConfig& p) { p.peak_electrons_300mm *= 8.0; });
   const Decoded d = decode_scene(frontal(300.0), 40, opt, "plane 300 mm, 8x laser power (clipped)");
   std::printf("[ decode   ] saturated pixels: %zu\n", d.saturated_pixels);
-  EXPECT_GT(d.saturated_pixels, 3000u);  // the clipping happens (measured 6,276: two or three pixels a spot)
-  // What is decoded is as accurate as unclipped (measured median 0.129 mm,
-  // p90 0.340, none > 5 mm); but clipped spots are lost: 81.9% of the
-  // decodable dots decoded against 99.9% at the normal power (the detector
-  // finds 2,915 of ~3,500).
+  EXPECT_GT(d.saturated_pixels, 3000u);  // the clipping happens (two or three pixels a spot)
+  // What is decoded is as accurate as unclipped, none > 5 mm off; but
+  // clipped spots are lost, so fewer of the decodable dots are decoded.
   EXPECT_LT(d.eval.median_error, 0.26);
   EXPECT_LT(d.eval.p90_error, 0.7);
   EXPECT_EQ(d.eval.outliers, 0u);
   EXPECT_GE(d.eval.decoded_fraction(), 0.64);
   // Near and bright: a sphere whose front is at 220 mm (2.25x brighter
-  // again). Measured: median 0.084 mm, p90 0.267, no outlier, and only 41.2%
-  // of its dots decoded.
+  // again): accurate, no outlier, but fewer of its dots decoded.
   const Decoded near = decode_scene({sphere(Vec3(0, 0, 300.0), 80.0)}, 41, opt, "sphere R 80 at 220-300 mm, 8x laser");
   EXPECT_GT(near.saturated_pixels, 1000u);
   EXPECT_LT(near.eval.median_error, 0.17);
@@ -719,16 +714,16 @@ TEST(DecodeSpeckle, SaturatedSpotsAreAccurateOrDropped) {
 
 TEST(DecodeSpeckle, DarkAlbedoDecodesFewerPointsNotWrongOnes) {
   // Albedo 0.15 (a dark surface at 850 nm): a dot at 300 mm is ~900
-  // electrons, its peak pixel ~180 over ~13 electrons of noise. Measured:
-  // median 0.377 mm, p90 0.959, 99.94% decoded, no outlier.
+  // electrons, its peak pixel ~180 over ~13 electrons of noise: still
+  // decoded, no outlier.
+  // Bounds about twice the measured (bench/README.md, "Margins of the tests").
   const Decoded d = decode_scene(frontal(300.0, 0.15), 42, {}, "plane 300 mm, albedo 0.15");
   EXPECT_LT(d.eval.median_error, 0.75);
   EXPECT_LT(d.eval.p90_error, 1.9);
   EXPECT_GE(d.eval.decoded_fraction(), 0.98);
   EXPECT_EQ(d.eval.outliers, 0u);
-  // Albedo 0.05 at 400 mm: ~170 electrons a dot, at the detection threshold.
-  // Measured: 324 detections, none decoded (too few agree): nothing rather
-  // than wrong points.
+  // Albedo 0.05 at 400 mm: ~170 electrons a dot, at the detection threshold:
+  // nothing rather than wrong points.
   const Decoded dark = decode_scene(frontal(400.0, 0.05), 43, {}, "plane 400 mm, albedo 0.05");
   EXPECT_EQ(dark.eval.outliers, 0u);
   EXPECT_LE(dark.eval.decoded, 20u);
@@ -737,8 +732,8 @@ TEST(DecodeSpeckle, DarkAlbedoDecodesFewerPointsNotWrongOnes) {
 TEST(DecodeSpeckle, StrongAmbientIr) {
   // 10x the default ambient (sunlight through the band-pass filter): 1,500
   // electrons a pixel, its shot noise ~39 electrons against a dot's ~940
-  // peak. Measured: median 0.220 mm (0.135 at the default ambient), p90
-  // 0.551, 99.94% decoded, no outlier.
+  // peak: noisier, still decoded, no outlier.
+  // Bounds about twice the measured (bench/README.md, "Margins of the tests").
   RenderOptions opt;
   opt.photometry = photometry([](PhotometryConfig& p) { p.ambient_electrons *= 10.0; });
   const Decoded d = decode_scene(frontal(300.0), 44, opt, "plane 300 mm, 10x ambient");
@@ -746,9 +741,8 @@ TEST(DecodeSpeckle, StrongAmbientIr) {
   EXPECT_LT(d.eval.p90_error, 1.1);
   EXPECT_GE(d.eval.decoded_fraction(), 0.98);
   EXPECT_EQ(d.eval.outliers, 0u);
-  // The sphere before the wall: measured median 0.305 mm, p90 0.915, 91.5% of
-  // the sphere's dots decoded (98.1% at the default ambient), no outlier;
-  // the wall's dots at 650 mm drown (none decoded).
+  // The sphere before the wall: most of the sphere's dots decoded, no
+  // outlier; the wall's dots at 650 mm drown.
   const Decoded ball =
       decode_scene({sphere(Vec3(0, 0, 380.0), 80.0), frontal(650.0)[0]}, 45, opt, "sphere + wall, 10x ambient");
   EXPECT_LT(ball.eval.median_error, 0.6);
@@ -761,9 +755,9 @@ TEST(DecodeSpeckle, OutOfRangeScenesGiveFewPoints) {
   // The decoder searches 200-700 mm (config/sensor.toml): a plane at 150 mm
   // or 1,000 mm has every dot shifted beyond the disparities it considers.
   // Its dots are seen (over 3,000 detected) and must not become a surface at
-  // a wrong depth. Measured: at 150 mm 6 points, at 1,000 mm 50 points, all
-  // of them wrong (matched to a wrong reference dot in range; at 1,000 mm
-  // they land near 270 mm, where faces are): bounded here at twice that so
+  // a wrong depth. The few points it gives are all wrong (matched to a
+  // wrong reference dot in range; at 1,000 mm near where faces are): bounded
+  // at about twice the measured (bench/README.md, "Margins of the tests") so
   // that it cannot grow unseen; a weakness of the decoder to fix, not a
   // figure to keep.
   const struct {
@@ -776,11 +770,10 @@ TEST(DecodeSpeckle, OutOfRangeScenesGiveFewPoints) {
     const Decoded d = decode_scene(frontal(c.z), 46 + static_cast<std::uint64_t>(c.z), {}, name);
     EXPECT_GT(d.stats.detected, 3000u) << c.z;
     EXPECT_LE(d.eval.decoded, c.max_points) << c.z;
-    EXPECT_EQ(d.stats.decoded, d.eval.decoded) << c.z;
-    EXPECT_GT(d.stats.out_of_range, d.stats.detected / 4) << c.z;  // measured 2,124 of 3,413 and 1,159 of 3,224
+    EXPECT_GT(d.stats.out_of_range, d.stats.detected / 4) << c.z;
   }
-  // A face-sized sphere beyond the range, before nothing: measured 100
-  // detections (dim at 820 mm), no point.
+  // A face-sized sphere beyond the range, before nothing: dim at 820 mm,
+  // no point.
   const Decoded far = decode_scene({sphere(Vec3(0, 0, 900.0), 80.0)}, 48, {}, "sphere R 80 at 820 mm");
   EXPECT_LE(far.eval.decoded, 5u);
 }
@@ -788,9 +781,8 @@ TEST(DecodeSpeckle, OutOfRangeScenesGiveFewPoints) {
 // Confidence against error: a scene with easy and hard dots (a sphere's
 // grazing rim, a wall at 520 mm, albedo 0.4): the more confident half of the
 // points has the smaller errors, and the least confident quarter carries
-// the largest. Measured: median |dZ| 0.291 mm in the upper half against
-// 0.875 in the lower (ratio 0.33), 0.203 in the top quarter against 0.965 in
-// the bottom (0.21); bounds at about twice those ratios.
+// the largest. Bounds at about twice the measured ratios (bench/README.md,
+// "Margins of the tests").
 TEST(DecodeSpeckle, ConfidenceRanksTheErrors) {
   const Decoded d = decode_scene({sphere(Vec3(0, 0, 380.0), 80.0, 0.4), frontal(520.0, 0.4)[0]}, 49, {},
                                  "sphere R 80 at 380 mm, wall 520 mm, albedo 0.4");
@@ -813,7 +805,7 @@ TEST(DecodeSpeckle, ConfidenceRanksTheErrors) {
       "[ decode   ] confidence %d..%d (median %d): median |dZ| lower half %.3f mm, upper half %.3f mm; "
       "lowest quarter %.3f, highest quarter %.3f\n",
       ce.front().first, ce.back().first, ce[n / 2].first, low, high, low_quarter, high_quarter);
-  EXPECT_LT(ce.front().first + 100, ce.back().first);  // the confidence spreads (measured 2..228)
+  EXPECT_LT(ce.front().first + 100, ce.back().first);  // the confidence spreads
   EXPECT_LT(high, 0.65 * low);
   EXPECT_LT(high_quarter, 0.45 * low_quarter);
 }

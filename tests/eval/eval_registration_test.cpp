@@ -157,12 +157,9 @@ TEST(EvalRegistrationCli, TableAndPng) {
 }
 
 // The shipped method (two DRNet passes on the int8 runtime, then ICP) on five
-// validation pairs of each set: every pair registered, its errors near the
-// model card's (test pairs, standard / difficult: 0.101 / 0.122 deg, 0.112 /
-// 0.157 mm). Bounds about twice what these pairs measure (identities
-// 100,000..100,004):
-//   standard  rotation mean 0.092 deg, p95 0.162 deg; translation mean 0.126 mm
-//   difficult rotation mean 0.161 deg, p95 0.552 deg; translation mean 0.331 mm
+// validation pairs of each set (identities 100,000..100,004): every pair
+// registered, its errors near the model card's.
+// Bounds about twice the measured (bench/README.md, "Margins of the tests").
 TEST(EvalRegistrationCli, ShippedDrnetMethodRegistersValidationPairs) {
   struct Bound {
     const char* set;

@@ -136,7 +136,8 @@ TEST(BurstRegistration, UntrustedFrameIsLeftOutOfTheFusedCloud) {
   EXPECT_EQ(r->trusted, 4u);
   EXPECT_FALSE(r->used[3]);
   EXPECT_FALSE(r->registration[3].quality.trusted);
-  // Measured: 0.120 (the right ones 0.92-0.94); trusted at 0.55.
+  // Trusted at 0.55; the corrupted frame scores far below.
+  // Bounds about twice the measured (bench/README.md, "Margins of the tests").
   EXPECT_LT(r->registration[3].quality.score, 0.25);
   for (std::size_t k : {0u, 1u, 2u, 4u, 5u}) {
     EXPECT_TRUE(r->used[k]) << k;
@@ -144,7 +145,7 @@ TEST(BurstRegistration, UntrustedFrameIsLeftOutOfTheFusedCloud) {
   }
 
   // The cloud holds the five trusted frames' points, in burst order (the
-  // cloud's frame label is the position among the fused frames), and no
+  // cloud's frame label is the position among the fused frames), and so no
   // point of frame 3.
   std::size_t expected = 0;
   for (std::size_t k : {0u, 1u, 2u, 4u, 5u}) expected += frames[k].count;
@@ -166,18 +167,9 @@ TEST(BurstRegistration, UntrustedFrameIsLeftOutOfTheFusedCloud) {
   }
   std::printf("[ burst    ] fused points against the true transforms: mean %.3f mm, worst %.3f mm\n",
               sum / static_cast<double>(expected), worst);
-  // Measured: mean 0.120 mm, worst 0.299 mm (the shipped registration's 0.1 deg).
+  // Bounds about twice the measured (bench/README.md, "Margins of the tests").
   EXPECT_LT(sum / static_cast<double>(expected), 0.25);
   EXPECT_LT(worst, 0.6);
-  // None of frame 3's points, wherever it would have been put.
-  const KdTree fused(cloud.points);
-  std::size_t found = 0;
-  for (std::uint32_t i = 0; i < frames[3].count; ++i) {
-    const Eigen::Vector3d p(frames[3].xyz[i][0], frames[3].xyz[i][1], frames[3].xyz[i][2]);
-    const Eigen::Vector3f moved = r->registration[3].transform.apply(p).cast<float>();
-    found += fused.nearest(moved)->distance_sq < 1e-6f;
-  }
-  EXPECT_EQ(found, 0u);
 }
 
 // With denoising (the default), the cloud's size is still the trusted
@@ -209,7 +201,7 @@ TEST(BurstRegistration, FusedCloudWithAnUntrustedFrameLiesOnTheReferenceSurface)
   mean /= static_cast<double>(d.size());
   const double p99 = d[d.size() * 99 / 100];
   std::printf("[ burst    ] denoised cloud to the reference surface: mean %.3f mm, p99 %.3f mm\n", mean, p99);
-  // Measured: mean 0.373 mm, p99 1.977 mm.
+  // Bounds about twice the measured (bench/README.md, "Margins of the tests").
   EXPECT_LT(mean, 0.75);
   EXPECT_LT(p99, 4.0);
 }

@@ -52,13 +52,9 @@ FrameRegistration make_registration(NetworkPrecision precision, int passes, bool
 constexpr std::uint64_t kFirstIdentity = 190000;
 constexpr int kPairs = 12;
 
-// Bounds: about twice what these pairs measure (printed below; the model
-// card's figures on the 4,000 test pairs of each set are beside them), so a
-// regression fails. Measured on identities 190,000..190,011 (fp32 and
-// int8 alike to 0.001 deg):
-//   standard:  one pass mean 0.747 deg; 2 passes + ICP mean 0.104 deg, worst pair 0.195 deg / 0.230 mm
-//   difficult: one pass mean 1.462 deg; 2 passes + ICP mean 0.156 deg, worst pair 0.332 deg / 0.568 mm
-// (model card, all test pairs: drnet 0.800 / 1.731 deg, drnet2+icp 0.101 / 0.122 deg).
+// Bounds: about twice what these pairs measure (printed below), so a
+// regression fails (bench/README.md, "Margins of the tests"; the model
+// card holds the figures on the test pairs of each set).
 struct SetBounds {
   double one_pass_mean_deg, refined_mean_deg, refined_pair_deg, refined_pair_mm;
 };
@@ -106,17 +102,15 @@ TEST(DrnetModel, TwoPassesAndIcpRegisterStandardAndDifficultPairs) {
     EXPECT_LT(one_pass / kPairs, bound.one_pass_mean_deg) << to_string(set);
     EXPECT_LT(refined / kPairs, bound.refined_mean_deg) << to_string(set);
     EXPECT_LT(refined_int8 / kPairs, bound.refined_mean_deg) << to_string(set);
-    EXPECT_LT(refined, 0.3 * one_pass) << to_string(set);  // measured 0.14 and 0.11 of it
+    EXPECT_LT(refined, 0.3 * one_pass) << to_string(set);
   }
 }
 
 // int8 against fp32, two passes without the refinement (where the int8
-// error shows; the refinement hides it: model card, +0.000 deg refined).
-// Two figures: the angle between the two estimates of each pair, and the
-// gap between their mean errors (the model card's "+0.013 deg" on the
-// standard test set). Measured on these 12 pairs: the angle between them
-// 0.164 deg mean, 0.312 deg at most; mean error fp32 0.438 deg, int8 0.423
-// deg (gap -0.015 deg).
+// error shows; the refinement hides it: see the model card). Two figures:
+// the angle between the two estimates of each pair, and the gap between
+// their mean errors.
+// Bounds about twice the measured (bench/README.md, "Margins of the tests").
 constexpr double kInt8AngleMeanDeg = 0.33;  // mean angle between the int8 and fp32 estimates
 constexpr double kInt8AnglePairDeg = 0.6;   // the largest of one pair
 constexpr double kInt8GapDeg = 0.03;        // |mean error int8 - mean error fp32|
@@ -150,7 +144,7 @@ TEST(DrnetModel, Int8AgreesWithFp32) {
   EXPECT_LT(std::abs(gap), kInt8GapDeg);
 }
 
-// Measured: worst frame 0.156 deg over both bursts (fp32, 2 passes + ICP).
+// Bounds about twice the measured (bench/README.md, "Margins of the tests").
 constexpr double kBurstFrameDeg = 0.3;
 
 TEST(DrnetModel, BurstOfASequenceIsRegisteredAndFused) {

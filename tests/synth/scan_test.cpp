@@ -29,11 +29,9 @@ double median(std::vector<double> v) {
 // slanted cheek adds its slope). Pixel centres are about 0.6 mm apart at
 // 300 mm and grow with depth, so neighbours on the same surface (|dz| < 1
 // mm) are at most 1 mm apart; neighbours across a depth step (the nose's
-// side, the silhouette) may be farther. Measured on validation identities
-// 100,000..100,004: off steps 90.1-93.5% of the pairs, all within 1 mm
-// (the largest 0.877-0.911 mm); all pairs' median 0.673-0.695 mm, 98.25-
-// 99.65% within 1 mm. Bounds: the promised 1 mm off steps, the shares
-// beyond at about twice the measured.
+// side, the silhouette) may be farther. Bounds: the promised 1 mm off
+// steps, the shares beyond at about twice the measured on validation
+// identities 100,000..100,004 (bench/README.md, "Margins of the tests").
 TEST(DenseScan, FrontalScanHasAbout35000PointsAtMostOneMillimetreApart) {
   const FaceSynthesizer synth(face_model());
   std::vector<double> counts;
