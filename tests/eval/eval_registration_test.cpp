@@ -14,6 +14,8 @@
 
 #include "eval/eval_registration.h"
 #include "eval/registration_icp.h"
+#include "common/file_bytes.h"
+#include "common/scratch_dir.h"
 #include "common/test_model.h"
 
 namespace sparseface {
@@ -195,9 +197,7 @@ TEST(EvalRegistrationCli, ShippedDrnetMethodRegistersValidationPairs) {
 // A DRNet method whose --drnet-model is missing or damaged: the job fails
 // (exit code 1, not a usage error, not a crash) with a message naming the file.
 TEST(EvalRegistrationCli, MissingOrDamagedDrnetModelFailsNamingTheFile) {
-  const fs::path dir = fs::path(SPARSEFACE_TEST_TMP) / "eval_registration_drnet_model";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = testing::scratch_dir("eval");
   const fs::path missing = dir / "no_such_drnet.sfnn";
   const CommandRun a = testing::run_sparseface(
       "eval registration --pairs 1 --methods drnet2+icp-int8 -q --drnet-model " + missing.string());
@@ -206,11 +206,11 @@ TEST(EvalRegistrationCli, MissingOrDamagedDrnetModelFailsNamingTheFile) {
 
   // The shipped file cut to half its length.
   const fs::path shipped = fs::path(SPARSEFACE_SOURCE_DIR) / "models/drnet/drnet.sfnn";
-  std::ifstream in(shipped, std::ios::binary);
-  const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  std::vector<std::uint8_t> bytes = testing::read_bytes(shipped);
   ASSERT_GT(bytes.size(), 1000u);
+  bytes.resize(bytes.size() / 2);
   const fs::path truncated = dir / "truncated_drnet.sfnn";
-  std::ofstream(truncated, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 2));
+  testing::write_bytes(truncated, bytes);
   for (const char* method : {"drnet2+icp-int8", "drnet"}) {  // the int8 and the fp32 readers
     const CommandRun b = testing::run_sparseface(std::string("eval registration --pairs 1 -q --methods ") + method +
                                                  " --drnet-model " + truncated.string());
