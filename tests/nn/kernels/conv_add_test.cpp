@@ -51,19 +51,11 @@ AddCase make_add_case(const ConvCase& c, std::uint64_t seed) {
 // conv_add_u8 with guard bytes around out (and skip = out when in_place).
 std::vector<std::uint8_t> run_fused(const PackedConv& packed, const ConvCase& c, const AddParams& p,
                                     const std::vector<std::uint8_t>& skip, bool in_place) {
-  constexpr std::size_t kGuard = 64;
-  std::vector<std::uint8_t> out(c.shape.output_size() + 2 * kGuard, 0xC3);
-  std::vector<std::byte> scratch(packed.scratch_bytes() + 2 * kGuard, std::byte{0x3C});
-  std::uint8_t* o = out.data() + kGuard;
+  testing::GuardedBuffers b(c.shape.output_size(), packed.scratch_bytes());
+  std::uint8_t* o = b.out_data();
   if (in_place) std::copy(skip.begin(), skip.end(), o);
-  conv_add_u8(packed, p, c.input.data(), in_place ? o : skip.data(), o, scratch.data() + kGuard);
-  for (std::size_t i = 0; i < kGuard; ++i) {
-    EXPECT_EQ(out[i], 0xC3);
-    EXPECT_EQ(out[out.size() - 1 - i], 0xC3);
-    EXPECT_EQ(scratch[i], std::byte{0x3C});
-    EXPECT_EQ(scratch[scratch.size() - 1 - i], std::byte{0x3C});
-  }
-  return {out.begin() + kGuard, out.end() - kGuard};
+  conv_add_u8(packed, p, c.input.data(), in_place ? o : skip.data(), o, b.scratch_data());
+  return b.take_output();
 }
 
 // The unfused reference: scalar convolution, then the scalar add (conv's

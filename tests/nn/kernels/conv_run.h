@@ -22,18 +22,33 @@ inline void PrintTo(DotKernel kernel, std::ostream* os) { *os << to_string(kerne
 
 namespace sparseface::testing {
 
-inline std::vector<std::uint8_t> run_conv_case(const PackedConv& packed, const ConvCase& c) {
-  constexpr std::size_t kGuard = 64;
-  std::vector<std::uint8_t> out(c.shape.output_size() + 2 * kGuard, 0xC3);
-  std::vector<std::byte> scratch(packed.scratch_bytes() + 2 * kGuard, std::byte{0x3C});
-  conv_u8(packed, c.input.data(), out.data() + kGuard, scratch.data() + kGuard);
-  for (std::size_t i = 0; i < kGuard; ++i) {
-    EXPECT_EQ(out[i], 0xC3);
-    EXPECT_EQ(out[out.size() - 1 - i], 0xC3);
-    EXPECT_EQ(scratch[i], std::byte{0x3C});
-    EXPECT_EQ(scratch[scratch.size() - 1 - i], std::byte{0x3C});
+// An output and a scratch buffer with guard bytes on both sides of each, so
+// that a kernel writing past either fails take_output().
+struct GuardedBuffers {
+  static constexpr std::size_t kGuard = 64;
+  std::vector<std::uint8_t> out;
+  std::vector<std::byte> scratch;
+
+  GuardedBuffers(std::size_t out_bytes, std::size_t scratch_bytes)
+      : out(out_bytes + 2 * kGuard, 0xC3), scratch(scratch_bytes + 2 * kGuard, std::byte{0x3C}) {}
+  std::uint8_t* out_data() { return out.data() + kGuard; }
+  std::byte* scratch_data() { return scratch.data() + kGuard; }
+  // Checks the guards and returns the output between them.
+  std::vector<std::uint8_t> take_output() const {
+    for (std::size_t i = 0; i < kGuard; ++i) {
+      EXPECT_EQ(out[i], 0xC3);
+      EXPECT_EQ(out[out.size() - 1 - i], 0xC3);
+      EXPECT_EQ(scratch[i], std::byte{0x3C});
+      EXPECT_EQ(scratch[scratch.size() - 1 - i], std::byte{0x3C});
+    }
+    return {out.begin() + kGuard, out.end() - kGuard};
   }
-  return {out.begin() + kGuard, out.end() - kGuard};
+};
+
+inline std::vector<std::uint8_t> run_conv_case(const PackedConv& packed, const ConvCase& c) {
+  GuardedBuffers b(c.shape.output_size(), packed.scratch_bytes());
+  conv_u8(packed, c.input.data(), b.out_data(), b.scratch_data());
+  return b.take_output();
 }
 
 inline std::vector<std::uint8_t> run_conv_case(Isa isa, const ConvCase& c) {
