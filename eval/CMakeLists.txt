@@ -13,6 +13,7 @@ add_library(sparseface_eval
   registration_drnet.cpp
   bench_nn_layers.cpp
   plot.cpp
+  recognition_metrics.cpp
   nn_bench.cpp
 )
 target_include_directories(sparseface_eval PUBLIC ${PROJECT_SOURCE_DIR})
