@@ -6,6 +6,7 @@ add_library(sparseface_apps
   cmd_gen.cpp
   cmd_demo.cpp
   cmd_eval.cpp
+  cmd_eval_recognition.cpp
   cmd_record.cpp
   cmd_nn.cpp
   cmd_nn_info.cpp

@@ -13,7 +13,7 @@
 #include "io/dataset_file.h"
 #include "io/ply.h"
 #include "pipeline/burst_registration.h"
-#include "pipeline/nn_pose_network.h"
+#include "pipeline/nn_inference_network.h"
 #include "synth/recognition_sets.h"
 #include "synth/registration_sets.h"
 
@@ -73,7 +73,7 @@ int run_demo(const DemoArgs& a) {
             << a.out << "/\n";
   Writer w(a.out);
   std::optional<BurstRegistration> burst;
-  if (auto net = open_pose_network(a.drnet_model, NetworkPrecision::kInt8); net) {
+  if (auto net = open_inference_network(a.drnet_model, NetworkPrecision::kInt8); net) {
     auto b = BurstRegistration::create(std::move(net).value());
     if (b) burst.emplace(std::move(b).value());
   } else {

@@ -174,6 +174,8 @@ void add_eval_command(CLI::App& app, int& exit_code) {
   r->add_flag("--json", reg->json, "Print the figures as JSON");
   r->add_flag("-q,--quiet", reg->eval.quiet, "No progress on stderr");
   r->callback([reg, &exit_code] { exit_code = run_registration(*reg); });
+
+  add_eval_recognition_command(*eval, exit_code);
 }
 
 }  // namespace sparseface::apps

@@ -12,7 +12,7 @@
 #include "bench/bench_face_model.h"
 #include "pipeline/burst_registration.h"
 #include "pipeline/frame_registration.h"
-#include "pipeline/nn_pose_network.h"
+#include "pipeline/nn_inference_network.h"
 #include "synth/registration_sets.h"
 
 namespace sparseface {
@@ -39,7 +39,7 @@ const std::vector<PairRecord>& pairs() {
 }
 
 FrameRegistration make(NetworkPrecision precision, int passes, bool refine) {
-  auto net = open_pose_network(model_path(), precision);
+  auto net = open_inference_network(model_path(), precision);
   if (!net) std::abort();
   FrameRegistrationOptions o;
   o.drnet.passes = passes;
@@ -94,7 +94,7 @@ BENCHMARK(BM_SetReference)->Unit(benchmark::kMicrosecond);
 // A whole burst of 6 (reference preparation, 5 registrations, fusion and
 // denoising), int8, as the pipeline runs it.
 void BM_Burst(benchmark::State& state) {
-  auto net = open_pose_network(model_path(), NetworkPrecision::kInt8);
+  auto net = open_inference_network(model_path(), NetworkPrecision::kInt8);
   if (!net) std::abort();
   auto burst = BurstRegistration::create(std::move(net).value()).value();
   const FaceSynthesizer synth(face_model());

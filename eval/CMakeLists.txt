@@ -15,6 +15,8 @@ add_library(sparseface_eval
   plot.cpp
   recognition_metrics.cpp
   nn_bench.cpp
+  recognition_inputs.cpp
+  eval_recognition.cpp
 )
 target_include_directories(sparseface_eval PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sparseface_eval
@@ -22,7 +24,7 @@ target_link_libraries(sparseface_eval
   PRIVATE sparseface_warnings nlohmann_json::nlohmann_json Threads::Threads sparseface_opencv_imgproc)
 
 # The default DRNet model is the one committed in this source tree (models/).
-set_source_files_properties(registration_methods.cpp PROPERTIES
+set_source_files_properties(registration_methods.cpp recognition_inputs.cpp eval_recognition.cpp PROPERTIES
   COMPILE_DEFINITIONS "SPARSEFACE_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
 
 # The optional baselines join when they were built (baselines/).

@@ -3,7 +3,7 @@
 #include <string>
 
 #include "pipeline/frame_registration.h"
-#include "pipeline/nn_pose_network.h"
+#include "pipeline/nn_inference_network.h"
 
 namespace sparseface::eval {
 namespace {
@@ -34,7 +34,7 @@ Result<std::unique_ptr<RegistrationMethod>> make_drnet_method(const MethodContex
   if (precision == NetworkPrecision::kInt8) name += "-int8";
   if (precision == NetworkPrecision::kInt8SevenBit) name += "-int8w7";
   if (precision == NetworkPrecision::kInt8SevenBitActivations) name += "-int8w7a7";
-  auto network = open_pose_network(context.drnet_model, precision);
+  auto network = open_inference_network(context.drnet_model, precision);
   if (!network)
     return Error{network.error().code, name + ": " + context.drnet_model.string() + ": " + network.error().message +
                                            " (--drnet-model or SPARSEFACE_DRNET_MODEL)"};

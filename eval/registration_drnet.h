@@ -10,7 +10,7 @@
 #include <memory>
 
 #include "eval/registration_methods.h"
-#include "pipeline/nn_pose_network.h"
+#include "pipeline/nn_inference_network.h"
 
 namespace sparseface::eval {
 

@@ -15,7 +15,7 @@ const char* to_string(BurstVerdict verdict) {
 BurstRegistration::BurstRegistration(FrameRegistration registration, BurstOptions options)
     : registration_(std::move(registration)), options_(options), fuser_(kMaxBurstFrames, options.fusion) {}
 
-Result<BurstRegistration> BurstRegistration::create(std::unique_ptr<PoseNetwork> network, BurstOptions options) {
+Result<BurstRegistration> BurstRegistration::create(std::unique_ptr<InferenceNetwork> network, BurstOptions options) {
   auto registration = FrameRegistration::create(std::move(network), options.registration);
   if (!registration) return registration.error();
   return BurstRegistration(std::move(registration).value(), options);

@@ -41,7 +41,7 @@ struct BurstResult {
 
 class BurstRegistration {
  public:
-  static Result<BurstRegistration> create(std::unique_ptr<PoseNetwork> network, BurstOptions options = {});
+  static Result<BurstRegistration> create(std::unique_ptr<InferenceNetwork> network, BurstOptions options = {});
 
   // frames[0] is the reference. Errors: fewer than 2 or more than
   // kMaxBurstFrames frames, a frame with no usable points, a network error.

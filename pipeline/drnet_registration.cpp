@@ -20,7 +20,7 @@ RigidTransform drnet_output_transform(std::span<const float> output, const Eigen
   return RigidTransform::about_pivot(q.canonical(), centroid, t);
 }
 
-DrnetRegistration::DrnetRegistration(std::unique_ptr<PoseNetwork> network, DrnetOptions options)
+DrnetRegistration::DrnetRegistration(std::unique_ptr<InferenceNetwork> network, DrnetOptions options)
     : network_(std::move(network)), options_(options) {
   geometry_.width = geometry_.height = options_.map_size;
   geometry_.pixel_mm = options_.map_extent_mm / static_cast<float>(options_.map_size);
@@ -29,7 +29,7 @@ DrnetRegistration::DrnetRegistration(std::unique_ptr<PoseNetwork> network, Drnet
   input_.assign(6 * static_cast<std::size_t>(options_.map_size) * static_cast<std::size_t>(options_.map_size), 0.0f);
 }
 
-Result<DrnetRegistration> DrnetRegistration::create(std::unique_ptr<PoseNetwork> network, DrnetOptions options) {
+Result<DrnetRegistration> DrnetRegistration::create(std::unique_ptr<InferenceNetwork> network, DrnetOptions options) {
   if (!network) return Error{ErrorCode::kInvalidArgument, "DRNet: no network"};
   if (options.map_size < 8 || options.map_size > 1024 || !(options.map_extent_mm > 0.0f))
     return Error{ErrorCode::kInvalidArgument, "DRNet: map size must be 8..1024 and extent positive"};

@@ -25,7 +25,7 @@
 #include "geometry/coordinate_map.h"
 #include "geometry/rigid_transform.h"
 #include "frames/sparse_frame.h"
-#include "pipeline/pose_network.h"
+#include "pipeline/inference_network.h"
 
 namespace sparseface {
 
@@ -45,7 +45,7 @@ struct DrnetEstimate {
 class DrnetRegistration {
  public:
   // kInvalidArgument when the network's sizes do not match the options.
-  static Result<DrnetRegistration> create(std::unique_ptr<PoseNetwork> network, DrnetOptions options = {});
+  static Result<DrnetRegistration> create(std::unique_ptr<InferenceNetwork> network, DrnetOptions options = {});
 
   // The reference frame every later source is registered to.
   Status set_target(const SparseFrame& target);
@@ -58,12 +58,12 @@ class DrnetRegistration {
   const DrnetOptions& options() const { return options_; }
 
  private:
-  DrnetRegistration(std::unique_ptr<PoseNetwork> network, DrnetOptions options);
+  DrnetRegistration(std::unique_ptr<InferenceNetwork> network, DrnetOptions options);
   // One network pass on the current source points; the estimate about c.
   Result<RigidTransform> run_pass();
   void write_source_planes();
 
-  std::unique_ptr<PoseNetwork> network_;
+  std::unique_ptr<InferenceNetwork> network_;
   DrnetOptions options_;
   MapGeometry geometry_;
   Eigen::Vector3d centroid_ = Eigen::Vector3d::Zero();

@@ -5,7 +5,7 @@ namespace sparseface {
 FrameRegistration::FrameRegistration(DrnetRegistration drnet, FrameRegistrationOptions options)
     : drnet_(std::move(drnet)), options_(options) {}
 
-Result<FrameRegistration> FrameRegistration::create(std::unique_ptr<PoseNetwork> network,
+Result<FrameRegistration> FrameRegistration::create(std::unique_ptr<InferenceNetwork> network,
                                                     FrameRegistrationOptions options) {
   auto drnet = DrnetRegistration::create(std::move(network), options.drnet);
   if (!drnet) return drnet.error();

@@ -54,7 +54,7 @@ struct FrameRegistrationResult {
 
 class FrameRegistration {
  public:
-  static Result<FrameRegistration> create(std::unique_ptr<PoseNetwork> network, FrameRegistrationOptions options = {});
+  static Result<FrameRegistration> create(std::unique_ptr<InferenceNetwork> network, FrameRegistrationOptions options = {});
 
   Status set_reference(const SparseFrame& reference);
   Result<FrameRegistrationResult> register_frame(const SparseFrame& frame);

@@ -6,7 +6,7 @@ find_package(Python COMPONENTS Interpreter Development.Module REQUIRED)
 find_package(pybind11 CONFIG REQUIRED)
 
 pybind11_add_module(_sparseface MODULE sparseface_module.cpp)
-target_link_libraries(_sparseface PRIVATE sparseface_synth sparseface_io sparseface_warnings)
+target_link_libraries(_sparseface PRIVATE sparseface_eval sparseface_synth sparseface_io sparseface_warnings)
 # The package folder (python/sparseface) gets the extension next to its
 # __init__.py in the build tree, so PYTHONPATH=<build>/python works.
 set_target_properties(_sparseface PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/sparseface)

@@ -17,6 +17,9 @@
 #include "common/random.h"
 #include "synth/recognition_sets.h"
 #include "synth/registration_sets.h"
+#include "synth/canonical_face.h"
+#include "eval/recognition_inputs.h"
+#include "io/ply.h"
 
 namespace py = pybind11;
 using namespace sparseface;
@@ -98,6 +101,27 @@ template <typename T>
 T unwrap(Result<T>&& r) {
   if (!r) throw std::runtime_error(r.error().message);
   return std::move(r).value();
+}
+
+RecognitionEntry parse_entry(const py::dict& entry) {
+  RecognitionEntry e;
+  e.identity_seed = entry["identity_seed"].cast<std::uint64_t>();
+  e.scan = entry.contains("scan") ? entry["scan"].cast<std::uint32_t>() : 0;
+  if (entry.contains("expression")) {
+    auto x = parse_named_expression(entry["expression"].cast<std::string>());
+    if (!x) throw py::value_error("unknown expression");
+    e.expression = *x;
+  }
+  e.intensity = entry.contains("intensity") ? entry["intensity"].cast<float>() : 0.0f;
+  if (entry.contains("roll")) e.base_pose.roll = entry["roll"].cast<double>();
+  if (entry.contains("pitch")) e.base_pose.pitch = entry["pitch"].cast<double>();
+  if (entry.contains("yaw")) e.base_pose.yaw = entry["yaw"].cast<double>();
+  if (entry.contains("occluder")) {
+    auto o = parse_occluder(entry["occluder"].cast<std::string>());
+    if (!o) throw py::value_error("unknown occluder");
+    e.occluder = *o;
+  }
+  return e;
 }
 
 class PySynthesizer {
@@ -185,23 +209,7 @@ class PySynthesizer {
   // (settings F, L, S) of one entry, the dense depth map centred on the
   // reference frame's centroid.
   py::dict recognition_scan(const py::dict& entry, int map_size, float map_extent, bool sequence) const {
-    RecognitionEntry e;
-    e.identity_seed = entry["identity_seed"].cast<std::uint64_t>();
-    e.scan = entry.contains("scan") ? entry["scan"].cast<std::uint32_t>() : 0;
-    if (entry.contains("expression")) {
-      auto x = parse_named_expression(entry["expression"].cast<std::string>());
-      if (!x) throw py::value_error("unknown expression");
-      e.expression = *x;
-    }
-    e.intensity = entry.contains("intensity") ? entry["intensity"].cast<float>() : 0.0f;
-    if (entry.contains("roll")) e.base_pose.roll = entry["roll"].cast<double>();
-    if (entry.contains("pitch")) e.base_pose.pitch = entry["pitch"].cast<double>();
-    if (entry.contains("yaw")) e.base_pose.yaw = entry["yaw"].cast<double>();
-    if (entry.contains("occluder")) {
-      auto o = parse_occluder(entry["occluder"].cast<std::string>());
-      if (!o) throw py::value_error("unknown occluder");
-      e.occluder = *o;
-    }
+    const RecognitionEntry e = parse_entry(entry);
     const MapParams m{map_size, map_extent, true};
     DenseScan dense;
     DepthMap depth;
@@ -224,6 +232,15 @@ class PySynthesizer {
 
   std::size_t vertex_count() const { return model_->vertex_count; }
 
+  // The canonical face recognition aligns to (synth/canonical_face.h), as PLY.
+  std::size_t write_canonical_face(const std::string& path, int pixel_step) const {
+    const std::vector<Eigen::Vector3f> points = canonical_face_points(*synth_, pixel_step);
+    if (Status s = write_ply(path, points); !s) throw std::runtime_error(s.error().message);
+    return points.size();
+  }
+
+  const FaceSynthesizer& synthesizer() const { return *synth_; }
+
  private:
   static py::dict sequence_dict(const SequenceRecord& r) {
     py::list points, flags, poses;
@@ -244,6 +261,57 @@ class PySynthesizer {
   std::unique_ptr<FaceModel> model_;
   std::unique_ptr<FaceSynthesizer> synth_;
   RegistrationProtocol protocol_;
+};
+
+// FRNet's inputs of recognition entries in every setting
+// (eval/recognition_inputs.h): the product's registration, fusion, alignment
+// and rendering, so training sees what runs.
+class PyRecognitionInputs {
+ public:
+  PyRecognitionInputs(const PySynthesizer& synth, const std::string& drnet_model, const std::string& canonical_face,
+                      int map_size, bool dense, bool sequence)
+      : synth_(&synth) {
+    eval::RecognitionInputOptions o;
+    o.drnet_model = drnet_model;
+    o.canonical_face = canonical_face;
+    o.map.size = map_size;
+    o.dense = dense;
+    o.sequence = sequence;
+    builder_ = std::make_unique<eval::RecognitionInputBuilder>(
+        unwrap(eval::RecognitionInputBuilder::create(synth.synthesizer(), o)));
+  }
+
+  py::dict inputs(const py::dict& entry) {
+    const RecognitionEntry e = parse_entry(entry);
+    {
+      py::gil_scoped_release release;
+      if (Status s = builder_->build(e, out_); !s) throw std::runtime_error(s.error().message);
+    }
+    const py::ssize_t n = builder_->options().map.size;
+    py::dict d;
+    if (builder_->options().dense) {
+      d["H"] = to_array(out_.dense.data(), {1, n, n});
+      d["H_fitness"] = out_.dense_map.alignment.fine.fitness;
+    }
+    if (builder_->options().sequence) {
+      d["F"] = to_array(out_.fused.data(), {1, n, n});
+      d["L"] = to_array(out_.single.data(), {1, n, n});
+      const auto frames = static_cast<py::ssize_t>(out_.stacked.size() / (static_cast<std::size_t>(n) * n));
+      d["S"] = to_array(out_.stacked.data(), {frames, n, n});
+      d["fused"] = out_.burst.verdict == BurstVerdict::kFused;
+      d["trusted"] = out_.burst.trusted;
+      d["fused_points"] = out_.fused_points;
+      d["F_fitness"] = out_.fused_map.alignment.fine.fitness;
+      d["F_accepted"] = out_.fused_map.alignment.accepted;
+      d["L_fitness"] = out_.single_map.alignment.fine.fitness;
+    }
+    return d;
+  }
+
+ private:
+  const PySynthesizer* synth_;  // kept alive by py::keep_alive
+  std::unique_ptr<eval::RecognitionInputBuilder> builder_;
+  eval::RecognitionInputs out_;
 };
 
 py::list recognition_set_entries(const RecognitionSet& set, bool gallery) {
@@ -354,5 +422,14 @@ PYBIND11_MODULE(_sparseface, m) {
       .def("recognition_scan", &PySynthesizer::recognition_scan, py::arg("entry"), py::arg("map_size") = 256,
            py::arg("map_extent") = 200.0f, py::arg("sequence") = false,
            "Dense scan, its depth map and optionally the sparse sequence of a recognition-set entry")
+      .def("write_canonical_face", &PySynthesizer::write_canonical_face, py::arg("path"), py::arg("pixel_step") = 4,
+           "Writes the canonical face (mean face, standard pose) as PLY; returns its point count")
       .def_property_readonly("vertex_count", &PySynthesizer::vertex_count);
+
+  py::class_<PyRecognitionInputs>(m, "RecognitionInputs")
+      .def(py::init<const PySynthesizer&, const std::string&, const std::string&, int, bool, bool>(),
+           py::arg("synthesizer"), py::arg("drnet_model") = "", py::arg("canonical_face") = "",
+           py::arg("map_size") = 64, py::arg("dense") = true, py::arg("sequence") = true, py::keep_alive<1, 2>())
+      .def("inputs", &PyRecognitionInputs::inputs, py::arg("entry"),
+           "FRNet inputs of one entry: F, H, L (1, S, S), S (6, S, S) and registration/alignment diagnostics");
 }

@@ -11,6 +11,7 @@ add_library(sparseface_synth
   synthesizer.cpp
   registration_sets.cpp
   recognition_sets.cpp
+  canonical_face.cpp
 )
 target_include_directories(sparseface_synth PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(sparseface_synth PRIVATE

@@ -38,7 +38,8 @@ FaceSynthesizer::FaceSynthesizer(const FaceModel& model, SynthOptions options)
     : model_(model), options_(options), modes_(protocol_expression_modes(model)) {}
 
 PreparedScan FaceSynthesizer::prepare(const ScanSpec& spec) const {
-  const std::vector<double> identity = identity_weights(spec.identity_seed, model_.identity_modes);
+  const std::vector<double> identity =
+      spec.identity ? *spec.identity : identity_weights(spec.identity_seed, model_.identity_modes);
   const ExpressionWeights expression =
       spec.expression.empty() ? ExpressionWeights(model_.expression_count, 0.0f) : spec.expression;
   FaceShape face = build_face(model_, identity, expression);

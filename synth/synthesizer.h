@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <span>
 
 #include "common/result.h"
@@ -26,6 +27,8 @@ struct SynthOptions {
 struct ScanSpec {
   std::uint64_t identity_seed = 0;
   std::uint32_t scan = 0;
+  // Replaces the seed's identity weights when set (all zero: the mean face).
+  std::optional<std::vector<double>> identity;
   ExpressionWeights expression;  // empty: neutral
   OccluderKind occluder = OccluderKind::kNone;
   OccluderJitter occluder_jitter;

@@ -17,7 +17,7 @@
 #include "common/test_model.h"
 #include "geometry/kdtree.h"
 #include "pipeline/burst_registration.h"
-#include "pipeline/nn_pose_network.h"
+#include "pipeline/nn_inference_network.h"
 #include "synth/registration_sets.h"
 
 namespace sparseface {
@@ -31,7 +31,7 @@ const std::filesystem::path kModel = std::filesystem::path(SPARSEFACE_SOURCE_DIR
 constexpr std::uint64_t kIdentity = 150100;
 
 BurstRegistration make_burst(BurstOptions options = {}) {
-  auto net = open_pose_network(kModel, NetworkPrecision::kInt8);
+  auto net = open_inference_network(kModel, NetworkPrecision::kInt8);
   EXPECT_TRUE(net.ok()) << net.error().message;
   auto burst = BurstRegistration::create(std::move(net).value(), options);
   EXPECT_TRUE(burst.ok()) << burst.error().message;

@@ -15,7 +15,7 @@
 #include "common/test_model.h"
 #include "pipeline/burst_registration.h"
 #include "pipeline/frame_registration.h"
-#include "pipeline/nn_pose_network.h"
+#include "pipeline/nn_inference_network.h"
 #include "synth/registration_sets.h"
 
 namespace sparseface {
@@ -38,7 +38,7 @@ PairErrors errors(const PairRecord& pair, const RigidTransform& estimate) {
 }
 
 FrameRegistration make_registration(NetworkPrecision precision, int passes, bool refine) {
-  auto net = open_pose_network(kModel, precision);
+  auto net = open_inference_network(kModel, precision);
   EXPECT_TRUE(net.ok()) << net.error().message;
   FrameRegistrationOptions o;
   o.drnet.passes = passes;
@@ -149,7 +149,7 @@ constexpr double kBurstFrameDeg = 0.3;
 
 TEST(DrnetModel, BurstOfASequenceIsRegisteredAndFused) {
   const FaceSynthesizer synth(face_model());
-  auto net = open_pose_network(kModel, NetworkPrecision::kFp32);
+  auto net = open_inference_network(kModel, NetworkPrecision::kFp32);
   ASSERT_TRUE(net.ok());
   auto burst = BurstRegistration::create(std::move(net).value());
   ASSERT_TRUE(burst.ok());

@@ -22,7 +22,7 @@ namespace {
 using testing::face_model;
 
 // Answers each pass with a fixed list of outputs and keeps the inputs.
-class ScriptedNetwork : public PoseNetwork {
+class ScriptedNetwork : public InferenceNetwork {
  public:
   ScriptedNetwork(std::size_t input_size, std::vector<std::vector<float>> answers)
       : input_size_(input_size), answers_(std::move(answers)) {}

@@ -1,4 +1,4 @@
-#include "pipeline/nn_pose_network.h"
+#include "pipeline/nn_inference_network.h"
 
 #include "nn/int8_network.h"
 #include "nn/network.h"
@@ -7,9 +7,9 @@ namespace sparseface {
 namespace {
 
 template <typename Executor>
-class ExecutorPoseNetwork final : public PoseNetwork {
+class ExecutorInferenceNetwork final : public InferenceNetwork {
  public:
-  explicit ExecutorPoseNetwork(Executor executor) : executor_(std::move(executor)) {}
+  explicit ExecutorInferenceNetwork(Executor executor) : executor_(std::move(executor)) {}
   Result<std::span<const float>> run(std::span<const float> input) override { return executor_.run(input); }
   std::size_t input_size() const override { return executor_.input_shape().elements(); }
   std::size_t output_size() const override {
@@ -21,14 +21,15 @@ class ExecutorPoseNetwork final : public PoseNetwork {
 };
 
 template <typename Executor>
-Result<std::unique_ptr<PoseNetwork>> wrap(Result<Executor> executor) {
+Result<std::unique_ptr<InferenceNetwork>> wrap(Result<Executor> executor) {
   if (!executor) return executor.error();
-  return std::unique_ptr<PoseNetwork>(new ExecutorPoseNetwork<Executor>(std::move(executor).value()));
+  return std::unique_ptr<InferenceNetwork>(new ExecutorInferenceNetwork<Executor>(std::move(executor).value()));
 }
 
 }  // namespace
 
-Result<std::unique_ptr<PoseNetwork>> open_pose_network(const std::filesystem::path& model, NetworkPrecision precision) {
+Result<std::unique_ptr<InferenceNetwork>> open_inference_network(const std::filesystem::path& model,
+                                                                 NetworkPrecision precision) {
   if (precision == NetworkPrecision::kInt8) return wrap(nn::Int8Network::open(model));
   if (precision == NetworkPrecision::kInt8SevenBit)
     return wrap(nn::Int8Network::open(model, nn::NetworkOptions{.weight_bits = 7}));

@@ -1,4 +1,4 @@
-// The nn/ executors behind registration's PoseNetwork: fp32 (the accuracy
+// The nn/ executors behind registration's InferenceNetwork: fp32 (the accuracy
 // reference) and int8 (what the device runs). Opening checks the file
 // (format, version, checksums, shapes) and plans the network once.
 #pragma once
@@ -7,7 +7,7 @@
 #include <memory>
 
 #include "common/result.h"
-#include "pipeline/pose_network.h"
+#include "pipeline/inference_network.h"
 
 namespace sparseface {
 
@@ -24,6 +24,7 @@ enum class NetworkPrecision { kFp32, kInt8, kInt8SevenBit, kInt8SevenBitActivati
 // The int8 precisions need a model with an int8 section (`sparseface nn
 // quantize`); their instruction set comes from SPARSEFACE_NN_ISA or the
 // CPU's best.
-Result<std::unique_ptr<PoseNetwork>> open_pose_network(const std::filesystem::path& model, NetworkPrecision precision);
+Result<std::unique_ptr<InferenceNetwork>> open_inference_network(const std::filesystem::path& model,
+                                                                 NetworkPrecision precision);
 
 }  // namespace sparseface
