@@ -7,6 +7,7 @@ add_library(sparseface_apps
   cmd_demo.cpp
   cmd_eval.cpp
   cmd_eval_recognition.cpp
+  cmd_eval_unlock.cpp
   cmd_record.cpp
   cmd_nn.cpp
   cmd_nn_info.cpp

@@ -176,6 +176,7 @@ void add_eval_command(CLI::App& app, int& exit_code) {
   r->callback([reg, &exit_code] { exit_code = run_registration(*reg); });
 
   add_eval_recognition_command(*eval, exit_code);
+  add_eval_unlock_command(*eval, exit_code);
 }
 
 }  // namespace sparseface::apps

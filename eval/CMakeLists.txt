@@ -17,6 +17,7 @@ add_library(sparseface_eval
   nn_bench.cpp
   recognition_inputs.cpp
   eval_recognition.cpp
+  eval_unlock.cpp
 )
 target_include_directories(sparseface_eval PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sparseface_eval
@@ -24,7 +25,7 @@ target_link_libraries(sparseface_eval
   PRIVATE sparseface_warnings nlohmann_json::nlohmann_json Threads::Threads sparseface_opencv_imgproc)
 
 # The default DRNet model is the one committed in this source tree (models/).
-set_source_files_properties(registration_methods.cpp recognition_inputs.cpp eval_recognition.cpp PROPERTIES
+set_source_files_properties(registration_methods.cpp recognition_inputs.cpp eval_recognition.cpp eval_unlock.cpp PROPERTIES
   COMPILE_DEFINITIONS "SPARSEFACE_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
 
 # The optional baselines join when they were built (baselines/).

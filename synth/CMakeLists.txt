@@ -12,6 +12,7 @@ add_library(sparseface_synth
   registration_sets.cpp
   recognition_sets.cpp
   canonical_face.cpp
+  unlock_sets.cpp
 )
 target_include_directories(sparseface_synth PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(sparseface_synth PRIVATE
