@@ -49,3 +49,9 @@ target_link_libraries(registration_bench PRIVATE sparseface_pipeline sparseface_
   benchmark::benchmark)
 target_compile_definitions(registration_bench PRIVATE SPARSEFACE_DEFAULT_FACEMODEL="${SPARSEFACE_DEFAULT_FACEMODEL}"
   SPARSEFACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(recognition_bench recognition_bench.cpp)
+target_link_libraries(recognition_bench PRIVATE sparseface_pipeline sparseface_synth sparseface_io sparseface_warnings
+  benchmark::benchmark)
+target_compile_definitions(recognition_bench PRIVATE SPARSEFACE_DEFAULT_FACEMODEL="${SPARSEFACE_DEFAULT_FACEMODEL}"
+  SPARSEFACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

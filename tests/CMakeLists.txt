@@ -126,3 +126,10 @@ endif()
 if(TARGET nn_tests)
   add_test(NAME nn_export_refusals COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/nn/export_nn_refusals.py)
 endif()
+# FRNet's training script: AM-Softmax, augmentation, resume, and two ranks
+# under torch.distributed.run (gloo) ending with identical parameters.
+if(TARGET nn_tests)
+  add_test(NAME train_frnet
+    COMMAND /usr/bin/python3 -m unittest discover -s ${PROJECT_SOURCE_DIR}/train/tests -t ${PROJECT_SOURCE_DIR}/train/tests)
+  set_tests_properties(train_frnet PROPERTIES TIMEOUT 300)
+endif()

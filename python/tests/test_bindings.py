@@ -106,3 +106,24 @@ def test_bad_arguments_raise_clear_errors(synth):
         synth.registration_pair(1, set="hard")
     with pytest.raises(RuntimeError, match="face model"):
         sf.Synthesizer(facemodel="/nonexistent")
+
+
+def test_recognition_inputs_in_every_setting(synth):
+    inputs = sf.RecognitionInputs(synth, map_size=64)
+    entry = sf.recognition_training_set(100_000, 1, 3)["probes"][0]
+    d = inputs.inputs(entry)
+    assert d["F"].shape == d["H"].shape == d["L"].shape == (1, 64, 64)
+    assert d["S"].shape == (6, 64, 64)
+    assert d["fused"] and d["trusted"] >= 3
+    # Heights: the nose tip near 1, no data 0; a fused burst covers more of the
+    # face than its reference frame alone measures, and about what the dense scan does.
+    for k in ("F", "H", "L"):
+        assert 0.9 < d[k].max() < 1.3 and d[k].min() == 0.0
+    assert abs((d["F"] > 0).mean() - (d["H"] > 0).mean()) < 0.1
+    # Deterministic per entry, different between identities.
+    again = inputs.inputs(entry)
+    assert np.array_equal(d["F"], again["F"]) and np.array_equal(d["S"], again["S"])
+    other = inputs.inputs(sf.recognition_training_set(100_001, 1, 3)["probes"][0])
+    assert not np.array_equal(d["H"], other["H"])
+    with pytest.raises(RuntimeError):
+        sf.RecognitionInputs(synth, canonical_face="/nonexistent.ply")
