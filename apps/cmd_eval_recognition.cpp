@@ -18,6 +18,7 @@ struct RecognitionArgs {
   std::string drnet_model;
   std::string canonical_face;
   std::string model_dir;
+  std::string pose = "canonical";
   bool no_baseline = false;
   bool json = false;
 };
@@ -37,6 +38,7 @@ int run_recognition(RecognitionArgs& a) {
   a.eval.model_dir = a.model_dir;
   a.eval.inputs.drnet_model = a.drnet_model;
   a.eval.inputs.canonical_face = a.canonical_face;
+  a.eval.inputs.pose = a.pose == "centroid" ? eval::PoseHandling::kCentroid : eval::PoseHandling::kCanonical;
   auto model = a.model.load();
   if (!model) return kExitNoModel;
   const FaceSynthesizer synth(*model);
@@ -79,6 +81,11 @@ void add_eval_recognition_command(CLI::App& eval, int& exit_code) {
       ->check(CLI::Range(8, 1024));
   r->add_option("--probes", rec->eval.max_probes, "Only the first N probes (0: all)")->capture_default_str();
   r->add_option("--threads", rec->eval.threads, "Worker threads (0: one per core)")->capture_default_str();
+  r->add_option("--pose", rec->pose,
+                "canonical: every cloud aligned to the canonical face (the product); centroid: posed as the sensor "
+                "saw it, for networks trained that way (the pose-handling ablation)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"canonical", "centroid"}));
   r->add_flag("--no-baseline", rec->no_baseline, "Skip the depth-rms baseline");
   r->add_option("--png", rec->png_dir, "Write the CMC and ROC curves as PNGs here");
   r->add_flag("--json", rec->json, "Print the figures as JSON");

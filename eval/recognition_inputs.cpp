@@ -39,12 +39,31 @@ Result<RecognitionInputBuilder> RecognitionInputBuilder::create(const FaceSynthe
                                  std::move(mapper).value());
 }
 
+// For kCentroid: the face's centroid lies about this far behind its nose tip.
+constexpr double kCentroidBehindNoseMm = 25.0;
+
+Result<CanonicalMap> RecognitionInputBuilder::render(std::span<const Eigen::Vector3f> cloud, std::span<float> out) {
+  if (options_.pose == PoseHandling::kCanonical) return render_canonical_map(aligner_, mapper_, cloud, out);
+  if (cloud.empty()) return Error{ErrorCode::kInvalidArgument, "empty cloud"};
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3f& p : cloud) centroid += p.cast<double>();
+  centroid /= static_cast<double>(cloud.size());
+  CanonicalMap map;
+  map.alignment.to_canonical.translation =
+      mapper_.options().center.cast<double>() + Eigen::Vector3d(0.0, 0.0, kCentroidBehindNoseMm) - centroid;
+  map.alignment.accepted = true;
+  auto measured = mapper_.render(cloud, map.alignment.to_canonical, out);
+  if (!measured) return measured.error();
+  map.measured_pixels = *measured;
+  return map;
+}
+
 Status RecognitionInputBuilder::build(const RecognitionEntry& entry, RecognitionInputs& out) {
   const std::size_t plane = mapper_.plane_size();
   if (options_.dense) {
     const DenseScan dense = make_recognition_dense_scan(*synth_, entry);
     out.dense.assign(plane, 0.0f);
-    auto map = render_canonical_map(aligner_, mapper_, dense.points, out.dense);
+    auto map = render(dense.points, out.dense);
     if (!map) return Error{map.error().code, "H: " + map.error().message};
     out.dense_map = *map;
   }
@@ -61,12 +80,12 @@ Status RecognitionInputBuilder::build(const RecognitionEntry& entry, Recognition
   if (burst->verdict != BurstVerdict::kFused) fused = reference;
   out.fused_points = fused.size();
   out.fused.assign(plane, 0.0f);
-  auto fused_map = render_canonical_map(aligner_, mapper_, fused, out.fused);
+  auto fused_map = render(fused, out.fused);
   if (!fused_map) return Error{fused_map.error().code, "F: " + fused_map.error().message};
   out.fused_map = *fused_map;
 
   out.single.assign(plane, 0.0f);
-  auto single_map = render_canonical_map(aligner_, mapper_, reference, out.single);
+  auto single_map = render(reference, out.single);
   if (!single_map) return Error{single_map.error().code, "L: " + single_map.error().message};
   out.single_map = *single_map;
 

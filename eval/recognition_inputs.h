@@ -21,7 +21,14 @@
 
 namespace sparseface::eval {
 
+// How a cloud is posed before it is rendered: aligned to the canonical face
+// (what the product does), or only moved so that its centroid sits a fixed
+// depth behind the map's centre, as the sensor saw it (the ablation of
+// models/frnet/README.md: pose augmentation alone).
+enum class PoseHandling : std::uint8_t { kCanonical, kCentroid };
+
 struct RecognitionInputOptions {
+  PoseHandling pose = PoseHandling::kCanonical;
   std::filesystem::path drnet_model;  // empty: default_drnet_model()
   NetworkPrecision drnet_precision = NetworkPrecision::kInt8;
   std::filesystem::path canonical_face;  // empty: default_canonical_face()
@@ -56,6 +63,8 @@ class RecognitionInputBuilder {
  private:
   RecognitionInputBuilder(const FaceSynthesizer& synth, RecognitionInputOptions options, BurstRegistration burst,
                           FaceAligner aligner, RecognitionMapper mapper);
+
+  Result<CanonicalMap> render(std::span<const Eigen::Vector3f> cloud, std::span<float> out);
 
   const FaceSynthesizer* synth_;
   RecognitionInputOptions options_;

@@ -133,12 +133,14 @@ inline Result<Model> quantized_resnet18(const ResNetSpec& spec, std::span<const 
 }
 
 // The networks of issue 3's benchmark: the paper's DRNet and FRNet
-// (ResNet-18, 256 x 256) and the half-width DRNet this project ships (64 x 64).
+// (ResNet-18, 256 x 256) and the half-width DRNet and FRNet this project
+// ships (64 x 64).
 inline std::vector<ResNetSpec> benchmark_networks() {
   return {
       {"drnet_half_6x64", 6, 32, 64, 512, 7, false},
       {"resnet18_6x256", 6, 64, 256, 512, 7, false},
       {"resnet18_1x256", 1, 64, 256, 512, 7, true},
+      {"frnet_half_1x64", 1, 32, 64, 512, 7, true},  // the shipped FRNet's shape
   };
 }
 

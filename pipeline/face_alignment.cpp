@@ -6,6 +6,7 @@ namespace sparseface {
 
 FaceAligner::FaceAligner(FaceAlignmentOptions options) : options_(std::move(options)) {
   thinned_.reserve(options_.max_points);
+  coarse_.reserve(options_.coarse_points);
 }
 
 Result<FaceAligner> FaceAligner::create(std::span<const Eigen::Vector3f> canonical_face, FaceAlignmentOptions options) {
@@ -20,18 +21,22 @@ Result<FaceAligner> FaceAligner::create(std::span<const Eigen::Vector3f> canonic
   return aligner;
 }
 
+// Thinned by a regular stride (every part of the face keeps its share of
+// points) into `buffer` when the cloud has more than n points.
+std::span<const Eigen::Vector3f> FaceAligner::thin(std::span<const Eigen::Vector3f> cloud, std::size_t n,
+                                                   std::vector<Eigen::Vector3f>& buffer) {
+  if (cloud.size() <= n) return cloud;
+  buffer.clear();
+  for (std::size_t i = 0; i < n; ++i) buffer.push_back(cloud[i * cloud.size() / n]);
+  return buffer;
+}
+
 Result<FaceAlignment> FaceAligner::align(std::span<const Eigen::Vector3f> cloud) {
   if (cloud.empty()) return Error{ErrorCode::kInvalidArgument, "face alignment: empty cloud"};
-  // Thin by a regular stride: every part of the face keeps its share of points.
-  std::span<const Eigen::Vector3f> source = cloud;
-  if (cloud.size() > options_.max_points) {
-    thinned_.clear();
-    const std::size_t n = options_.max_points;
-    for (std::size_t i = 0; i < n; ++i) thinned_.push_back(cloud[i * cloud.size() / n]);
-    source = thinned_;
-  }
+  const std::span<const Eigen::Vector3f> source = thin(cloud, options_.max_points, thinned_);
+  const std::span<const Eigen::Vector3f> few = thin(cloud, options_.coarse_points, coarse_);
   FaceAlignment out;
-  auto coarse = aligner_.align(source, target_, estimator_, options_.coarse, centroid_initial_guess(source, target_));
+  auto coarse = aligner_.align(few, target_, estimator_, options_.coarse, centroid_initial_guess(few, target_));
   if (!coarse) return Error{coarse.error().code, "face alignment (coarse): " + coarse.error().message};
   out.coarse = *coarse;
   auto fine = aligner_.align(source, target_, estimator_, options_.fine, coarse->transform);

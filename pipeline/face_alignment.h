@@ -43,8 +43,13 @@ struct FaceAlignmentOptions {
     o.kernel = RobustKernel::tukey(4.0);
     return o;
   }();
-  // A cloud with more points is thinned by a regular stride to this many.
+  // A cloud with more points is thinned by a regular stride to this many for
+  // the fine stage, and to coarse_points for the coarse one. Fewer coarse
+  // points cost less, but the fine stage then ends a little elsewhere on some
+  // faces (models/frnet/README.md, "Alignment cost"): the shipped FRNet was
+  // trained on maps made with these defaults, so change them with a retrain.
   std::size_t max_points = 3000;
+  std::size_t coarse_points = 3000;
   // Below this share of points within the fine reach the face is rejected.
   double min_fitness = 0.5;
 };
@@ -70,12 +75,14 @@ class FaceAligner {
 
  private:
   explicit FaceAligner(FaceAlignmentOptions options);
+  static std::span<const Eigen::Vector3f> thin(std::span<const Eigen::Vector3f> cloud, std::size_t n,
+                                               std::vector<Eigen::Vector3f>& buffer);
 
   FaceAlignmentOptions options_;
   IcpTarget target_;
   IcpAligner aligner_;
   PointToPlaneEstimator estimator_;
-  std::vector<Eigen::Vector3f> thinned_;
+  std::vector<Eigen::Vector3f> thinned_, coarse_;
 };
 
 }  // namespace sparseface

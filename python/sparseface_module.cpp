@@ -269,9 +269,11 @@ class PySynthesizer {
 class PyRecognitionInputs {
  public:
   PyRecognitionInputs(const PySynthesizer& synth, const std::string& drnet_model, const std::string& canonical_face,
-                      int map_size, bool dense, bool sequence)
+                      int map_size, bool dense, bool sequence, const std::string& pose)
       : synth_(&synth) {
     eval::RecognitionInputOptions o;
+    if (pose != "canonical" && pose != "centroid") throw py::value_error("pose must be 'canonical' or 'centroid'");
+    o.pose = pose == "canonical" ? eval::PoseHandling::kCanonical : eval::PoseHandling::kCentroid;
     o.drnet_model = drnet_model;
     o.canonical_face = canonical_face;
     o.map.size = map_size;
@@ -427,9 +429,10 @@ PYBIND11_MODULE(_sparseface, m) {
       .def_property_readonly("vertex_count", &PySynthesizer::vertex_count);
 
   py::class_<PyRecognitionInputs>(m, "RecognitionInputs")
-      .def(py::init<const PySynthesizer&, const std::string&, const std::string&, int, bool, bool>(),
-           py::arg("synthesizer"), py::arg("drnet_model") = "", py::arg("canonical_face") = "",
-           py::arg("map_size") = 64, py::arg("dense") = true, py::arg("sequence") = true, py::keep_alive<1, 2>())
+      .def(
+          py::init<const PySynthesizer&, const std::string&, const std::string&, int, bool, bool, const std::string&>(),
+          py::arg("synthesizer"), py::arg("drnet_model") = "", py::arg("canonical_face") = "", py::arg("map_size") = 64,
+          py::arg("dense") = true, py::arg("sequence") = true, py::arg("pose") = "canonical", py::keep_alive<1, 2>())
       .def("inputs", &PyRecognitionInputs::inputs, py::arg("entry"),
            "FRNet inputs of one entry: F, H, L (1, S, S), S (6, S, S) and registration/alignment diagnostics");
 }

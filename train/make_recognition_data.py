@@ -66,7 +66,7 @@ def init_worker(args):
     import sparseface as sf
     make_shard.synth = sf.Synthesizer(args.facemodel)
     make_shard.inputs = sf.RecognitionInputs(make_shard.synth, args.drnet_model or "", args.canonical_face or "",
-                                             args.map_size)
+                                             args.map_size, pose=args.pose)
 
 
 def main():
@@ -79,6 +79,9 @@ def main():
     ap.add_argument("--map-size", type=int, default=64)
     ap.add_argument("--drnet-model", help="default: models/drnet/drnet.sfnn")
     ap.add_argument("--canonical-face", help="default: models/frnet/canonical_face.ply")
+    ap.add_argument("--pose", choices=["canonical", "centroid"], default="canonical",
+                    help="canonical: aligned to the canonical face (the product); centroid: as the sensor saw it "
+                         "(the pose-handling ablation)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--facemodel", default=None)
     args = ap.parse_args()
