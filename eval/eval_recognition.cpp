@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "eval/parallel_items.h"
 #include "eval/progress.h"
 #include "pipeline/face_recognizer.h"
 
@@ -151,46 +152,22 @@ Result<RecognitionEvalReport> evaluate_recognition(const FaceSynthesizer& synth,
   std::vector<std::vector<Embedding>> embeddings(methods.size(), std::vector<Embedding>(n));
   std::vector<float> baseline_maps(options.baseline ? n * plane : 0);
   std::vector<std::uint8_t> rejected(n, 0), poor(n, 0);
-  std::atomic<std::size_t> next{0}, done{0};
-  std::mutex error_mutex;
-  std::optional<Error> first_error;
   Progress progress("recognition " + options.set, n, options.quiet);
   const auto start = std::chrono::steady_clock::now();
-
-  const auto work = [&](unsigned id) {
+  const Status status = for_each_item(n, threads, progress, [&](unsigned id, std::size_t i) -> Status {
     Worker& w = workers[id];
-    for (std::size_t i = next++; i < n; i = next++) {
-      Status s = w.builder->build(scans.entries[i], w.inputs);
-      for (std::size_t k = 0; s && k < methods.size(); ++k) {
-        auto y = w.networks[k]->run(input_of(methods[k].setting, w.inputs));
-        if (!y) {
-          s = y.error();
-          break;
-        }
-        double norm = 0.0;
-        for (float v : *y) norm += double(v) * double(v);
-        const float inv = norm > 0.0 ? static_cast<float>(1.0 / std::sqrt(norm)) : 0.0f;
-        for (std::size_t j = 0; j < kEmbeddingSize; ++j) embeddings[k][i].values[j] = (*y)[j] * inv;
-      }
-      if (!s) {
-        std::lock_guard lock(error_mutex);
-        if (!first_error) first_error = Error{s.error().code, "scan " + std::to_string(i) + ": " + s.error().message};
-        next = n;
-        return;
-      }
-      rejected[i] = w.inputs.burst.verdict != BurstVerdict::kFused;
-      poor[i] = !w.inputs.fused_map.alignment.accepted;
-      if (options.baseline) std::copy(w.inputs.fused.begin(), w.inputs.fused.end(), baseline_maps.begin() + i * plane);
-      const std::size_t d = ++done;
-      if (id == 0) progress.update(d);
+    if (Status s = w.builder->build(scans.entries[i], w.inputs); !s) return s;
+    for (std::size_t k = 0; k < methods.size(); ++k) {
+      auto y = w.networks[k]->run(input_of(methods[k].setting, w.inputs));
+      if (!y) return Error{y.error().code, methods[k].name + ": " + y.error().message};
+      FaceRecognizer::to_unit(*y, embeddings[k][i]);
     }
-  };
-  std::vector<std::thread> pool;
-  for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work, t);
-  work(0);
-  for (std::thread& t : pool) t.join();
-  progress.finish();
-  if (first_error) return *first_error;
+    rejected[i] = w.inputs.burst.verdict != BurstVerdict::kFused;
+    poor[i] = !w.inputs.fused_map.alignment.accepted;
+    if (options.baseline) std::copy(w.inputs.fused.begin(), w.inputs.fused.end(), baseline_maps.begin() + i * plane);
+    return ok_status();
+  });
+  if (!status) return status.error();
 
   RecognitionEvalReport report;
   report.set = options.set;

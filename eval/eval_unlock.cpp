@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "eval/eval_recognition.h"
+#include "eval/parallel_items.h"
 #include "eval/progress.h"
 #include "eval/registration_methods.h"
 #include "eval/stats.h"
@@ -78,32 +79,15 @@ Status embed_all(const FaceSynthesizer& synth, std::vector<Worker>& workers,
   const std::size_t n = entries.size();
   out.assign(n, Embedding{});
   valid.assign(n, 0);
-  std::atomic<std::size_t> next{0}, done{0};
-  std::mutex mutex;
-  std::optional<Error> error;
   Progress progress(label, n, quiet);
-  const auto work = [&](unsigned id) {
-    for (std::size_t i = next++; i < n; i = next++) {
-      auto seq = make_recognition_sequence(synth, entries[i]);
-      Result<bool> ok = seq ? workers[id].embed(seq->frames, out[i]) : Result<bool>(seq.error());
-      if (!ok) {
-        std::lock_guard lock(mutex);
-        if (!error) error = Error{ok.error().code, label + " scan " + std::to_string(i) + ": " + ok.error().message};
-        next = n;
-        return;
-      }
-      valid[i] = *ok;
-      const std::size_t d = ++done;
-      if (id == 0) progress.update(d);
-    }
-  };
-  std::vector<std::thread> pool;
-  for (unsigned t = 1; t < workers.size(); ++t) pool.emplace_back(work, t);
-  work(0);
-  for (std::thread& t : pool) t.join();
-  progress.finish();
-  if (error) return *error;
-  return ok_status();
+  return for_each_item(n, static_cast<unsigned>(workers.size()), progress, [&](unsigned id, std::size_t i) -> Status {
+    auto seq = make_recognition_sequence(synth, entries[i]);
+    if (!seq) return seq.error();
+    auto ok = workers[id].embed(seq->frames, out[i]);
+    if (!ok) return Error{ok.error().code, label + ": " + ok.error().message};
+    valid[i] = *ok;
+    return ok_status();
+  });
 }
 
 // Enrolled people's templates: kEnrolmentBursts a person, refused ones invalid.

@@ -43,13 +43,15 @@ Result<FaceRecognizer> FaceRecognizer::create(std::unique_ptr<InferenceNetwork> 
 Status FaceRecognizer::embed_map(std::span<const float> map, Embedding& out) {
   auto y = frnet_->run(map);
   if (!y) return Error{y.error().code, "recognizer: FRNet: " + y.error().message};
-  // The network ends in an L2 normalisation; int8 rounding leaves the norm a
-  // little off 1, so normalise again in float.
-  double norm = 0.0;
-  for (std::size_t i = 0; i < kEmbeddingSize; ++i) norm += double((*y)[i]) * double((*y)[i]);
-  const float inv = norm > 0.0 ? static_cast<float>(1.0 / std::sqrt(norm)) : 0.0f;
-  for (std::size_t i = 0; i < kEmbeddingSize; ++i) out.values[i] = (*y)[i] * inv;
+  to_unit(*y, out);
   return ok_status();
+}
+
+void FaceRecognizer::to_unit(std::span<const float> output, Embedding& out) {
+  double norm = 0.0;
+  for (std::size_t i = 0; i < kEmbeddingSize; ++i) norm += double(output[i]) * double(output[i]);
+  const float inv = norm > 0.0 ? static_cast<float>(1.0 / std::sqrt(norm)) : 0.0f;
+  for (std::size_t i = 0; i < kEmbeddingSize; ++i) out.values[i] = output[i] * inv;
 }
 
 Result<EmbedResult> FaceRecognizer::embed(std::span<const Eigen::Vector3f> cloud, Embedding& out) {

@@ -67,6 +67,9 @@ class FaceRecognizer {
   // The network alone, on a prepared input plane (tests and evaluation).
   Status embed_map(std::span<const float> map, Embedding& out);
 
+  // The network's output scaled to unit length: the network ends in an L2
+  // normalisation, but int8 rounding leaves the norm a little off 1.
+  static void to_unit(std::span<const float> output, Embedding& out);
   // Cosine of two unit embeddings.
   static float similarity(const Embedding& a, const Embedding& b);
   // Scores every template (constant time in their values).
