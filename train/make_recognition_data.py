@@ -11,7 +11,8 @@ stacked; each aligned to the canonical face and rendered the same way.
 
 Shard k holds the scans of identities first + k * shard ..:
   F, H, L  (n, 1, S, S) float16     S (n, 6, S, S) float16
-  subject  (n,) int32  identity index from --first-identity (0-based)
+  subject  (n,) int32  identity seed - --subject-base (default --first-identity): directories made with
+                       one base can be merged (training seeds start at 0, so base 0 gives the seed itself)
   scan     (n,) int32  0 = the gallery scan
   identity_seed (n,) int64
   fused (n,) bool, trusted (n,) int8, F_fitness (n,) float32: how the burst went
@@ -74,6 +75,7 @@ def main():
     ap.add_argument("--out", required=True, help="output directory")
     ap.add_argument("--first-identity", type=int, default=0)
     ap.add_argument("--identities", type=int, default=888, help="the protocol's 888 by default")
+    ap.add_argument("--subject-base", type=int, help="subject = identity seed - this (default: --first-identity)")
     ap.add_argument("--scans", type=int, default=15, help="scans per identity (scan 0 is the gallery scan)")
     ap.add_argument("--shard", type=int, default=24, help="identities per shard")
     ap.add_argument("--map-size", type=int, default=64)
@@ -94,7 +96,8 @@ def main():
         count = min(args.shard, args.first_identity + args.identities - first)
         path = os.path.join(args.out, f"shard_{first:07d}")
         if not os.path.exists(path + ".npz"):
-            jobs.append((first, count, first - args.first_identity, args, path))
+            base = args.first_identity if args.subject_base is None else args.subject_base
+            jobs.append((first, count, first - base, args, path))
     start, done, scans = time.time(), 0, 0
     print(f"{len(jobs)} shards to write into {args.out}", file=sys.stderr, flush=True)
     with mp.Pool(args.workers, initializer=init_worker, initargs=(args,)) as pool:

@@ -18,7 +18,7 @@ ship() {
   /usr/bin/python3 "$here/export_frnet.py" --checkpoint "$out/$s/best.pt" -o "$out/frnet_${s}_fp32.sfnn" \
     --calibration-data "$data" --calibration-out "$out/calib_$s.f32" --check-data "$val" \
     --check-out "$m/frnet_$s.check"
-  "$sparseface" nn quantize -m "$out/frnet_${s}_fp32.sfnn" -c "$out/calib_$s.f32" -o "$m/frnet_$s.sfnn" \
+  "$sparseface" nn quantize -m "$out/frnet_${s}_fp32.sfnn" -c "$out/calib_$s.f32" -o "$m/frnet_$s.sfnn" --method percentile \
     > "$m/frnet_$s.quantization.txt"
   /usr/bin/python3 "$here/plot_frnet.py" "$out/$s/log.jsonl" -o "$m/frnet_${s}_training.png"
   cp "$out/$s/log.jsonl" "$m/frnet_${s}_training_log.jsonl"
