@@ -213,6 +213,20 @@ Result<RecognitionEvalReport> evaluate_recognition(const FaceSynthesizer& synth,
         !s)
       return s.error();
   }
+  for (std::size_t a = 0; a < methods.size(); ++a) {
+    for (std::size_t b = 0; b < methods.size(); ++b) {
+      if (methods[a].setting != methods[b].setting || methods[a].precision != NetworkPrecision::kInt8 ||
+          methods[b].precision != NetworkPrecision::kFp32)
+        continue;
+      PrecisionAgreement agreement{to_string(methods[a].setting), 0.0, 1.0, n};
+      for (std::size_t i = 0; i < n; ++i) {
+        const double c = FaceRecognizer::similarity(embeddings[a][i], embeddings[b][i]);
+        agreement.mean_cosine += c / static_cast<double>(n);
+        agreement.min_cosine = std::min(agreement.min_cosine, c);
+      }
+      report.int8_vs_fp32.push_back(agreement);
+    }
+  }
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;
 }
@@ -231,6 +245,11 @@ std::string format_table(const RecognitionEvalReport& r) {
     const auto rank = [&](std::size_t k) { return x.cmc.size() >= k ? 100.0 * x.cmc[k - 1] : 0.0; };
     std::snprintf(line, sizeof line, "%-12s %8.2f %8.2f %8.2f %14.2f %8.2f\n", m.name.c_str(), 100.0 * x.rank1, rank(5),
                   rank(10), 100.0 * x.at_far.tar, 100.0 * x.eer.rate);
+    o << line;
+  }
+  for (const PrecisionAgreement& a : r.int8_vs_fp32) {
+    std::snprintf(line, sizeof line, "%s int8 vs fp32 embeddings: cosine mean %.5f, worst %.5f over %zu scans\n",
+                  a.setting.c_str(), a.mean_cosine, a.min_cosine, a.scans);
     o << line;
   }
   return o.str();
@@ -261,6 +280,10 @@ std::string format_json(const RecognitionEvalReport& r) {
                             {"impostor_pairs", x.impostor_pairs},
                             {"closed_set_probes", x.closed_set_probes},
                             {"roc", roc}});
+  }
+  for (const PrecisionAgreement& a : r.int8_vs_fp32) {
+    j["int8_vs_fp32"].push_back(
+        {{"setting", a.setting}, {"mean_cosine", a.mean_cosine}, {"min_cosine", a.min_cosine}, {"scans", a.scans}});
   }
   return j.dump(2);
 }

@@ -50,6 +50,13 @@ struct MethodRecognition {
   RecognitionResult result;
 };
 
+// int8 against fp32 on the same scans: the cosine of the two embeddings.
+struct PrecisionAgreement {
+  std::string setting;
+  double mean_cosine = 0.0, min_cosine = 0.0;
+  std::size_t scans = 0;
+};
+
 struct RecognitionEvalReport {
   std::string set;
   std::size_t identities = 0, gallery = 0, probes = 0;
@@ -57,6 +64,7 @@ struct RecognitionEvalReport {
   std::size_t poor_fits = 0;        // fused scans that did not fit the canonical face
   double seconds = 0.0;
   std::vector<MethodRecognition> methods;
+  std::vector<PrecisionAgreement> int8_vs_fp32;  // settings run at both precisions
 };
 
 Result<RecognitionEvalReport> evaluate_recognition(const FaceSynthesizer& synth, const RecognitionEvalOptions& options);
