@@ -16,26 +16,21 @@ Shard k holds the scans of identities first + k * shard ..:
   scan     (n,) int32  0 = the gallery scan
   identity_seed (n,) int64
   fused (n,) bool, trusted (n,) int8, F_fitness (n,) float32: how the burst went
-Files appear atomically (written under a temporary name, then renamed), so
-training can read a directory that is still being filled; a rerun skips the
-shards already written.
+Shards are written as train/shards.py says (atomically; a rerun skips the
+shards already there).
 
 Never give it test seeds (1,000,000 and up): training 0..99,999, validation
 100,000..199,999.
 """
 import argparse
-import multiprocessing as mp
-import os
-import sys
-import time
 
 import numpy as np
 
-TEST_SEEDS_START = 1_000_000
+from shards import pending_shards, save_shard, write_shards
 
 
 def make_shard(job):
-    first, count, subject0, args, path = job
+    first, count, path, subject0, args = job
     import sparseface as sf
     entries = sf.recognition_training_set(first, count, args.scans)
     items = entries["gallery"] + entries["probes"]
@@ -56,10 +51,8 @@ def make_shard(job):
         subject[i] = subject0 + (e["identity_seed"] - first)
         scan[i], seed[i] = e["scan"], e["identity_seed"]
         fused[i], trusted[i], fitness[i] = d["fused"], d["trusted"], d["F_fitness"]
-    tmp = path + ".partial.npz"
-    np.savez(tmp, subject=subject, scan=scan, identity_seed=seed, fused=fused, trusted=trusted, F_fitness=fitness,
-             **out)
-    os.replace(tmp, path + ".npz")
+    save_shard(path, subject=subject, scan=scan, identity_seed=seed, fused=fused, trusted=trusted, F_fitness=fitness,
+               **out)
     return path, n
 
 
@@ -87,27 +80,10 @@ def main():
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--facemodel", default=None)
     args = ap.parse_args()
-    last = args.first_identity + args.identities - 1
-    if last >= TEST_SEEDS_START:
-        sys.exit(f"identity seeds up to {last} reach the test seeds (1,000,000 and up): refused")
-    os.makedirs(args.out, exist_ok=True)
-    jobs = []
-    for first in range(args.first_identity, args.first_identity + args.identities, args.shard):
-        count = min(args.shard, args.first_identity + args.identities - first)
-        path = os.path.join(args.out, f"shard_{first:07d}")
-        if not os.path.exists(path + ".npz"):
-            base = args.first_identity if args.subject_base is None else args.subject_base
-            jobs.append((first, count, first - base, args, path))
-    start, done, scans = time.time(), 0, 0
-    print(f"{len(jobs)} shards to write into {args.out}", file=sys.stderr, flush=True)
-    with mp.Pool(args.workers, initializer=init_worker, initargs=(args,)) as pool:
-        for path, n in pool.imap_unordered(make_shard, jobs):
-            done, scans = done + 1, scans + n
-            el = time.time() - start
-            print(f"[{done}/{len(jobs)}] {os.path.basename(path)}  {scans} scans, {el:.0f} s, "
-                  f"{scans / el:.1f} scans/s, eta {el / done * (len(jobs) - done):.0f} s", file=sys.stderr,
-                  flush=True)
-
+    base = args.first_identity if args.subject_base is None else args.subject_base
+    jobs = [(first, count, path, first - base, args)
+            for first, count, path in pending_shards(args.out, args.first_identity, args.identities, args.shard)]
+    write_shards(args.out, jobs, make_shard, args.workers, init_worker, (args,))
 
 if __name__ == "__main__":
     main()

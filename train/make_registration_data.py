@@ -12,22 +12,17 @@ same on every run.
 Shard k holds identities first + k * shard .. : maps (n, 6, S, S) float16 in
 mm about the target centroid (source x, y, z, target x, y, z), truth (n, 7)
 float32 = (qw, qx, qy, qz, tx, ty, tz) in the protocol's frame, kind (n,)
-int8 = 0 standard, 1 difficult, 2 second pass. Files appear atomically
-(written under a temporary name, then renamed), so training can read a
-directory that is still being filled.
+int8 = 0 standard, 1 difficult, 2 second pass. Shards are written as
+train/shards.py says (atomically; a rerun skips the shards already there).
 
 Never give it test seeds (1,000,000 and up): training 0..99,999, validation
 100,000..199,999.
 """
 import argparse
-import multiprocessing as mp
-import os
-import sys
-import time
 
 import numpy as np
 
-TEST_SEEDS_START = 1_000_000
+from shards import pending_shards, save_shard, write_shards
 
 
 def quat_matrix(q):
@@ -65,7 +60,7 @@ def second_pass_sample(sf, pair, rng, size, extent, max_deg, sigma_deg, sigma_mm
 
 
 def make_shard(job):
-    first, count, args, path = job
+    first, count, path, args = job
     import sparseface as sf
     synth = make_shard.synth
     n = 3 * count
@@ -83,10 +78,8 @@ def make_shard(job):
         m, tr = second_pass_sample(sf, pairs[seed % 2], rng, args.map_size, args.map_extent,
                                    args.refine_max_deg, args.refine_sigma_deg, args.refine_sigma_mm)
         maps[3 * i + 2], truth[3 * i + 2], kind[3 * i + 2] = m, tr, 2
-    tmp = path + ".partial.npz"
-    np.savez(tmp, maps=maps, truth=truth, kind=kind, first_identity=first, identities=count)
-    os.replace(tmp, path + ".npz")
-    return path
+    save_shard(path, maps=maps, truth=truth, kind=kind, first_identity=first, identities=count)
+    return path, n
 
 
 def init_worker(facemodel):
@@ -108,25 +101,8 @@ def main():
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--facemodel", default=None)
     args = ap.parse_args()
-    last = args.first_identity + args.identities - 1
-    if last >= TEST_SEEDS_START:
-        sys.exit(f"identity seeds up to {last} reach the test seeds (1,000,000 and up): refused")
-    os.makedirs(args.out, exist_ok=True)
-    jobs = []
-    for first in range(args.first_identity, args.first_identity + args.identities, args.shard):
-        count = min(args.shard, args.first_identity + args.identities - first)
-        path = os.path.join(args.out, f"shard_{first:07d}")
-        if not os.path.exists(path + ".npz"):
-            jobs.append((first, count, args, path))
-    start, done = time.time(), 0
-    print(f"{len(jobs)} shards to write into {args.out}", file=sys.stderr, flush=True)
-    with mp.Pool(args.workers, initializer=init_worker, initargs=(args.facemodel,)) as pool:
-        for path in pool.imap_unordered(make_shard, jobs):
-            done += 1
-            el = time.time() - start
-            print(f"[{done}/{len(jobs)}] {os.path.basename(path)}  {el:.0f} s, "
-                  f"eta {el / done * (len(jobs) - done):.0f} s", file=sys.stderr, flush=True)
-
+    jobs = [job + (args,) for job in pending_shards(args.out, args.first_identity, args.identities, args.shard)]
+    write_shards(args.out, jobs, make_shard, args.workers, init_worker, (args.facemodel,))
 
 if __name__ == "__main__":
     main()
