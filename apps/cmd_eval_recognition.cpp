@@ -43,21 +43,9 @@ int run_recognition(RecognitionArgs& a) {
   if (!model) return kExitNoModel;
   const FaceSynthesizer synth(*model);
   auto report = eval::evaluate_recognition(synth, a.eval);
-  if (!report) {
-    std::cerr << "sparseface eval recognition: " << report.error().message << "\n";
-    return kExitFailure;
-  }
-  std::cout << (a.json ? eval::format_json(*report) + "\n" : eval::format_table(*report));
-  if (!a.png_dir.empty()) {
-    if (Status s = eval::write_recognition_pngs(a.png_dir, *report); !s) {
-      std::cerr << "sparseface eval recognition: " << s.error().message << "\n";
-      return kExitFailure;
-    }
-    if (!a.json) {
-      std::cout << "images: " << a.png_dir << "/recognition_" << report->set << "_{cmc,roc}.png\n";
-    }
-  }
-  return kExitOk;
+  const std::string images = "images: " + a.png_dir + "/recognition_" + a.eval.set + "_{cmc,roc}.png";
+  return print_eval_report("sparseface eval recognition", report, a.json, a.png_dir, eval::write_recognition_pngs,
+                           images);
 }
 
 }  // namespace

@@ -25,20 +25,8 @@ int run_unlock(UnlockArgs& a) {
   auto model = a.model.load();
   if (!model) return kExitNoModel;
   const FaceSynthesizer synth(*model);
-  auto report = eval::evaluate_unlock(synth, a.eval);
-  if (!report) {
-    std::cerr << "sparseface eval unlock: " << report.error().message << "\n";
-    return kExitFailure;
-  }
-  std::cout << (a.json ? eval::format_json(*report) + "\n" : eval::format_table(*report));
-  if (!a.png_dir.empty()) {
-    if (Status s = eval::write_unlock_png(a.png_dir, *report); !s) {
-      std::cerr << "sparseface eval unlock: " << s.error().message << "\n";
-      return kExitFailure;
-    }
-    if (!a.json) std::cout << "image: " << a.png_dir << "/unlock_scores.png\n";
-  }
-  return kExitOk;
+  return print_eval_report("sparseface eval unlock", eval::evaluate_unlock(synth, a.eval), a.json, a.png_dir,
+                           eval::write_unlock_png, "image: " + a.png_dir + "/unlock_scores.png");
 }
 
 }  // namespace

@@ -7,13 +7,16 @@
 //   taskset -c 0 build/release/bench/recognition_bench
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <numbers>
 #include <vector>
 
 #include "bench/bench_face_model.h"
 #include "io/ply.h"
 #include "pipeline/burst_registration.h"
+#include "pipeline/face_alignment.h"
 #include "pipeline/face_recognizer.h"
 #include "pipeline/nn_inference_network.h"
 #include "synth/unlock_sets.h"
@@ -59,6 +62,31 @@ const std::vector<FusedCloud>& clouds() {
   }();
   return c;
 }
+
+// The canonical alignment alone, with arg points for the coarse stage (the
+// default, 3000, and fewer); the counters are the largest change of the
+// result against the default's over the bursts, at the canonical nose tip.
+void BM_Align(benchmark::State& state) {
+  auto face = read_ply_points(kModels / "frnet/canonical_face.ply");
+  if (!face) std::abort();
+  FaceAlignmentOptions options;
+  options.coarse_points = static_cast<std::size_t>(state.range(0));
+  FaceAligner reference = FaceAligner::create(*face).value();
+  FaceAligner aligner = FaceAligner::create(*face, options).value();
+  double change_deg = 0, change_mm = 0;
+  const Eigen::Vector3d nose(0, 0, 300);
+  for (const FusedCloud& c : clouds()) {
+    const RigidTransform a = reference.align(c.points).value().to_canonical;
+    const RigidTransform b = aligner.align(c.points).value().to_canonical;
+    change_deg = std::max(change_deg, angle_between(a.rotation, b.rotation) * 180.0 / std::numbers::pi);
+    change_mm = std::max(change_mm, (a.inverse().apply(nose) - b.inverse().apply(nose)).norm());
+  }
+  std::size_t k = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(aligner.align(clouds()[k++ % clouds().size()].points));
+  state.counters["max_change_deg"] = change_deg;
+  state.counters["max_change_mm"] = change_mm;
+}
+BENCHMARK(BM_Align)->Arg(3000)->Arg(1000)->Arg(600)->Unit(benchmark::kMillisecond);
 
 // Alignment, map and FRNet: arg 0 fp32, 1 int8.
 void BM_Embed(benchmark::State& state) {

@@ -12,6 +12,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -23,23 +24,22 @@
 
 namespace sparseface {
 
+// One alignment stage: ICP out to reach_mm, the trim_share of worst
+// correspondences left out, stopping when neither fitness nor RMSE moves.
+inline IcpOptions face_alignment_stage(float reach_mm, std::uint32_t iterations, double trim_share) {
+  IcpOptions o;
+  o.criteria.max_correspondence_distance_mm = reach_mm;
+  o.criteria.max_iterations = iterations;
+  o.criteria.relative_fitness = 1e-5;
+  o.criteria.relative_rmse = 1e-5;
+  o.trim_share = trim_share;
+  return o;
+}
+
 struct FaceAlignmentOptions {
-  IcpOptions coarse = [] {
-    IcpOptions o;
-    o.criteria.max_correspondence_distance_mm = 20.0f;
-    o.criteria.max_iterations = 30;
-    o.criteria.relative_fitness = 1e-5;
-    o.criteria.relative_rmse = 1e-5;
-    o.trim_share = 0.1;
-    return o;
-  }();
+  IcpOptions coarse = face_alignment_stage(20.0f, 30, 0.1);
   IcpOptions fine = [] {
-    IcpOptions o;
-    o.criteria.max_correspondence_distance_mm = 6.0f;
-    o.criteria.max_iterations = 20;
-    o.criteria.relative_fitness = 1e-5;
-    o.criteria.relative_rmse = 1e-5;
-    o.trim_share = 0.25;
+    IcpOptions o = face_alignment_stage(6.0f, 20, 0.25);
     o.kernel = RobustKernel::tukey(4.0);
     return o;
   }();
