@@ -54,7 +54,8 @@ struct FrameRegistrationResult {
 
 class FrameRegistration {
  public:
-  static Result<FrameRegistration> create(std::unique_ptr<InferenceNetwork> network, FrameRegistrationOptions options = {});
+  static Result<FrameRegistration> create(std::unique_ptr<InferenceNetwork> network,
+                                          FrameRegistrationOptions options = {});
 
   Status set_reference(const SparseFrame& reference);
   Result<FrameRegistrationResult> register_frame(const SparseFrame& frame);
