@@ -264,8 +264,6 @@ Result<Int8Network> Int8Network::create(const Model& model, Isa isa, NetworkOpti
           const Layer& add = model.layers[std::size_t(fused_add[i])];
           Result<AddParams> p = add_params(add);
           if (!p) return invalid("layer " + std::to_string(fused_add[i]) + " (add): " + p.error().message);
-          if (!add_supported(*p))
-            return invalid("layer " + std::to_string(fused_add[i]) + " (add): input multiplier >= 1");
           // The convolution's output is input a of conv_add_u8.
           const bool conv_is_a = add.inputs[0] == layer.output;
           step.fused_add = true;

@@ -149,8 +149,6 @@ inline void conv_u8(const PackedConv& conv, const std::uint8_t* in, std::uint8_t
 // the convolution's own output is never written. skip may be out itself
 // (the same bytes) but must not overlap it otherwise, nor may either overlap
 // in or scratch. For an add whose convolution input is b, swap_add_inputs().
-// add must satisfy add_supported (make_add_params' always do).
-inline bool add_supported(const AddParams& add) { return add.a_multiplier.shift <= 0 && add.b_multiplier.shift <= 0; }
 inline void conv_add_u8(const PackedConv& conv, const AddParams& add, const std::uint8_t* in, const std::uint8_t* skip,
                         std::uint8_t* out, std::byte* scratch) {
   conv.kernel_add(conv, add, in, skip, out, scratch);

@@ -24,24 +24,19 @@ Result<AddParams> make_add_params(double a_scale, std::int32_t a_zero_point, dou
   if (!valid_zero_point(a_zero_point) || !valid_zero_point(b_zero_point) || !valid_zero_point(out_zero_point)) {
     return invalid("add: zero points must lie in [0, 255]");
   }
-  // TFLite's PrepareGeneralSubOp/QuantizedAdd: a common scale of twice the
-  // larger input scale keeps both input multipliers at or below 1/2.
-  const double twice_max = 2.0 * std::max(a_scale, b_scale);
+  const double ra = a_scale / out_scale, rb = b_scale / out_scale;
+  const auto multiplier = [](double ratio, int shift) { return std::llround(std::ldexp(ratio, shift)); };
+  int shift = AddParams::kMaxShift;
+  while (shift >= 0 && std::max(multiplier(ra, shift), multiplier(rb, shift)) > AddParams::kMaxMultiplier) --shift;
+  if (shift < 0) return invalid("add: an input scale is over 32767 times the output scale");
   AddParams p;
-  p.a_zero_point = a_zero_point;
-  p.b_zero_point = b_zero_point;
-  p.output_zero_point = out_zero_point;
+  p.shift = shift;
+  p.a_multiplier = std::int32_t(multiplier(ra, shift));
+  p.b_multiplier = std::int32_t(multiplier(rb, shift));
+  p.offset = (out_zero_point << shift) - a_zero_point * p.a_multiplier - b_zero_point * p.b_multiplier +
+             (shift > 0 ? 1 << (shift - 1) : 0);
   p.output_min = relu ? out_zero_point : 0;
   p.output_max = 255;
-  Result<QuantizedMultiplier> a = quantize_multiplier(a_scale / twice_max);
-  Result<QuantizedMultiplier> b = quantize_multiplier(b_scale / twice_max);
-  Result<QuantizedMultiplier> o = quantize_multiplier(twice_max / (double(1 << AddParams::kLeftShift) * out_scale));
-  if (!a) return a.error();
-  if (!b) return b.error();
-  if (!o) return o.error();
-  p.a_multiplier = *a;
-  p.b_multiplier = *b;
-  p.out_multiplier = *o;
   return p;
 }
 

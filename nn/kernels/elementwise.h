@@ -13,30 +13,36 @@
 
 namespace sparseface {
 
-// Residual add with TFLite's quantized-add arithmetic: both inputs are
-// shifted left by 20 bits, scaled to a common scale (twice the larger input
-// scale), summed, and requantised to the output:
-//   a' = MBQM((qa - zp_a) << 20, a_mult), b' = MBQM((qb - zp_b) << 20, b_mult)
-//   out = clamp(zp_out + MBQM(a' + b', out_mult), out_min, out_max)
-// where MBQM is multiply_by_quantized_multiplier (requant.h).
+// Residual add in 16-bit fixed point. Each input's scale relative to the
+// output's is a multiplier of at most 15 bits; the zero points and the
+// rounding are folded into one offset:
+//   out = clamp((qa * a_mult + qb * b_mult + offset) >> shift, out_min, out_max)
+//   a_mult = round(2^shift * a_scale / out_scale), b_mult likewise,
+//   offset = 2^shift * zp_out - zp_a * a_mult - zp_b * b_mult + 2^(shift - 1)
+// with shift the largest (at most kMaxShift) that keeps both multipliers
+// within kMaxMultiplier. Every product and sum fits int32, and a (qa, qb)
+// pair times (a_mult, b_mult) is one vpmaddwd or vmlal_s16 term, so a SIMD
+// add is a handful of instructions per vector. Against the exact real add an
+// output moves by under 1/2 step plus 255 * 2^-(shift+1) per input (the
+// multipliers' rounding): shift 12 or more for scale ratios up to 4.
 struct AddParams {
-  static constexpr int kLeftShift = 20;
-  std::int32_t a_zero_point = 0, b_zero_point = 0;
-  QuantizedMultiplier a_multiplier, b_multiplier, out_multiplier;
-  std::int32_t output_zero_point = 0;
+  static constexpr int kMaxShift = 22;
+  static constexpr std::int32_t kMaxMultiplier = 32767;
+  std::int32_t a_multiplier = 0, b_multiplier = 0;
+  std::int32_t offset = 0;
+  int shift = 0;
   std::int32_t output_min = 0, output_max = 255;
 };
 
+// Errors: a scale that is not positive and finite, a zero point outside
+// [0, 255], an input scale over kMaxMultiplier times the output's.
 Result<AddParams> make_add_params(double a_scale, std::int32_t a_zero_point, double b_scale, std::int32_t b_zero_point,
                                   double out_scale, std::int32_t out_zero_point, bool relu);
 
 // The same add with its inputs exchanged: add_u8(swap_add_inputs(p), b, a)
-// gives add_u8(p, a, b)'s bytes (the two scaled inputs are summed in int32,
-// which commutes).
+// gives add_u8(p, a, b)'s bytes (the offset is symmetric).
 inline AddParams swap_add_inputs(const AddParams& p) {
   AddParams s = p;
-  s.a_zero_point = p.b_zero_point;
-  s.b_zero_point = p.a_zero_point;
   s.a_multiplier = p.b_multiplier;
   s.b_multiplier = p.a_multiplier;
   return s;

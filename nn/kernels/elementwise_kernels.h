@@ -19,11 +19,6 @@ void add_u8_avx512_vnni(const AddParams& p, const std::uint8_t* a, const std::ui
 // avx2/: plain AVX2, shared by Isa::avx2_madd and Isa::avx2_vnni.
 void add_u8_avx2(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b, std::uint8_t* out,
                  std::size_t count);
-// Test hook: the AVX2 add's first-input term, MBQM((q - zp_a) << 20,
-// a_multiplier) for an a_multiplier without left shift, for count (a
-// multiple of 8) bytes. Its rounding differences of one would rarely reach
-// an output byte (the sum has 20 bits of headroom), so tests check it here.
-void add_input_side_avx2(const AddParams& p, const std::uint8_t* q, std::int32_t* out, std::size_t count);
 void add_u8_neon_dot(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b, std::uint8_t* out,
                      std::size_t count);
 

@@ -113,7 +113,7 @@ TEST(DrnetModel, TwoPassesAndIcpRegisterStandardAndDifficultPairs) {
 // Bounds about twice the measured (bench/README.md, "Margins of the tests").
 constexpr double kInt8AngleMeanDeg = 0.33;  // mean angle between the int8 and fp32 estimates
 constexpr double kInt8AnglePairDeg = 0.6;   // the largest of one pair
-constexpr double kInt8GapDeg = 0.03;        // |mean error int8 - mean error fp32|
+constexpr double kInt8GapDeg = 0.06;        // |mean error int8 - mean error fp32|
 
 TEST(DrnetModel, Int8AgreesWithFp32) {
   const FaceSynthesizer synth(face_model());

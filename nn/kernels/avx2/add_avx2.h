@@ -1,8 +1,8 @@
-// The residual add's arithmetic (TFLite quantized add, elementwise.h) on 8
-// int32 lanes: the one AVX2 definition, shared by the standalone add
-// (add_avx2.cpp) and the ymm convolution epilogue that fuses it
-// (conv_tile_avx2.h, for avx2_vnni and avx2_madd). Internal linkage, as
-// requant_avx2.h: the files including it are built with different -m flags.
+// The residual add's arithmetic (elementwise.h) on AVX2: the one definition,
+// shared by the standalone add (add_avx2.cpp) and the ymm convolution
+// epilogue that fuses it (conv_tile_avx2.h, for avx2_vnni and avx2_madd).
+// Internal linkage, as requant_avx2.h: the files including it are built with
+// different -m flags.
 #pragma once
 
 #include <immintrin.h>
@@ -13,69 +13,42 @@
 namespace sparseface::avx2 {
 namespace {
 
-// One input's constants: its zero point, its multiplier split at bit 11
-// (input_side) and its rounding lanes (also the 64-bit path's).
-struct InputLanes {
-  __m256i zp, m_hi, m_lo;
-  RequantLanes lanes;
-};
-
-inline InputLanes make_input_lanes(std::int32_t zero_point, QuantizedMultiplier m) {
-  return {_mm256_set1_epi32(zero_point), _mm256_set1_epi32(m.multiplier >> 11), _mm256_set1_epi32(m.multiplier & 0x7ff),
-          broadcast_lanes(m.multiplier, m.shift)};
-}
-
 struct AddLanes {
-  InputLanes a, b;
-  RequantLanes out;
-  RequantOutput o;
-  bool in_left_shift;   // an input multiplier is >= 1 (never from make_add_params)
-  bool out_left_shift;  // the output multiplier is >= 1
+  __m256i multipliers;  // every 32-bit lane (b_multiplier << 16) | a_multiplier: one vpmaddwd pair
+  __m256i offset;
+  __m128i shift;
+  RequantOutput o;  // zero point 0 (the offset holds it), the clamp
 };
 
 inline AddLanes make_add_lanes(const AddParams& p) {
-  return {make_input_lanes(p.a_zero_point, p.a_multiplier),
-          make_input_lanes(p.b_zero_point, p.b_multiplier),
-          broadcast_lanes(p.out_multiplier.multiplier, p.out_multiplier.shift),
-          make_output(p.output_zero_point, p.output_min, p.output_max),
-          p.a_multiplier.shift > 0 || p.b_multiplier.shift > 0,
-          p.out_multiplier.shift > 0};
+  return {_mm256_set1_epi32(std::int32_t(std::uint32_t(p.b_multiplier) << 16 | std::uint32_t(p.a_multiplier))),
+          _mm256_set1_epi32(p.offset), _mm_cvtsi32_si128(p.shift), make_output(0, p.output_min, p.output_max)};
 }
 
-// One input's MultiplyByQuantizedMultiplier((q - zp) << 20, m) for a
-// multiplier without left shift, in 32-bit lanes. SRDHM of d * 2^20 by m is
-// floor((d * 2^20 * m + 2^30) / 2^31) (the AVX2 srdhm, equal to gemmlowp's)
-// = floor((d * m + 2^10) / 2^11); with m = m_hi * 2^11 + m_lo, m_lo < 2^11,
-// that is d * m_hi + ((d * m_lo + 2^10) >> 11), exactly: |d| <= 255, so
-// d * m_hi < 2^28 and d * m_lo < 2^19 fit int32, and d * m_hi * 2^11 is a
-// whole multiple of 2^11. Five ops where the 64-bit products took ten.
-static_assert(AddParams::kLeftShift == 20, "input_side splits the multiplier at 31 - 20 bits");
-inline __m256i input_side(__m256i q, const InputLanes& in) {
-  const __m256i d = _mm256_sub_epi32(q, in.zp);
-  const __m256i hi = _mm256_mullo_epi32(d, in.m_hi);
-  // vpmaddwd: low half of d (d itself, |d| <= 255) times m_lo, plus d's
-  // sign-extension half times m_lo's high half, which is 0.
-  const __m256i lo = _mm256_madd_epi16(d, in.m_lo);
-  const __m256i x = _mm256_add_epi32(hi, _mm256_srai_epi32(_mm256_add_epi32(lo, _mm256_set1_epi32(1 << 10)), 11));
-  return rounding_divide_by_pot(x, in.lanes);
+// pairs: 32-bit lanes (qb << 16) | qa; the sum before the clamp.
+inline __m256i add_pairs(__m256i pairs, const AddLanes& l) {
+  return _mm256_sra_epi32(_mm256_add_epi32(_mm256_madd_epi16(pairs, l.multipliers), l.offset), l.shift);
 }
 
-// qa, qb: 8 codes as int32 lanes in [0, 255]; the scaled sum
-// MBQM(a' + b', out_multiplier) as int32, before the output's zero point and
-// clamp (pack_bytes). kInLeftShift, kOutLeftShift: AddLanes' flags.
-template <bool kInLeftShift, bool kOutLeftShift>
-inline __m256i add_scaled(__m256i qa, __m256i qb, const AddLanes& l) {
-  __m256i a, b;
-  if constexpr (kInLeftShift) {
-    a = multiply_by_quantized_multiplier<true>(_mm256_slli_epi32(_mm256_sub_epi32(qa, l.a.zp), AddParams::kLeftShift),
-                                               l.a.lanes);
-    b = multiply_by_quantized_multiplier<true>(_mm256_slli_epi32(_mm256_sub_epi32(qb, l.b.zp), AddParams::kLeftShift),
-                                               l.b.lanes);
-  } else {
-    a = input_side(qa, l.a);
-    b = input_side(qb, l.b);
-  }
-  return multiply_by_quantized_multiplier<kOutLeftShift>(_mm256_add_epi32(a, b), l.out);
+// qa, qb: 8 codes as int32 lanes in [0, 255]; the sum as int32 lanes before
+// the clamp (pack_bytes with AddLanes::o clamps).
+inline __m256i add_sum(__m256i qa, __m256i qb, const AddLanes& l) {
+  return add_pairs(_mm256_or_si256(qa, _mm256_slli_epi32(qb, 16)), l);
+}
+
+// 32 bytes of each input, 32 bytes out. The unpacks and packs all work
+// within 128-bit lanes, so the bytes come back in their order; the packs'
+// saturation to [0, 255] and then the byte clamp equal the reference's clamp.
+inline __m256i add_bytes(__m256i a, __m256i b, const AddLanes& l) {
+  const __m256i zero = _mm256_setzero_si256();
+  const __m256i a_lo = _mm256_unpacklo_epi8(a, zero), a_hi = _mm256_unpackhi_epi8(a, zero);
+  const __m256i b_lo = _mm256_unpacklo_epi8(b, zero), b_hi = _mm256_unpackhi_epi8(b, zero);
+  const __m256i s0 = add_pairs(_mm256_unpacklo_epi16(a_lo, b_lo), l);
+  const __m256i s1 = add_pairs(_mm256_unpackhi_epi16(a_lo, b_lo), l);
+  const __m256i s2 = add_pairs(_mm256_unpacklo_epi16(a_hi, b_hi), l);
+  const __m256i s3 = add_pairs(_mm256_unpackhi_epi16(a_hi, b_hi), l);
+  const __m256i bytes = _mm256_packus_epi16(_mm256_packs_epi32(s0, s1), _mm256_packs_epi32(s2, s3));
+  return _mm256_min_epu8(_mm256_max_epu8(bytes, l.o.min), l.o.max);
 }
 
 }  // namespace

@@ -79,17 +79,9 @@ struct Avx2ConvTile {
           min(_mm256_set1_epi32(c.requant.output_min)),
           max(_mm256_set1_epi32(c.requant.output_max)) {}
 
-    // One variant, to keep the tile's code small: no input multiplier >= 1
-    // (add_supported, conv_add_u8's precondition), the output's left shift
-    // applied always (a shift of 0 leaves every value as it is).
-    template <bool kLeftShifts>
-    void store_add(const Vec (&acc)[M], const AddLanes& add, const std::uint8_t* skip, std::uint8_t* out) const {
-      store_add<kLeftShifts, false, true>(acc, add, skip, out);
-    }
-
     // Out of line, as avx512_vnni's: inlined, its constants crowd the tile's
     // registers.
-    template <bool kLeftShifts, bool kInLeftShift, bool kOutLeftShift>
+    template <bool kLeftShifts>
     [[gnu::noinline]] void store_add(const Vec (&acc)[M], const AddLanes& add, const std::uint8_t* skip,
                                      std::uint8_t* out) const {
       constexpr int kBytes = Epilogue<M>::kFullBytes;
@@ -108,7 +100,7 @@ struct Avx2ConvTile {
         v = _mm256_min_epi32(_mm256_max_epi32(v, _mm256_set1_epi32(-512)), _mm256_set1_epi32(512));
         v = _mm256_min_epi32(_mm256_max_epi32(_mm256_add_epi32(v, zero_point), min), max);
         const __m256i qb = _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(b + 8 * m)));
-        sum[m] = avx2::add_scaled<kInLeftShift, kOutLeftShift>(v, qb, add);
+        sum[m] = avx2::add_sum(v, qb, add);
       }
       __m256i bytes;
       if constexpr (M <= 2) {

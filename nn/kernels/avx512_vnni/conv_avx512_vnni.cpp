@@ -96,7 +96,6 @@ struct QU8ConvTile6x64c4Avx512Vnni {
   struct AddEpilogue : Epilogue<M> {
     AddEpilogue(const PackedConv& c, int oc0) : Epilogue<M>(c, oc0) {}
 
-    // add_supported(add): no input multiplier >= 1 (conv_add_u8's precondition).
     // Out of line: inlined, its constants' registers made GCC 12 allocate the
     // tile's reduction worse (figures: nn/README.md, "Residual add fused into
     // the convolution").
@@ -107,7 +106,7 @@ struct QU8ConvTile6x64c4Avx512Vnni {
       for (int m = 0; m < M; ++m) {
         const __m512i v = avx512::requantize_fused<kLeftShifts>(acc[m], this->lanes[m], this->qout);
         const __m512i b = _mm512_cvtepu8_epi32(_mm_maskz_loadu_epi8(this->store_mask[m], skip + m * kLanes));
-        const __m512i sum = avx512::add_codes<false>(v, b, add);
+        const __m512i sum = avx512::add_codes(v, b, add);
         _mm_mask_storeu_epi8(out + m * kLanes, this->store_mask[m], _mm512_cvtepi32_epi8(sum));
       }
     }

@@ -1,39 +1,32 @@
-// The residual add's arithmetic (TFLite quantized add, elementwise.h) on 4
-// int32 lanes: the one NEON definition, shared by the standalone add
-// (add_neon_dot.cpp) and the convolution epilogue that fuses it
-// (conv_neon_dot.cpp). Internal linkage: built only with the NEON flags.
+// The residual add's arithmetic (elementwise.h) on 4 int32 lanes: the one
+// NEON definition, shared by the standalone add (add_neon_dot.cpp) and the
+// convolution epilogue that fuses it (conv_neon_dot.cpp). Internal linkage:
+// built only with the NEON flags.
 #pragma once
 
 #include <arm_neon.h>
 
 #include "nn/kernels/elementwise.h"
-#include "nn/kernels/neon_dot/requant_neon.h"
 
 namespace sparseface::neon {
 namespace {
 
 struct AddLanes {
-  int32x4_t a_zp, b_zp;
-  RequantLanes a, b, out;
-  RequantOutput o;
+  int32x4_t a_multiplier, b_multiplier, offset;
+  int32x4_t right_shift;  // -shift: vshlq_s32 shifts right, arithmetically
+  int32x4_t out_min, out_max;
 };
 
 inline AddLanes make_add_lanes(const AddParams& p) {
-  return {vdupq_n_s32(p.a_zero_point),
-          vdupq_n_s32(p.b_zero_point),
-          broadcast_lanes(p.a_multiplier.multiplier, p.a_multiplier.shift),
-          broadcast_lanes(p.b_multiplier.multiplier, p.b_multiplier.shift),
-          broadcast_lanes(p.out_multiplier.multiplier, p.out_multiplier.shift),
-          {vdupq_n_s32(p.output_zero_point), vdupq_n_s32(p.output_min), vdupq_n_s32(p.output_max)}};
+  return {vdupq_n_s32(p.a_multiplier), vdupq_n_s32(p.b_multiplier), vdupq_n_s32(p.offset),
+          vdupq_n_s32(-p.shift),       vdupq_n_s32(p.output_min),   vdupq_n_s32(p.output_max)};
 }
 
 // qa, qb: 4 codes as int32 lanes in [0, 255]; the sum's codes as int32
 // lanes in [output_min, output_max].
 inline int32x4_t add_codes(int32x4_t qa, int32x4_t qb, const AddLanes& l) {
-  const int32x4_t a = vshlq_n_s32(vsubq_s32(qa, l.a_zp), AddParams::kLeftShift);
-  const int32x4_t b = vshlq_n_s32(vsubq_s32(qb, l.b_zp), AddParams::kLeftShift);
-  const int32x4_t sum = vaddq_s32(multiply_by_quantized_multiplier(a, l.a), multiply_by_quantized_multiplier(b, l.b));
-  return requantize<true>(sum, l.out, l.o);
+  const int32x4_t sum = vmlaq_s32(vmlaq_s32(l.offset, qa, l.a_multiplier), qb, l.b_multiplier);
+  return vminq_s32(vmaxq_s32(vshlq_s32(sum, l.right_shift), l.out_min), l.out_max);
 }
 
 }  // namespace

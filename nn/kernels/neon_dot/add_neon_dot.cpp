@@ -1,6 +1,5 @@
-// Residual add (TFLite quantized add) eight bytes at a time, equal to
-// add_u8_scalar (the arithmetic: add_neon.h); the tail goes through a small
-// stack buffer.
+// Residual add eight bytes at a time, equal to add_u8_scalar (the
+// arithmetic: add_neon.h); the tail goes through a small stack buffer.
 #include <arm_neon.h>
 
 #include <cstring>

@@ -9,11 +9,9 @@ namespace sparseface {
 __extension__ typedef __int128 Int128;
 
 std::uint8_t add_u8_value(const AddParams& p, std::uint8_t a, std::uint8_t b) {
-  const std::int32_t sa = multiply_by_quantized_multiplier(
-      (std::int32_t(a) - p.a_zero_point) * (1 << AddParams::kLeftShift), p.a_multiplier);
-  const std::int32_t sb = multiply_by_quantized_multiplier(
-      (std::int32_t(b) - p.b_zero_point) * (1 << AddParams::kLeftShift), p.b_multiplier);
-  return requantize_u8(sa + sb, p.out_multiplier, p.output_zero_point, p.output_min, p.output_max);
+  // >> of a negative int32 is an arithmetic shift (C++20): the floor.
+  const std::int32_t v = (std::int32_t(a) * p.a_multiplier + std::int32_t(b) * p.b_multiplier + p.offset) >> p.shift;
+  return static_cast<std::uint8_t>(std::clamp(v, p.output_min, p.output_max));
 }
 
 void add_u8_scalar(const AddParams& p, const std::uint8_t* a, const std::uint8_t* b, std::uint8_t* out,

@@ -3,8 +3,8 @@
 // convolution's bytes, then the scalar add (add_u8 on Isa::scalar) with the
 // skip tensor. Every path and dot-product kernel (avx2-madd's madd, ubsw and
 // ubsw_s16 by their weights and input codes) over the generated sweep, with
-// add parameters drawn per case (output multipliers below and above 1, ReLU
-// or not), the add's inputs either way round, and in place (skip = out).
+// add parameters drawn per case (shifts from 1 to the largest, ReLU or
+// not), the add's inputs either way round, and in place (skip = out).
 #include <gtest/gtest.h>
 
 #include <cstdint>
@@ -32,17 +32,15 @@ AddCase make_add_case(const ConvCase& c, std::uint64_t seed) {
   std::uniform_real_distribution<double> log_scale(-3.0, 3.0);
   std::uniform_int_distribution<int> zp(0, 255), byte(0, 255);
   const double a_scale = std::exp2(log_scale(rng)), b_scale = std::exp2(log_scale(rng));
-  // Output scales from a quarter of the inputs' to four times.
-  const double out_scale =
-      std::max(a_scale, b_scale) * std::exp2(std::uniform_real_distribution<double>(-2.0, 2.0)(rng));
+  // Output scales from a quarter of the inputs' to four times; one case in
+  // three far below them (multipliers near 2^15 at a small shift).
+  const double out_ratio =
+      seed % 3 == 1 ? std::exp2(-14.0) : std::exp2(std::uniform_real_distribution<double>(-2.0, 2.0)(rng));
+  const double out_scale = std::max(a_scale, b_scale) * out_ratio;
   const bool relu = (rng() % 2) == 0;
   AddCase a;
   a.params = make_add_params(a_scale, zp(rng), b_scale, zp(rng), out_scale, zp(rng), relu).value();
   if (rng() % 4 == 0) a.params.output_max = std::max(a.params.output_min, 127);  // 7-bit activations
-  // make_add_params never gives an output multiplier >= 1 (its inputs are
-  // scaled up by 2^20 first), so the epilogues' left shift is forced here,
-  // as elementwise_test does for the standalone add.
-  if (seed % 3 == 1) a.params.out_multiplier = quantize_multiplier(1.0 + 40.0 * double(rng() % 100) / 100.0).value();
   a.skip.resize(c.shape.output_size());
   for (auto& x : a.skip) x = std::uint8_t(byte(rng));
   return a;

@@ -24,59 +24,84 @@ std::vector<std::uint8_t> random_bytes(std::size_t n, std::uint64_t seed) {
   return v;
 }
 
-// TFLite's quantized add, with MBQM written as the closed floor form.
-std::uint8_t independent_add(int qa, int qb, const AddParams& p) {
-  auto mbqm = [](std::int64_t x, QuantizedMultiplier m) {
-    const std::int64_t t = x * m.multiplier + (std::int64_t{1} << 30);
-    const std::int64_t hi = t >= 0 ? t >> 31 : -((-t + (std::int64_t{1} << 31) - 1) >> 31);
-    const int r = -m.shift;
-    if (r <= 0) return hi;
-    const std::int64_t d = std::int64_t{1} << r;
-    const std::int64_t mag = (std::llabs(hi) + d / 2) / d;
-    return hi < 0 ? -mag : mag;
-  };
-  const std::int64_t a = mbqm(std::int64_t(qa - p.a_zero_point) << 20, p.a_multiplier);
-  const std::int64_t b = mbqm(std::int64_t(qb - p.b_zero_point) << 20, p.b_multiplier);
-  const std::int64_t o = p.output_zero_point + mbqm(a + b, p.out_multiplier);
-  return std::uint8_t(std::clamp<std::int64_t>(o, p.output_min, p.output_max));
+// The add's definition (elementwise.h) in int64 arithmetic, from the
+// scales rather than from make_add_params' fields: the multipliers at the
+// parameters' shift, the zero points outside the sum.
+std::uint8_t independent_add(int qa, int qb, double sa, int za, double sb, int zb, double so, int zo, bool relu,
+                             int shift) {
+  const std::int64_t ma = std::llround(std::ldexp(sa / so, shift)), mb = std::llround(std::ldexp(sb / so, shift));
+  const std::int64_t num = (qa - za) * ma + (qb - zb) * mb + (std::int64_t(zo) << shift);
+  // floor((num + 2^(shift-1)) / 2^shift): round half up.
+  const std::int64_t half = shift > 0 ? std::int64_t{1} << (shift - 1) : 0;
+  const std::int64_t d = std::int64_t{1} << shift;
+  const std::int64_t t = num + half;
+  const std::int64_t o = t >= 0 ? t / d : -((-t + d - 1) / d);
+  return std::uint8_t(std::clamp<std::int64_t>(o, relu ? zo : 0, 255));
 }
 
 TEST(AddU8, ReferenceMatchesIndependentFormulaAndRealArithmetic) {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> log_scale(-6.0, 0.0);
-  for (int trial = 0; trial < 200; ++trial) {
-    const double sa = std::exp2(log_scale(rng)), sb = std::exp2(log_scale(rng)), so = std::exp2(log_scale(rng) + 1.0);
+  int shift_checks = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    // Output scales from 1/8 to 4 times the inputs': the networks' range.
+    const double sa = std::exp2(log_scale(rng)), sb = std::exp2(log_scale(rng));
+    const double so = std::max(sa, sb) * std::exp2(-3.0 + 5.0 * double(rng() % 1000) / 1000.0);
     const int za = int(rng() % 256), zb = int(rng() % 256), zo = int(rng() % 256);
     const bool relu = trial % 2 == 1;
     auto p = make_add_params(sa, za, sb, zb, so, zo, relu);
     ASSERT_TRUE(p.ok());
+    // The shift is the largest that keeps both multipliers within 15 bits.
+    ASSERT_LE(std::max(p->a_multiplier, p->b_multiplier), AddParams::kMaxMultiplier);
+    if (p->shift < AddParams::kMaxShift) {
+      ++shift_checks;
+      ASSERT_GT(
+          std::max(std::llround(std::ldexp(sa / so, p->shift + 1)), std::llround(std::ldexp(sb / so, p->shift + 1))),
+          AddParams::kMaxMultiplier);
+    }
     const std::size_t n = 1 + rng() % 300;
     const auto a = random_bytes(n, rng()), b = random_bytes(n, rng());
     std::vector<std::uint8_t> out(n);
     add_u8(Isa::scalar, *p, a.data(), b.data(), out.data(), n);
+    // The multipliers' rounding: at most 255 * 2^-(shift+1) steps per input.
+    const double slack = 0.5 + 2.0 * 255.0 * std::ldexp(0.5, -p->shift) + 1e-9;
     for (std::size_t i = 0; i < n; ++i) {
-      ASSERT_EQ(out[i], independent_add(a[i], b[i], *p));
+      ASSERT_EQ(out[i], independent_add(a[i], b[i], sa, za, sb, zb, so, zo, relu, p->shift));
       const double real = (sa * (a[i] - za) + sb * (b[i] - zb)) / so + zo;
       const double clamped = std::clamp(real, relu ? double(zo) : 0.0, 255.0);
-      ASSERT_LE(std::abs(out[i] - clamped), 1.0) << real;
+      ASSERT_LE(std::abs(out[i] - clamped), slack) << real << ", shift " << p->shift;
     }
   }
+  EXPECT_GT(shift_checks, 300);
   EXPECT_FALSE(make_add_params(0.0, 0, 1.0, 0, 1.0, 0, false).ok());
   EXPECT_FALSE(make_add_params(1.0, 300, 1.0, 0, 1.0, 0, false).ok());
+  EXPECT_FALSE(make_add_params(40000.0, 0, 1.0, 0, 1.0, 0, false).ok());  // no 15-bit multiplier at shift 0
+  EXPECT_TRUE(make_add_params(30000.0, 0, 1.0, 0, 1.0, 0, false).ok());
+}
+
+// Parameters at the arithmetic's edges: the largest multipliers (shift 0
+// and the largest shift), zero points at 0 and 255, clamps on both sides.
+std::vector<AddParams> edge_add_params(std::mt19937_64& rng) {
+  std::vector<AddParams> out;
+  for (double ratio : {30000.0, 127.9, 1.0, 0.37, 1.0 / 4096.0}) {
+    for (int zp : {0, 255, int(rng() % 256)}) {
+      out.push_back(make_add_params(ratio, zp, 0.5 * ratio, 255 - zp, 1.0, int(rng() % 256), zp == 255).value());
+    }
+  }
+  return out;
 }
 
 TEST(AddU8, EveryIsaEqualsScalar) {
   std::mt19937_64 rng(12);
+  std::vector<AddParams> cases = edge_add_params(rng);
   for (int trial = 0; trial < 100; ++trial) {
-    auto p = make_add_params(0.01 + 0.1 * (rng() % 100) / 100.0, int(rng() % 256), 0.01 + 0.1 * (rng() % 100) / 100.0,
-                             int(rng() % 256), 0.02 + 0.2 * (rng() % 100) / 100.0, int(rng() % 256), trial % 3 == 0)
-                 .value();
-    // Every left-shift variant of the SIMD paths: an output multiplier >= 1
-    // (a tiny output scale) and, as no make_add_params result has them,
-    // input multipliers >= 1 set by hand.
-    if (trial % 4 == 1) p.out_multiplier = quantize_multiplier(1.0 + 40.0 * (rng() % 100) / 100.0).value();
-    if (trial % 4 == 2) p.a_multiplier = quantize_multiplier(1.0 + 3.0 * (rng() % 100) / 100.0).value();
-    if (trial % 4 == 3) p.b_multiplier = quantize_multiplier(2.0).value();
+    cases.push_back(make_add_params(0.01 + 0.1 * (rng() % 100) / 100.0, int(rng() % 256),
+                                    0.01 + 0.1 * (rng() % 100) / 100.0, int(rng() % 256),
+                                    0.002 + 0.2 * (rng() % 100) / 100.0, int(rng() % 256), trial % 3 == 0)
+                        .value());
+  }
+  for (const AddParams& p : cases) {
+    // Lengths across the vector widths (16, 32, 64) and their tails.
     const std::size_t n = rng() % 1000;
     const auto a = random_bytes(n, rng()), b = random_bytes(n, rng());
     std::vector<std::uint8_t> expected(n);
@@ -85,7 +110,7 @@ TEST(AddU8, EveryIsaEqualsScalar) {
       SCOPED_TRACE(to_string(isa));
       std::vector<std::uint8_t> out(n, 0x5A);
       add_u8(isa, p, a.data(), b.data(), out.data(), n);
-      ASSERT_EQ(out, expected) << "n = " << n;
+      ASSERT_EQ(out, expected) << "n = " << n << ", shift " << p.shift;
       // In place, as the runtime does for a residual block.
       std::vector<std::uint8_t> in_place = a;
       add_u8(isa, p, in_place.data(), b.data(), in_place.data(), n);
@@ -94,9 +119,8 @@ TEST(AddU8, EveryIsaEqualsScalar) {
   }
 }
 
-// Every (a, b) byte pair, for multipliers whose low 11 bits sit at the
-// rounding's edges (the AVX2 kernel splits the input multipliers there, so
-// d * m_lo lands exactly on a half for some d), against the scalar add.
+// Every (a, b) byte pair, at the edge parameters and random ones, against
+// the scalar add; and the swapped parameters on swapped inputs.
 TEST(AddU8, EveryIsaEqualsScalarOnEveryBytePair) {
   std::vector<std::uint8_t> a(256 * 256), b(256 * 256);
   for (std::size_t i = 0; i < a.size(); ++i) {
@@ -104,54 +128,25 @@ TEST(AddU8, EveryIsaEqualsScalarOnEveryBytePair) {
     b[i] = std::uint8_t(i & 255);
   }
   std::mt19937_64 rng(41);
-  for (std::int32_t low : {0, 1, 512, 1023, 1024, 1025, 2047}) {
-    for (int trial = 0; trial < 3; ++trial) {
-      AddParams p = make_add_params(0.02 + 0.05 * trial, int(rng() % 256), 0.03, int(rng() % 256), 0.05 + 0.02 * trial,
+  std::vector<AddParams> cases = edge_add_params(rng);
+  for (int trial = 0; trial < 3; ++trial) {
+    cases.push_back(make_add_params(0.02 + 0.05 * trial, int(rng() % 256), 0.03, int(rng() % 256), 0.05 + 0.02 * trial,
                                     int(rng() % 256), trial == 1)
-                        .value();
-      p.a_multiplier.multiplier = (p.a_multiplier.multiplier & ~0x7ff) | low;
-      p.b_multiplier.multiplier = (p.b_multiplier.multiplier & ~0x7ff) | (2047 - low);
-      std::vector<std::uint8_t> expected(a.size());
-      add_u8(Isa::scalar, p, a.data(), b.data(), expected.data(), a.size());
-      for (Isa isa : available_isas()) {
-        SCOPED_TRACE(to_string(isa));
-        std::vector<std::uint8_t> out(a.size());
-        add_u8(isa, p, a.data(), b.data(), out.data(), a.size());
-        ASSERT_EQ(out, expected) << "low bits " << low << ", trial " << trial;
-      }
+                        .value());
+  }
+  for (const AddParams& p : cases) {
+    std::vector<std::uint8_t> expected(a.size());
+    add_u8(Isa::scalar, p, a.data(), b.data(), expected.data(), a.size());
+    for (Isa isa : available_isas()) {
+      SCOPED_TRACE(to_string(isa));
+      std::vector<std::uint8_t> out(a.size());
+      add_u8(isa, p, a.data(), b.data(), out.data(), a.size());
+      ASSERT_EQ(out, expected) << "shift " << p.shift;
+      add_u8(isa, swap_add_inputs(p), b.data(), a.data(), out.data(), a.size());
+      ASSERT_EQ(out, expected) << "swapped, shift " << p.shift;
     }
   }
 }
-
-#if defined(__x86_64__)  // avx2/ is built into every x86-64 build (nn/kernels/CMakeLists.txt)
-// The AVX2 add's 32-bit form of an input's term (add_avx2.cpp, input_side)
-// against the reference's 64-bit multiply_by_quantized_multiplier, for every
-// byte and multipliers whose low 11 bits put d * m_lo on a half.
-TEST(AddU8, Avx2InputTermEqualsTheReferenceForEveryByte) {
-  if (!isa_available(Isa::avx2_madd)) GTEST_SKIP() << "no AVX2";
-  std::vector<std::uint8_t> q(256);
-  for (int i = 0; i < 256; ++i) q[std::size_t(i)] = std::uint8_t(i);
-  std::mt19937_64 rng(43);
-  int checked = 0;
-  for (std::int32_t low : {0, 1, 512, 1023, 1024, 1025, 2047}) {
-    for (int trial = 0; trial < 20; ++trial) {
-      AddParams p =
-          make_add_params(0.01 + 0.3 * double(rng() % 1000) / 1000.0, int(rng() % 256), 0.3, 0, 0.1, 0, false).value();
-      ASSERT_LE(p.a_multiplier.shift, 0);
-      p.a_multiplier.multiplier = (p.a_multiplier.multiplier & ~0x7ff) | low;
-      std::vector<std::int32_t> got(256);
-      add_input_side_avx2(p, q.data(), got.data(), q.size());
-      for (int v = 0; v < 256; ++v, ++checked) {
-        const std::int32_t want =
-            multiply_by_quantized_multiplier((v - p.a_zero_point) * (1 << AddParams::kLeftShift), p.a_multiplier);
-        ASSERT_EQ(got[std::size_t(v)], want) << "q " << v << ", zp " << p.a_zero_point << ", multiplier "
-                                             << p.a_multiplier.multiplier << " shift " << p.a_multiplier.shift;
-      }
-    }
-  }
-  EXPECT_EQ(checked, 7 * 20 * 256);
-}
-#endif
 
 TEST(QuantizeU8, RoundsHalfUpClampsAndEveryIsaEqualsScalar) {
   // The definition against the real value: nearest, ties up, clamped; NaN 0.
