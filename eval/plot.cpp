@@ -19,9 +19,9 @@ struct Named {
   const char* name;
 };
 constexpr Named kPalette[] = {
-    {{214, 39, 40}, "red"},     {{31, 119, 180}, "blue"},    {{44, 160, 44}, "green"},
-    {{255, 127, 14}, "orange"}, {{148, 103, 189}, "purple"}, {{140, 86, 75}, "brown"},
-    {{227, 119, 194}, "pink"},  {{23, 190, 207}, "cyan"},    {{127, 127, 127}, "grey"},
+    {{214, 39, 40}, "red"},      {{31, 119, 180}, "blue"},  {{44, 160, 44}, "green"},  {{255, 127, 14}, "orange"},
+    {{148, 103, 189}, "purple"}, {{140, 86, 75}, "brown"},  {{227, 119, 194}, "pink"}, {{23, 190, 207}, "cyan"},
+    {{127, 127, 127}, "grey"},   {{188, 189, 34}, "olive"}, {{0, 0, 0}, "black"},      {{26, 42, 108}, "navy"},
 };
 
 constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
