@@ -391,11 +391,28 @@ LineFigure score_histogram_figure(std::string title, std::span<const float> genu
   panel.x = {"cosine similarity", lo, hi, nice_tick(hi - lo, 8.0)};
   const double y_max = top > 0.0 ? top * 1.1 : 1.0;
   panel.y = {"share of the set per bin (%)", 0.0, y_max, nice_tick(y_max, 6.0)};
+  // The same bins in log10 of the share, so that the tails near the
+  // threshold show: empty bins sit on the floor, a tenth of one score of the
+  // larger set.
+  const double n_max = static_cast<double>(std::max<std::size_t>({genuine.size(), impostor.size(), 1}));
+  const double floor_log = std::log10(100.0 / n_max) - 1.0;
+  LinePanel log_panel;
+  log_panel.title = "Score distributions, log scale";
+  for (const Series& linear : panel.series) {
+    Series series{linear.name, linear.colour, {}};
+    for (const auto& [x, share] : linear.points)
+      series.points.emplace_back(x, share > 0.0 ? std::max(std::log10(share), floor_log) : floor_log);
+    log_panel.series.push_back(std::move(series));
+  }
+  log_panel.x = panel.x;
+  const double log_top = std::ceil(std::log10(std::max(top, 1e-12)) + 0.1);
+  log_panel.y = {"share of the set per bin (log10 %)", std::floor(floor_log), log_top, 1.0};
   char name[48];
   std::snprintf(name, sizeof name, "threshold %.4f", static_cast<double>(threshold));
   const auto t = static_cast<double>(threshold);
   panel.series.push_back({name, {0, 0, 0}, {{t, 0.0}, {t, y_max}}});
-  return LineFigure{std::move(title), {std::move(panel)}};
+  log_panel.series.push_back({name, {0, 0, 0}, {{t, log_panel.y.min}, {t, log_panel.y.max}}});
+  return LineFigure{std::move(title), {std::move(panel), std::move(log_panel)}};
 }
 
 }  // namespace sparseface::eval

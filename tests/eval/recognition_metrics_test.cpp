@@ -370,7 +370,16 @@ TEST(RecognitionPlots, CmcRocAndHistogramRender) {
   const Result<VerificationScores> s = verification_scores(small_matrix(), kProbes, kGallery);
   ASSERT_TRUE(s);
   const LineFigure histogram = score_histogram_figure("Scores (test)", s->genuine, s->impostor, 0.62f);
+  ASSERT_EQ(histogram.panels.size(), 2u);            // linear and log10 shares
   ASSERT_EQ(histogram.panels[0].series.size(), 3u);  // genuine, impostor, threshold
+  ASSERT_EQ(histogram.panels[1].series.size(), 3u);
+  // The log panel holds log10 of the linear panel's shares (empty bins on its floor).
+  for (std::size_t i = 0; i < histogram.panels[0].series[1].points.size(); ++i) {
+    const double share = histogram.panels[0].series[1].points[i].second;
+    const double y = histogram.panels[1].series[1].points[i].second;
+    if (share > 0.0) EXPECT_NEAR(y, std::log10(share), 1e-12);
+    EXPECT_GE(y, histogram.panels[1].y.min);
+  }
   PlotLayout layout;
   const Result<RgbImage> image = render(histogram, &layout);
   ASSERT_TRUE(image) << image.error().message;
