@@ -55,7 +55,7 @@ void add_eval_unlock_command(CLI::App& eval, int& exit_code) {
   c->add_option("--precision", u->precision, "FRNet precision: int8 | fp32")
       ->capture_default_str()
       ->check(CLI::IsMember({"int8", "fp32"}));
-  c->add_option("--frnet-model", u->frnet_model, "FRNet model (default: models/frnet/frnet_F.sfnn)");
+  c->add_option("--frnet-model", u->frnet_model, "FRNet model (default: models/frnet/frnet.sfnn, the unlock model)");
   c->add_option("--drnet-model", u->drnet_model, "DRNet model (default: models/drnet/drnet.sfnn)");
   c->add_option("--canonical-face", u->canonical_face, "Canonical face PLY (default: models/frnet/canonical_face.ply)");
   c->add_option("--threads", u->eval.threads, "Worker threads (0: one per core)")->capture_default_str();

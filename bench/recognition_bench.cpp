@@ -2,7 +2,7 @@
 // stage's share of the unlock budget, one core): a fused burst's canonical
 // alignment and depth map, FRNet, and the comparison with the templates;
 // then a whole attempt, burst in, decision out. Bursts of validation
-// identities; the models are models/frnet/frnet_F.sfnn and
+// identities; the models are models/frnet/frnet.sfnn and
 // models/drnet/drnet.sfnn.
 //   taskset -c 0 build/release/bench/recognition_bench
 #include <benchmark/benchmark.h>
@@ -45,7 +45,7 @@ BurstRegistration make_burst() {
 
 FaceRecognizer make_recognizer(NetworkPrecision precision) {
   auto face = read_ply_points(kModels / "frnet/canonical_face.ply");
-  auto net = open_inference_network(kModels / "frnet/frnet_F.sfnn", precision);
+  auto net = open_inference_network(kModels / "frnet/frnet.sfnn", precision);
   if (!face || !net) std::abort();
   return FaceRecognizer::create(std::move(net).value(), *face).value();
 }

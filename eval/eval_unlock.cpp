@@ -54,7 +54,7 @@ struct Worker {
 Result<std::vector<Worker>> make_workers(unsigned threads, const UnlockEvalOptions& o) {
   const auto face = read_ply_points(o.canonical_face.empty() ? default_canonical_face() : o.canonical_face);
   if (!face) return Error{face.error().code, "canonical face: " + face.error().message};
-  const auto frnet_path = o.frnet_model.empty() ? default_frnet_dir() / "frnet_F.sfnn" : o.frnet_model;
+  const auto frnet_path = o.frnet_model.empty() ? default_frnet_dir() / "frnet.sfnn" : o.frnet_model;
   const auto drnet_path = o.drnet_model.empty() ? default_drnet_model() : o.drnet_model;
   std::vector<Worker> workers(threads);
   for (Worker& w : workers) {

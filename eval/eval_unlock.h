@@ -38,7 +38,7 @@ struct UnlockEvalOptions {
   UnlockPopulation test{2'500'000, 200, 20, 3'000'000, 1'000'000};
   UnlockPopulation validation{150'000, 200, 0, 160'000, 1'000'000};
   std::vector<double> fars{1.0 / 50'000.0, 1.0 / 1'000'000.0};
-  std::filesystem::path frnet_model;  // empty: <default_frnet_dir()>/frnet_F.sfnn
+  std::filesystem::path frnet_model;  // empty: <default_frnet_dir()>/frnet.sfnn (the unlock model)
   NetworkPrecision precision = NetworkPrecision::kInt8;
   std::filesystem::path drnet_model;     // empty: default_drnet_model()
   std::filesystem::path canonical_face;  // empty: default_canonical_face()

@@ -1,14 +1,16 @@
-// The shipped FRNet (models/frnet/frnet_F.sfnn) on the C++ runtime against
-// PyTorch on real inputs: the canonical fused depth maps of validation
-// scans and PyTorch's embeddings of them, written by train/export_frnet.py
-// (models/frnet/frnet_F.check.in/.out). fp32 must reproduce PyTorch; int8
-// must stay within the model card's cosine. Then the whole stage on
-// synthesised bursts: a person's own attempts score above other people.
+// The FRNets on fused maps (models/frnet/frnet.sfnn, the unlock model, and
+// frnet_F.sfnn, the Tables' F network) on the C++ runtime against PyTorch on
+// real inputs: the canonical fused depth maps of validation scans and
+// PyTorch's embeddings of them, written by train/export_frnet.py
+// (<model>.check.in/.out). fp32 must reproduce PyTorch; int8 must stay within
+// the model card's cosine. Then the whole stage on synthesised bursts: a
+// person's own attempts score above other people.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <string>
 
 #include "common/test_model.h"
 #include "geometry/frame_points.h"
@@ -49,15 +51,18 @@ double cosine(std::span<const float> a, std::span<const float> b) {
 constexpr double kMinInt8Cosine = 0.995;
 constexpr float kMaxFp32Difference = 2e-4f;
 
-TEST(FrnetModel, RuntimeReproducesPyTorchOnRealInputs) {
-  const auto in = read_floats(kDir / "frnet_F.check.in");
-  const auto out = read_floats(kDir / "frnet_F.check.out");
+class FrnetModel : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(FrnetModel, RuntimeReproducesPyTorchOnRealInputs) {
+  const std::string stem = GetParam();
+  const auto in = read_floats(kDir / (stem + ".check.in"));
+  const auto out = read_floats(kDir / (stem + ".check.out"));
   ASSERT_FALSE(out.empty());
   const std::size_t count = out.size() / kEmbeddingSize;
   ASSERT_EQ(in.size() % count, 0u);
   const std::size_t plane = in.size() / count;
   for (NetworkPrecision p : {NetworkPrecision::kFp32, NetworkPrecision::kInt8}) {
-    auto net = open_inference_network(kDir / "frnet_F.sfnn", p);
+    auto net = open_inference_network(kDir / (stem + ".sfnn"), p);
     ASSERT_TRUE(net.ok()) << net.error().message;
     ASSERT_EQ((*net)->input_size(), plane);
     for (std::size_t k = 0; k < count; ++k) {
@@ -79,11 +84,12 @@ TEST(FrnetModel, RuntimeReproducesPyTorchOnRealInputs) {
 constexpr std::uint64_t kFirstPerson = 199'000;
 constexpr int kPeople = 3;
 
-TEST(FrnetModel, APersonsAttemptsScoreAboveOtherPeople) {
+TEST_P(FrnetModel, APersonsAttemptsScoreAboveOtherPeople) {
+  const std::string stem = GetParam();
   const FaceSynthesizer synth(face_model());
   auto face = read_ply_points(kDir / "canonical_face.ply");
   ASSERT_TRUE(face.ok()) << face.error().message;
-  auto frnet = open_inference_network(kDir / "frnet_F.sfnn", NetworkPrecision::kInt8);
+  auto frnet = open_inference_network(kDir / (stem + ".sfnn"), NetworkPrecision::kInt8);
   ASSERT_TRUE(frnet.ok()) << frnet.error().message;
   auto rec = FaceRecognizer::create(std::move(frnet).value(), *face);
   ASSERT_TRUE(rec.ok()) << rec.error().message;
@@ -116,6 +122,8 @@ TEST(FrnetModel, APersonsAttemptsScoreAboveOtherPeople) {
     }
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Models, FrnetModel, ::testing::Values("frnet", "frnet_F"));
 
 }  // namespace
 }  // namespace sparseface
