@@ -377,7 +377,9 @@ TEST(RecognitionPlots, CmcRocAndHistogramRender) {
   for (std::size_t i = 0; i < histogram.panels[0].series[1].points.size(); ++i) {
     const double share = histogram.panels[0].series[1].points[i].second;
     const double y = histogram.panels[1].series[1].points[i].second;
-    if (share > 0.0) EXPECT_NEAR(y, std::log10(share), 1e-12);
+    if (share > 0.0) {
+      EXPECT_NEAR(y, std::log10(share), 1e-12);
+    }
     EXPECT_GE(y, histogram.panels[1].y.min);
   }
   PlotLayout layout;
